@@ -1,0 +1,152 @@
+// Contact forces by per-grain gather (no float atomics): each thread sums the forces and
+// moments of all contacts of its grain; each pair is evaluated from both sides.
+// With static friction on, springs are read from table_in and written to table_out.
+// CPU twin: src/dem/cpu/contacts.rs.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> grains: array<Grain>;
+@group(0) @binding(2) var<storage, read_write> forces: array<GrainForce>;
+@group(0) @binding(3) var<storage, read> cell_start: array<u32>;
+@group(0) @binding(4) var<storage, read> sorted: array<u32>;
+@group(0) @binding(5) var<storage, read> table_in: array<ContactSlot>;
+@group(0) @binding(6) var<storage, read_write> table_out: array<ContactSlot>;
+@group(0) @binding(7) var<storage, read> spheres: array<ObstacleSphere>;
+@group(0) @binding(8) var<storage, read_write> obstacle_force: array<vec4<f32>>;
+
+var<private> acc_force: vec3<f32>;
+var<private> acc_torque: vec3<f32>;
+var<private> acc_count: u32;
+var<private> acc_stored: u32;
+var<private> acc_overflow: u32;
+var<private> acc_obstacle: array<vec3<f32>, 4>;
+
+fn find_spring(i: u32, partner: u32) -> vec3<f32> {
+    let base = i * params.max_contacts;
+    for (var k = 0u; k < params.max_contacts; k = k + 1u) {
+        let s = table_in[base + k];
+        if (s.partner == partner) {
+            return s.spring;
+        }
+        if (s.partner == EMPTY) {
+            break;
+        }
+    }
+    return vec3<f32>(0.0);
+}
+
+// one contact of grain i with a partner whose surface moves at u_partner at the contact
+fn apply_contact(i: u32, ri: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n: vec3<f32>, xi: f32,
+                 m_eff: f32, r_eff: f32, u_partner: vec3<f32>, mu: f32, obstacle: u32) {
+    let u_i = vi + cross(wi, ri * n);
+    let u_rel = u_partner - u_i;
+    let un = dot(u_rel, n);
+    let f_n = normal_force(xi, -un, m_eff, r_eff);
+    let u_t = u_rel - n * un;
+    let k_t = tangential_stiffness(xi, r_eff);
+    var f_t: vec3<f32>;
+    if (params.static_friction != 0u) {
+        let fr = cundall_strack(find_spring(i, partner), n, u_t, f_n, mu, k_t, m_eff);
+        f_t = fr.force;
+        if (acc_stored < params.max_contacts) {
+            table_out[i * params.max_contacts + acc_stored] = ContactSlot(fr.spring, partner);
+            acc_stored = acc_stored + 1u;
+        } else {
+            acc_overflow = acc_overflow + 1u;
+        }
+    } else {
+        f_t = viscous_friction(u_t, f_n, mu * params.dynamic_ratio, k_t, m_eff);
+    }
+    let f = -n * f_n + f_t;
+    acc_force = acc_force + f;
+    acc_torque = acc_torque + cross(ri * n, f_t);
+    acc_count = acc_count + 1u;
+    if (obstacle < MAX_OBSTACLES) {
+        acc_obstacle[obstacle] = acc_obstacle[obstacle] - f;
+    }
+}
+
+@compute @workgroup_size(64)
+fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.n_grains) {
+        return;
+    }
+    let gi = grains[i];
+    let ri = gi.pos_hi.w;
+    let mi = gi.pos_lo.w;
+    let vi = gi.x[0].xyz / params.dt;
+    let wi = gi.w[0].xyz;
+    let xpos = gi.pos_hi.xyz + gi.pos_lo.xyz;
+    acc_force = vec3<f32>(0.0);
+    acc_torque = vec3<f32>(0.0);
+    acc_count = 0u;
+    acc_stored = 0u;
+    acc_overflow = 0u;
+    for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
+        acc_obstacle[k] = vec3<f32>(0.0);
+    }
+    let c = cell_coords(gi.pos_hi.xyz);
+    for (var dz = -1; dz <= 1; dz = dz + 1) {
+        let z = c.z + dz;
+        if (z < 0 || z >= i32(params.grid_nz)) { continue; }
+        for (var dy = -1; dy <= 1; dy = dy + 1) {
+            let y = c.y + dy;
+            if (y < 0 || y >= i32(params.grid_ny)) { continue; }
+            for (var dx = -1; dx <= 1; dx = dx + 1) {
+                let x = c.x + dx;
+                if (x < 0 || x >= i32(params.grid_nx)) { continue; }
+                let cell = cell_index(vec3<i32>(x, y, z));
+                for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s = s + 1u) {
+                    let j = sorted[s];
+                    if (j == i) { continue; }
+                    let gj = grains[j];
+                    let d = pos_diff(gi, gj);
+                    let dist = length(d);
+                    let rj = gj.pos_hi.w;
+                    let xi = ri + rj - dist;
+                    if (xi <= 0.0 || dist <= 0.0) { continue; }
+                    let n = d / dist;
+                    let mj = gj.pos_lo.w;
+                    let wj = gj.w[0].xyz;
+                    let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
+                    apply_contact(i, ri, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
+                }
+            }
+        }
+    }
+    for (var k = 0u; k < params.n_walls; k = k + 1u) {
+        let w = params.walls[k];
+        if (w.active == 0u) { continue; }
+        let nw = vec3<f32>(w.nx, w.ny, w.nz);
+        let dist = dot(nw, gi.pos_hi.xyz) - w.offset + dot(nw, gi.pos_lo.xyz);
+        let xi = ri - dist;
+        if (xi > 0.0) {
+            apply_contact(i, ri, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES);
+        }
+    }
+    for (var k = 0u; k < params.n_spheres; k = k + 1u) {
+        let s = spheres[k];
+        let d = s.centre.xyz - xpos;
+        let dist = length(d);
+        let xi = ri + s.centre.w - dist;
+        if (xi > 0.0 && dist > 0.0) {
+            apply_contact(i, ri, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.centre.w / (ri + s.centre.w), vec3<f32>(0.0), s.friction, s.obstacle);
+        }
+    }
+    for (var k = 0u; k < params.n_boxes; k = k + 1u) {
+        let b = params.boxes[k];
+        let h = box_contact(b, xpos, ri);
+        if (h.xi > 0.0) {
+            apply_contact(i, ri, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle);
+        }
+    }
+    if (params.static_friction != 0u) {
+        for (var k = acc_stored; k < params.max_contacts; k = k + 1u) {
+            table_out[i * params.max_contacts + k] = ContactSlot(vec3<f32>(0.0), EMPTY);
+        }
+    }
+    forces[i] = GrainForce(vec4<f32>(acc_force, f32(acc_count)), vec4<f32>(acc_torque, f32(acc_overflow)));
+    for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
+        obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(acc_obstacle[k], 0.0);
+    }
+}

@@ -1,0 +1,38 @@
+// Gear corrector (physics.md 1.6): second-order set on positions with c_0 from the
+// uniform (see src/dem/gear.rs for the test that chose it), first-order set on angular
+// velocities. Acceleration a = F/m + g - 3 pi eta d u / m. CPU twin: src/dem/cpu/gear_correct.rs.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read_write> grains: array<Grain>;
+@group(0) @binding(2) var<storage, read> forces: array<GrainForce>;
+
+@compute @workgroup_size(64)
+fn gear_correct(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.n_grains) {
+        return;
+    }
+    var g = grains[i];
+    let f = forces[i];
+    let dt = params.dt;
+    let r = g.pos_hi.w;
+    let m = g.pos_lo.w;
+    let inertia = g.x[0].w;
+    let vel = g.x[0].xyz / dt;
+    let a = (f.force.xyz - vel * (params.drag * 2.0 * r)) / m + vec3<f32>(params.gx, params.gy, params.gz);
+    let delta = a * (0.5 * dt * dt) - g.x[1].xyz;
+    add_compensated(&g, delta * params.gear_c0);
+    g.x[0] = vec4<f32>(g.x[0].xyz + delta * (251.0 / 360.0), inertia);
+    g.x[1] = vec4<f32>(g.x[1].xyz + delta, 0.0);
+    g.x[2] = vec4<f32>(g.x[2].xyz + delta * (11.0 / 18.0), 0.0);
+    g.x[3] = vec4<f32>(g.x[3].xyz + delta * (1.0 / 6.0), 0.0);
+    g.x[4] = vec4<f32>(g.x[4].xyz + delta * (1.0 / 60.0), 0.0);
+    let dw = vec4<f32>(f.torque.xyz / inertia * dt, 0.0) - g.w[1];
+    g.w[0] = g.w[0] + dw * (95.0 / 288.0);
+    g.w[1] = g.w[1] + dw;
+    g.w[2] = g.w[2] + dw * (25.0 / 24.0);
+    g.w[3] = g.w[3] + dw * (35.0 / 72.0);
+    g.w[4] = g.w[4] + dw * (5.0 / 48.0);
+    g.w[5] = g.w[5] + dw * (1.0 / 120.0);
+    grains[i] = g;
+}

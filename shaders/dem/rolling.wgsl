@@ -1,0 +1,91 @@
+// Rolling resistance (constant directional moment, physics.md 1.5), capped so that it can
+// at most bring the relative rotation to zero within one step. Adds to forces[i].torque.
+// Dispatched only when rolling_coefficient > 0. CPU twin: src/dem/cpu/rolling.rs.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> grains: array<Grain>;
+@group(0) @binding(2) var<storage, read_write> forces: array<GrainForce>;
+@group(0) @binding(3) var<storage, read> cell_start: array<u32>;
+@group(0) @binding(4) var<storage, read> sorted: array<u32>;
+@group(0) @binding(5) var<storage, read> spheres: array<ObstacleSphere>;
+
+fn moment_of(ri: f32, vi: vec3<f32>, wi: vec3<f32>, inv_ji: f32, n: vec3<f32>, xi: f32, m_eff: f32, r_eff: f32,
+             a_r: f32, u_partner: vec3<f32>, w_partner: vec3<f32>, inv_jp: f32) -> vec3<f32> {
+    let u_i = vi + cross(wi, ri * n);
+    let xi_dot = -dot(u_partner - u_i, n);
+    let f_n = normal_force(xi, xi_dot, m_eff, r_eff);
+    return rolling_moment(wi - w_partner, f_n, a_r, inv_ji, inv_jp);
+}
+
+@compute @workgroup_size(64)
+fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.n_grains) {
+        return;
+    }
+    let gi = grains[i];
+    let ri = gi.pos_hi.w;
+    let mi = gi.pos_lo.w;
+    let inv_ji = 1.0 / gi.x[0].w;
+    let vi = gi.x[0].xyz / params.dt;
+    let wi = gi.w[0].xyz;
+    let xpos = gi.pos_hi.xyz + gi.pos_lo.xyz;
+    var m = vec3<f32>(0.0);
+    let c = cell_coords(gi.pos_hi.xyz);
+    for (var dz = -1; dz <= 1; dz = dz + 1) {
+        let z = c.z + dz;
+        if (z < 0 || z >= i32(params.grid_nz)) { continue; }
+        for (var dy = -1; dy <= 1; dy = dy + 1) {
+            let y = c.y + dy;
+            if (y < 0 || y >= i32(params.grid_ny)) { continue; }
+            for (var dx = -1; dx <= 1; dx = dx + 1) {
+                let x = c.x + dx;
+                if (x < 0 || x >= i32(params.grid_nx)) { continue; }
+                let cell = cell_index(vec3<i32>(x, y, z));
+                for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s = s + 1u) {
+                    let j = sorted[s];
+                    if (j == i) { continue; }
+                    let gj = grains[j];
+                    let d = pos_diff(gi, gj);
+                    let dist = length(d);
+                    let rj = gj.pos_hi.w;
+                    let xi = ri + rj - dist;
+                    if (xi <= 0.0 || dist <= 0.0) { continue; }
+                    let n = d / dist;
+                    let mj = gj.pos_lo.w;
+                    let wj = gj.w[0].xyz;
+                    let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
+                    let r_eff = ri * rj / (ri + rj);
+                    m = m + moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.x[0].w);
+                }
+            }
+        }
+    }
+    let zero = vec3<f32>(0.0);
+    for (var k = 0u; k < params.n_walls; k = k + 1u) {
+        let w = params.walls[k];
+        if (w.active == 0u) { continue; }
+        let nw = vec3<f32>(w.nx, w.ny, w.nz);
+        let xi = ri - (dot(nw, gi.pos_hi.xyz) - w.offset + dot(nw, gi.pos_lo.xyz));
+        if (xi > 0.0) {
+            m = m + moment_of(ri, vi, wi, inv_ji, -nw, xi, mi, ri, ri, zero, zero, 0.0);
+        }
+    }
+    for (var k = 0u; k < params.n_spheres; k = k + 1u) {
+        let s = spheres[k];
+        let d = s.centre.xyz - xpos;
+        let dist = length(d);
+        let xi = ri + s.centre.w - dist;
+        if (xi > 0.0 && dist > 0.0) {
+            m = m + moment_of(ri, vi, wi, inv_ji, d / dist, xi, mi, ri * s.centre.w / (ri + s.centre.w), ri, zero, zero, 0.0);
+        }
+    }
+    for (var k = 0u; k < params.n_boxes; k = k + 1u) {
+        let h = box_contact(params.boxes[k], xpos, ri);
+        if (h.xi > 0.0) {
+            m = m + moment_of(ri, vi, wi, inv_ji, h.n, h.xi, mi, ri, ri, zero, zero, 0.0);
+        }
+    }
+    let t = forces[i].torque;
+    forces[i].torque = vec4<f32>(t.xyz + m, t.w);
+}

@@ -1,0 +1,571 @@
+//! TOML configuration: schema (serde), `--set` overrides, validation.
+//!
+//! Every key of the original research code that concerns the DEM has a home here; the
+//! mapping is in the README ("Configuration keys"). Unknown keys, wrong types and impossible
+//! values are rejected with the file, the key, the value and the reason, before anything
+//! runs or is written.
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// The whole scene description of one run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Time, stopping criteria and output intervals.
+    #[serde(default)]
+    pub run: RunConfig,
+    /// Which solvers run (`demSolve`, `lbSolve`, ...).
+    #[serde(default)]
+    pub solvers: SolverSwitches,
+    /// The computational domain.
+    pub domain: DomainConfig,
+    /// DEM material and contact parameters.
+    #[serde(default)]
+    pub dem: DemConfig,
+    /// The scene builder: how the initial grains are made.
+    pub scene: SceneConfig,
+    /// Obstacles in the flow path (`objectFile`, or boxes).
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleConfig>,
+}
+
+/// Solver switches of the original code (1 = on). Only what is on runs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSwitches {
+    /// `demSolve`: run the DEM.
+    pub dem: bool,
+    /// `lbSolve`: run the LBM (not part of this build yet: rejected when true).
+    pub lbm: bool,
+    /// `forceFieldsSolve`: body forces (gravity) on.
+    pub body_forces: bool,
+    /// `coriolisSolve`: rotating frame Coriolis term (not implemented: rejected when true).
+    pub coriolis: bool,
+    /// `centrifugalSolve`: rotating frame centrifugal term (not implemented: rejected when true).
+    pub centrifugal: bool,
+}
+
+impl Default for SolverSwitches {
+    fn default() -> Self {
+        Self { dem: true, lbm: false, body_forces: true, coriolis: false, centrifugal: false }
+    }
+}
+
+/// Run control (`maxTime`, `maximumTimeSteps`, output intervals in simulated seconds).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// `maxTime`: simulated time after the gate opens [s] (0 = no limit).
+    pub max_time: f64,
+    /// `maximumTimeSteps`: stop after this many steps (0 = no limit).
+    pub max_steps: u64,
+    /// Gravity vector [m/s^2] (`lbFX/lbFY/lbFZ` for the LBM; the DEM uses the same).
+    pub gravity: [f64; 3],
+    /// `screenExpTime`: interval of the progress line [s].
+    pub screen_interval: f64,
+    /// `partExpTime`: interval of particle VTK files [s] (0 = only first and last).
+    pub particle_output_interval: f64,
+    /// `partRecycleExpTime`: interval of restart particle files [s] (0 = only the last).
+    pub recycle_interval: f64,
+    /// Interval of the CSV time series (H, L, energies) [s].
+    pub series_interval: f64,
+    /// `objectExpTime`: interval of the obstacle force series [s] (0 = series_interval).
+    pub object_interval: f64,
+    /// Stop time: kinetic energy below this fraction of the initial potential energy
+    /// (measured above the floor), scenes.md section 5.
+    pub rest_energy_ratio: f64,
+    /// End the run as soon as the flow is at rest (otherwise run to `max_time`).
+    pub stop_at_rest: bool,
+    /// Divergence: total energy above its running minimum by more than this fraction of
+    /// the initial potential energy stops the run as unstable.
+    pub energy_growth_tolerance: f64,
+    /// GPU: steps encoded per queue submission.
+    pub steps_per_submit: u32,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            max_time: 2.0,
+            max_steps: 0,
+            gravity: [0.0, 0.0, -9.81],
+            screen_interval: 0.01,
+            particle_output_interval: 0.1,
+            recycle_interval: 0.0,
+            series_interval: 0.005,
+            object_interval: 0.0,
+            rest_energy_ratio: 1e-6,
+            stop_at_rest: false,
+            energy_growth_tolerance: 0.02,
+            steps_per_submit: 500,
+        }
+    }
+}
+
+/// Domain box from the origin to `size` [m]; x = flow direction, y = across, z = up.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainConfig {
+    /// `lbSizeX/Y/Z`: extent of the domain [m].
+    pub size: [f64; 3],
+    /// Which of the faces -x, +x, -y, +y, -z, +z are solid walls for the DEM
+    /// (the top face is usually open).
+    #[serde(default = "default_walls")]
+    pub walls: [bool; 6],
+}
+
+fn default_walls() -> [bool; 6] {
+    [true, true, true, true, true, false]
+}
+
+/// Normal contact law (`contactModel`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    /// Linear spring-dashpot, physics.md 1.2.
+    Linear,
+    /// Tsuji's pseudo-Hertz with constant restitution, physics.md 1.2.
+    Hertzian,
+}
+
+/// DEM material and contact parameters (physics.md section 1).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DemConfig {
+    /// `contactModel`.
+    pub contact_model: ContactModel,
+    /// `density`: grain density [kg/m^3].
+    pub density: f64,
+    /// `linearStiff`: normal stiffness k_n [N/m] (linear model).
+    pub linear_stiffness: f64,
+    /// `youngMod`: Young's modulus E [Pa] (Hertzian model).
+    pub young_modulus: f64,
+    /// `poisson`: Poisson's ratio nu (Hertzian model).
+    pub poisson: f64,
+    /// `restitution`: normal restitution coefficient e in (0, 1].
+    pub restitution: f64,
+    /// `viscTang`: tangential damping ratio alpha_t.
+    pub tangential_damping: f64,
+    /// `staticFrictionSolve`: Cundall-Strack spring (true) or viscous friction (false).
+    pub static_friction: bool,
+    /// `frictionCoefPart`: particle-particle friction mu_p (static; dynamic = 0.9 mu_p).
+    pub friction_particle: f64,
+    /// `frictionCoefWall`: particle-wall friction mu_w.
+    pub friction_wall: f64,
+    /// `rollingCoefPart`: rolling resistance coefficient c (0 = no rolling pass).
+    pub rolling_coefficient: f64,
+    /// k_t / k_n for the linear model (1 in the original text, 2/7 in the reference code).
+    pub tangential_stiffness_ratio: f64,
+    /// mu_d / mu_s (0.9, a laboratory rule for granular materials).
+    pub dynamic_friction_ratio: f64,
+    /// `criticalRatio`: dt = critical_ratio * t_coll.
+    pub critical_ratio: f64,
+    /// Impact speed that fixes the Hertz contact time [m/s] (0 = sqrt(2 g H) of the scene).
+    pub hertz_impact_speed: f64,
+    /// `numVisc`: numerical viscous (Stokes) drag on grains, F = -3 pi eta d u [Pa s].
+    pub numerical_viscosity: f64,
+    /// `multiStep`: DEM steps per LBM step for coupled runs (0 = derived). DEM-only runs
+    /// ignore it; it is kept for coupled scenes.
+    pub multi_step: u32,
+    /// Capacity of the per-grain contact table (Cundall-Strack springs).
+    pub max_contacts: u32,
+}
+
+impl Default for DemConfig {
+    fn default() -> Self {
+        Self {
+            contact_model: ContactModel::Linear,
+            density: 3750.0,
+            linear_stiffness: 3.0e4,
+            young_modulus: 2.1e11,
+            poisson: 0.3,
+            restitution: 0.1,
+            tangential_damping: 1.0,
+            static_friction: true,
+            friction_particle: 0.35,
+            friction_wall: 0.35,
+            rolling_coefficient: 0.02,
+            tangential_stiffness_ratio: 1.0,
+            dynamic_friction_ratio: 0.9,
+            critical_ratio: 0.01,
+            hertz_impact_speed: 0.0,
+            numerical_viscosity: 0.0,
+            multi_step: 0,
+            max_contacts: 16,
+        }
+    }
+}
+
+/// Scene builders (`problemName`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SceneKind {
+    /// The granular column behind a gate (`DAMBREAK`), scenes.md section 1.
+    Column,
+    /// Grains read from `particle_file` as they are (no settling, no gate).
+    ParticleFile,
+}
+
+/// Format of a particle file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ParticleFormat {
+    /// Guess from the first line.
+    Auto,
+    /// This program's own file (header line `# granflow particles v1`).
+    Granflow,
+    /// The original code's file: count, then `index type r x y z vx vy vz wx wy wz q0..q3`.
+    Original,
+}
+
+/// How the initial grains are made.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// `problemName`.
+    pub kind: SceneKind,
+    /// Seed of the preparation (diameters and jitter).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Grid columns along x.
+    #[serde(default = "default_columns")]
+    pub columns: u32,
+    /// Grid rows along z.
+    #[serde(default = "default_rows")]
+    pub rows: u32,
+    /// Mean grain diameter d [m].
+    #[serde(default = "default_diameter")]
+    pub diameter: f64,
+    /// Relative diameter spread: d uniform in [d (1 - s), d (1 + s)].
+    #[serde(default = "default_spread")]
+    pub diameter_spread: f64,
+    /// Grid spacing = spacing_factor * (d + spread d) (1.05 in the study).
+    #[serde(default = "default_spacing_factor")]
+    pub spacing_factor: f64,
+    /// Position of the gate (= column width L_i) [m].
+    #[serde(default = "default_gate")]
+    pub gate_x: f64,
+    /// Half-width of the uniform random x jitter of the grid [m].
+    #[serde(default = "default_jitter_x")]
+    pub jitter_x: f64,
+    /// Half-width of the uniform random y jitter about the cell centre [m].
+    #[serde(default = "default_jitter_y")]
+    pub jitter_y: f64,
+    /// `demInitialRepeat`: longest settling time behind the gate [s].
+    #[serde(default = "default_settle_time")]
+    pub settle_max_time: f64,
+    /// Settled when the kinetic energy is below this fraction of the potential energy.
+    #[serde(default = "default_settle_ratio")]
+    pub settle_energy_ratio: f64,
+    /// `criticalRatio` used while settling (0 = same as the run).
+    #[serde(default)]
+    pub settle_critical_ratio: f64,
+    /// `particleFile`: grains to load instead of generating (for `column`: the settled
+    /// state; for `particle_file`: the initial state).
+    #[serde(default)]
+    pub particle_file: Option<PathBuf>,
+    /// Format of `particle_file`.
+    #[serde(default = "default_format")]
+    pub particle_format: ParticleFormat,
+    /// `translateX/Y/Z`: shift applied to the particle file [m].
+    #[serde(default)]
+    pub translate: [f64; 3],
+    /// `scale`: factor applied to positions and radii of the particle file.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Folder where settled columns are stored and found again (keyed by the preparation
+    /// parameters and the seed).
+    #[serde(default = "default_prepared")]
+    pub prepared_dir: PathBuf,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_columns() -> u32 {
+    15
+}
+fn default_rows() -> u32 {
+    85
+}
+fn default_diameter() -> f64 {
+    2.0e-3
+}
+fn default_spread() -> f64 {
+    0.05
+}
+fn default_spacing_factor() -> f64 {
+    1.05
+}
+fn default_gate() -> f64 {
+    0.035
+}
+fn default_jitter_x() -> f64 {
+    5.0e-5
+}
+fn default_jitter_y() -> f64 {
+    1.0e-4
+}
+fn default_settle_time() -> f64 {
+    1.5
+}
+fn default_settle_ratio() -> f64 {
+    1e-7
+}
+fn default_format() -> ParticleFormat {
+    ParticleFormat::Auto
+}
+fn one() -> f64 {
+    1.0
+}
+fn default_prepared() -> PathBuf {
+    PathBuf::from("prepared")
+}
+
+/// An obstacle: a rigid body that grains hit; the force on it is written as a series.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+pub enum ObstacleConfig {
+    /// Axis-aligned box from `min` to `max` [m].
+    Box {
+        /// Name used in the output columns.
+        name: String,
+        /// Lower corner [m].
+        min: [f64; 3],
+        /// Upper corner [m].
+        max: [f64; 3],
+        /// Grain-obstacle friction (defaults to `friction_wall`).
+        #[serde(default)]
+        friction: Option<f64>,
+    },
+    /// `objectFile`: fixed spheres, one `x y z r` per line [m].
+    Spheres {
+        /// Name used in the output columns.
+        name: String,
+        /// Path of the sphere file (relative to the config file).
+        file: PathBuf,
+        /// Grain-obstacle friction (defaults to `friction_wall`).
+        #[serde(default)]
+        friction: Option<f64>,
+    },
+}
+
+impl ObstacleConfig {
+    /// The obstacle's name.
+    pub fn name(&self) -> &str {
+        match self {
+            ObstacleConfig::Box { name, .. } | ObstacleConfig::Spheres { name, .. } => name,
+        }
+    }
+}
+
+/// A config as loaded: the parsed values, the effective TOML text and where it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    /// Parsed and validated values.
+    pub config: Config,
+    /// The effective configuration (after `--set`) as TOML, copied into the run folder.
+    pub effective_toml: String,
+    /// File it was read from.
+    pub path: PathBuf,
+}
+
+impl LoadedConfig {
+    /// Resolve a path given in the config relative to the config file's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+/// Read a config file, apply `KEY=VALUE` overrides, parse and validate.
+pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedConfig> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::Config(format!("{}: cannot read: {e}", path.display())))?;
+    load_str(&text, path, overrides)
+}
+
+/// As [`load`], from text (`path` is used in messages and to resolve relative paths).
+pub fn load_str(text: &str, path: &Path, overrides: &[String]) -> Result<LoadedConfig> {
+    let file = path.display().to_string();
+    let mut value: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| Error::Config(format!("{file}: {}", e.message().trim())))?;
+    for o in overrides {
+        apply_override(&mut value, o).map_err(|m| Error::Config(format!("{file}: --set {o}: {m}")))?;
+    }
+    let effective_toml = toml::to_string(&value).map_err(|e| Error::Config(format!("{file}: {e}")))?;
+    let config: Config = toml::from_str(&effective_toml).map_err(|e: toml::de::Error| {
+        Error::Config(format!("{file}: {}", describe_de_error(&e, &effective_toml)))
+    })?;
+    let loaded = LoadedConfig { config, effective_toml, path: path.to_path_buf() };
+    validate(&loaded).map_err(|m| Error::Config(format!("{file}: {m}")))?;
+    Ok(loaded)
+}
+
+/// Turn a serde error into "key `a.b`: message" using the span it points at.
+fn describe_de_error(e: &toml::de::Error, text: &str) -> String {
+    let msg = e.message().trim().to_string();
+    if let Some(span) = e.span() {
+        let line_start = text[..span.start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let line_end = text[span.start..].find('\n').map(|i| span.start + i).unwrap_or(text.len());
+        let line = text[line_start..line_end].trim();
+        let section = text[..line_start]
+            .lines()
+            .rev()
+            .find(|l| l.trim_start().starts_with('['))
+            .map(|l| l.trim().to_string())
+            .unwrap_or_default();
+        format!("{msg} (at `{line}` in section {section})")
+    } else {
+        msg
+    }
+}
+
+/// Apply one `a.b.c=VALUE` override; VALUE is parsed as TOML, or taken as a string.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> std::result::Result<(), String> {
+    let (key, raw) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
+    let key = key.trim();
+    let raw = raw.trim();
+    let value: toml::Value = match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap(),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("bad key `{key}`"));
+    }
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(format!("`{p}` in `{key}` is not a section")),
+        };
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+fn check(ok: bool, key: &str, value: impl std::fmt::Display, reason: &str) -> std::result::Result<(), String> {
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("key `{key}` = {value}: {reason}"))
+    }
+}
+
+/// Validate values that parse but are impossible (physics.md section 1, scenes.md).
+pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
+    let c = &l.config;
+    let d = &c.dem;
+    let finite = |v: f64| v.is_finite();
+    check(!c.solvers.lbm, "solvers.lbm", c.solvers.lbm, "the LBM solver is not part of this build yet")?;
+    check(!c.solvers.coriolis, "solvers.coriolis", true, "rotating frames are not implemented")?;
+    check(!c.solvers.centrifugal, "solvers.centrifugal", true, "rotating frames are not implemented")?;
+    check(c.solvers.dem, "solvers.dem", false, "no solver is switched on: nothing would run")?;
+    for (i, s) in c.domain.size.iter().enumerate() {
+        check(finite(*s) && *s > 0.0, &format!("domain.size[{i}]"), s, "domain extent must be positive")?;
+    }
+    check(finite(d.density) && d.density > 0.0, "dem.density", d.density, "must be positive")?;
+    match d.contact_model {
+        ContactModel::Linear => check(
+            finite(d.linear_stiffness) && d.linear_stiffness > 0.0,
+            "dem.linear_stiffness",
+            d.linear_stiffness,
+            "stiffness must be positive",
+        )?,
+        ContactModel::Hertzian => {
+            check(finite(d.young_modulus) && d.young_modulus > 0.0, "dem.young_modulus", d.young_modulus, "must be positive")?;
+            check(d.poisson > -1.0 && d.poisson < 0.5, "dem.poisson", d.poisson, "must lie in (-1, 0.5)")?;
+        }
+    }
+    check(d.restitution > 0.0 && d.restitution <= 1.0, "dem.restitution", d.restitution, "must lie in (0, 1]")?;
+    check(d.tangential_damping >= 0.0 && finite(d.tangential_damping), "dem.tangential_damping", d.tangential_damping, "must be >= 0")?;
+    check(d.friction_particle >= 0.0 && finite(d.friction_particle), "dem.friction_particle", d.friction_particle, "must be >= 0")?;
+    check(d.friction_wall >= 0.0 && finite(d.friction_wall), "dem.friction_wall", d.friction_wall, "must be >= 0")?;
+    check(d.rolling_coefficient >= 0.0 && finite(d.rolling_coefficient), "dem.rolling_coefficient", d.rolling_coefficient, "must be >= 0")?;
+    check(d.tangential_stiffness_ratio > 0.0, "dem.tangential_stiffness_ratio", d.tangential_stiffness_ratio, "must be positive")?;
+    check(
+        d.dynamic_friction_ratio > 0.0 && d.dynamic_friction_ratio <= 1.0,
+        "dem.dynamic_friction_ratio",
+        d.dynamic_friction_ratio,
+        "must lie in (0, 1]",
+    )?;
+    check(d.critical_ratio > 0.0 && finite(d.critical_ratio), "dem.critical_ratio", d.critical_ratio, "must be > 0 (dt = critical_ratio * t_coll)")?;
+    check(d.critical_ratio <= 0.5, "dem.critical_ratio", d.critical_ratio, "must be <= 0.5: a contact must last several steps")?;
+    check(d.numerical_viscosity >= 0.0, "dem.numerical_viscosity", d.numerical_viscosity, "must be >= 0")?;
+    check((4..=64).contains(&d.max_contacts), "dem.max_contacts", d.max_contacts, "must lie in 4..=64")?;
+    check(c.run.max_time >= 0.0 && finite(c.run.max_time), "run.max_time", c.run.max_time, "must be >= 0")?;
+    check(c.run.max_time > 0.0 || c.run.max_steps > 0, "run.max_time", c.run.max_time, "with run.max_steps = 0 the run would never end")?;
+    check(c.run.series_interval > 0.0, "run.series_interval", c.run.series_interval, "must be positive")?;
+    check(c.run.screen_interval >= 0.0, "run.screen_interval", c.run.screen_interval, "must be >= 0")?;
+    check(c.run.particle_output_interval >= 0.0, "run.particle_output_interval", c.run.particle_output_interval, "must be >= 0")?;
+    check(c.run.recycle_interval >= 0.0, "run.recycle_interval", c.run.recycle_interval, "must be >= 0")?;
+    check(c.run.object_interval >= 0.0, "run.object_interval", c.run.object_interval, "must be >= 0")?;
+    check(c.run.rest_energy_ratio > 0.0, "run.rest_energy_ratio", c.run.rest_energy_ratio, "must be positive")?;
+    check(c.run.energy_growth_tolerance > 0.0, "run.energy_growth_tolerance", c.run.energy_growth_tolerance, "must be positive")?;
+    check(c.run.steps_per_submit >= 1, "run.steps_per_submit", c.run.steps_per_submit, "must be >= 1")?;
+    for (i, g) in c.run.gravity.iter().enumerate() {
+        check(finite(*g), &format!("run.gravity[{i}]"), g, "must be finite")?;
+    }
+    let s = &c.scene;
+    check(s.diameter > 0.0 && finite(s.diameter), "scene.diameter", s.diameter, "must be positive")?;
+    check((0.0..1.0).contains(&s.diameter_spread), "scene.diameter_spread", s.diameter_spread, "must lie in [0, 1)")?;
+    check(s.spacing_factor >= 1.0, "scene.spacing_factor", s.spacing_factor, "must be >= 1: grid grains would start overlapping")?;
+    check(s.scale > 0.0, "scene.scale", s.scale, "must be positive")?;
+    check(s.jitter_x >= 0.0 && s.jitter_y >= 0.0, "scene.jitter_x", s.jitter_x, "jitters must be >= 0")?;
+    check(s.settle_max_time >= 0.0, "scene.settle_max_time", s.settle_max_time, "must be >= 0")?;
+    check(s.settle_critical_ratio >= 0.0 && s.settle_critical_ratio <= 0.5, "scene.settle_critical_ratio", s.settle_critical_ratio, "must lie in [0, 0.5]")?;
+    if s.kind == SceneKind::Column {
+        check(s.columns >= 1 && s.rows >= 1, "scene.columns", s.columns, "need at least one column and one row")?;
+        check(s.gate_x > 0.0 && s.gate_x < c.domain.size[0], "scene.gate_x", s.gate_x, "the gate must lie inside the domain")?;
+        let rmax = 0.5 * s.diameter * (1.0 + s.diameter_spread);
+        let spacing = s.spacing_factor * s.diameter * (1.0 + s.diameter_spread);
+        let x_last = (s.columns as f64 - 0.5) * spacing + s.jitter_x + rmax;
+        check(
+            x_last <= s.gate_x,
+            "scene.columns",
+            s.columns,
+            &format!("the last grid column reaches x = {x_last:.5} m, through the gate at {:.5} m", s.gate_x),
+        )?;
+        let z_top = (s.rows as f64 - 0.5) * spacing + rmax;
+        check(
+            z_top <= c.domain.size[2],
+            "scene.rows",
+            s.rows,
+            &format!("the top row reaches z = {z_top:.4} m, above the domain ({} m)", c.domain.size[2]),
+        )?;
+        let w = c.domain.size[1];
+        check(
+            2.0 * rmax <= w && s.jitter_y <= 0.5 * w - rmax + 1e-12,
+            "scene.jitter_y",
+            s.jitter_y,
+            &format!("grains of diameter up to {:.5} m with this jitter do not fit in the cell thickness {w} m", 2.0 * rmax),
+        )?;
+    }
+    if s.kind == SceneKind::ParticleFile {
+        check(s.particle_file.is_some(), "scene.particle_file", "(none)", "scene.kind = particle_file needs a file")?;
+    }
+    for (i, o) in c.obstacles.iter().enumerate() {
+        if let ObstacleConfig::Box { min, max, friction, .. } = o {
+            for k in 0..3 {
+                check(max[k] > min[k], &format!("obstacles[{i}].max[{k}]"), max[k], "must be larger than min")?;
+            }
+            if let Some(f) = friction {
+                check(*f >= 0.0, &format!("obstacles[{i}].friction"), f, "must be >= 0")?;
+            }
+        }
+        if let ObstacleConfig::Spheres { friction: Some(f), .. } = o {
+            check(*f >= 0.0, &format!("obstacles[{i}].friction"), f, "must be >= 0")?;
+        }
+    }
+    check(c.obstacles.len() <= 4, "obstacles", c.obstacles.len(), "at most 4 obstacles")?;
+    Ok(())
+}

@@ -1,0 +1,20 @@
+//! CPU twin of `shaders/dem/gear_correct.wgsl`: Gear corrector for every grain.
+
+use crate::dem::gear;
+use crate::dem::params::DemParams;
+use crate::dem::state::{GrainForces, Grains};
+use rayon::prelude::*;
+
+/// `gear_correct`: `a = F/m + g - 3 pi eta d u / m`, `w' = M / J`, then the second-order
+/// corrector on positions and the first-order corrector on angular velocities.
+pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
+    let dt = p.dt;
+    let (radius, mass, inertia) = (&grains.radius, &grains.mass, &grains.inertia);
+    grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(|(i, (x, w))| {
+        let vel = x[1] / dt;
+        let drag = vel * (p.drag * 2.0 * radius[i]);
+        let a = (f.force[i] - drag) / mass[i] + p.gravity;
+        gear::correct_second(x, a, dt, p.gear_c0);
+        gear::correct_first(w, f.torque[i] / inertia[i], dt);
+    });
+}

@@ -1,0 +1,419 @@
+//! GPU driver of the DEM: buffers, explicit bind group layouts, the passes of a step
+//! encoded many steps per submission, readback only for output.
+
+pub mod layout;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::DVec3;
+use wgpu::util::DeviceExt;
+
+use self::layout::*;
+use super::geometry::{Geometry, MAX_OBSTACLES};
+use super::grid::{CellBins, Grid};
+use super::params::DemParams;
+use super::state::{ContactTable, GrainForces, Grains};
+use super::step::{DemBackend, Snapshot};
+use crate::error::{Error, Result};
+use crate::gpu::context::Needs;
+use crate::gpu::readback::read_buffer;
+use crate::gpu::shaders::dem_source;
+use crate::gpu::GpuContext;
+
+/// One DEM pass, for running passes one at a time (tests compare each with its CPU twin).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    /// `gear_predict.wgsl`.
+    GearPredict,
+    /// `bin.wgsl` (clear, count, scan, scatter).
+    Bin,
+    /// `contacts.wgsl`.
+    Contacts,
+    /// `rolling.wgsl`.
+    Rolling,
+    /// `gear_correct.wgsl`.
+    GearCorrect,
+}
+
+#[derive(Clone, Copy)]
+enum Kind {
+    Uniform,
+    Read,
+    ReadWrite,
+}
+
+fn bind_layout(device: &wgpu::Device, label: &str, kinds: &[Kind]) -> wgpu::BindGroupLayout {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = kinds
+        .iter()
+        .enumerate()
+        .map(|(b, k)| wgpu::BindGroupLayoutEntry {
+            binding: b as u32,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: match k {
+                    Kind::Uniform => wgpu::BufferBindingType::Uniform,
+                    Kind::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                    Kind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+}
+
+fn bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(b, buf)| wgpu::BindGroupEntry { binding: b as u32, resource: buf.as_entire_binding() })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
+}
+
+fn pipelines(device: &wgpu::Device, pass: &str, layout: &wgpu::BindGroupLayout, entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(pass),
+        source: wgpu::ShaderSource::Wgsl(dem_source(pass).into()),
+    });
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(pass),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    entries
+        .iter()
+        .map(|e| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(e),
+                layout: Some(&pl),
+                module: &module,
+                entry_point: Some(e),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })
+        .collect()
+}
+
+fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+/// Workgroups for `n` items of 64, split over y past 65535 (shaders use `gid.x + gid.y * 65535 * 64`).
+fn groups(n: usize) -> (u32, u32) {
+    let g = n.div_ceil(64).max(1) as u32;
+    if g <= 65535 {
+        (g, 1)
+    } else {
+        (65535, g.div_ceil(65535))
+    }
+}
+
+/// The DEM on the GPU (f32, positions as hi + lo).
+pub struct GpuDem {
+    ctx: Arc<GpuContext>,
+    /// Model constants.
+    pub params: DemParams,
+    /// Walls and obstacles.
+    pub geom: Geometry,
+    /// Binning grid.
+    pub grid: Grid,
+    like: Grains,
+    n: usize,
+    buf_params: wgpu::Buffer,
+    buf_grains: wgpu::Buffer,
+    buf_forces: wgpu::Buffer,
+    buf_cell_count: wgpu::Buffer,
+    buf_cell_start: wgpu::Buffer,
+    buf_sorted: wgpu::Buffer,
+    buf_tables: [wgpu::Buffer; 2],
+    buf_obstacle_force: wgpu::Buffer,
+    p_bin: Vec<wgpu::ComputePipeline>,
+    p_contacts: wgpu::ComputePipeline,
+    p_rolling: wgpu::ComputePipeline,
+    p_predict: wgpu::ComputePipeline,
+    p_correct: wgpu::ComputePipeline,
+    bg_bin: wgpu::BindGroup,
+    bg_contacts: [wgpu::BindGroup; 2],
+    bg_rolling: wgpu::BindGroup,
+    bg_predict: wgpu::BindGroup,
+    bg_correct: wgpu::BindGroup,
+    parity: usize,
+    steps_per_submit: u64,
+    seconds: f64,
+}
+
+/// Device needs of a DEM scene.
+pub fn needs(n_grains: usize, p: &DemParams) -> Needs {
+    let table = if p.static_friction { (n_grains * p.max_contacts * std::mem::size_of::<GpuSlot>()) as u64 } else { 0 };
+    let grains = (n_grains * std::mem::size_of::<GpuGrain>()) as u64;
+    Needs { max_binding_bytes: table.max(grains), storage_buffers_per_stage: 8, what: "this grain count" }
+}
+
+impl GpuDem {
+    /// Upload `grains` and build the pipelines.
+    pub fn new(ctx: Arc<GpuContext>, params: DemParams, geom: Geometry, grid: Grid, mut grains: Grains, steps_per_submit: u32) -> Result<Self> {
+        grains.set_dt(params.dt);
+        let n = grains.len();
+        if n == 0 {
+            return Err(Error::Input("no grains".into()));
+        }
+        if n.div_ceil(64) > 65535 {
+            return Err(Error::Gpu(format!("{n} grains: at most {} fit one dispatch", 65535 * 64)));
+        }
+        let d = &ctx.device;
+        let buf_params = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: &ParamsU::new(&params, &geom, &grid, n).bytes(),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let buf_grains = storage(d, "grains", bytemuck::cast_slice(&grains_to_gpu(&grains)));
+        let buf_forces = storage(d, "forces", &vec![0u8; n * std::mem::size_of::<GpuForce>()]);
+        let nc = grid.n_cells();
+        let buf_cell_count = storage(d, "cell_count", &vec![0u8; nc * 4]);
+        let buf_cell_start = storage(d, "cell_start", &vec![0u8; (nc + 1) * 4]);
+        let buf_sorted = storage(d, "sorted", &vec![0u8; n * 4]);
+        // no spring table with static friction off: 16-byte placeholders for the bindings
+        let slots = if params.static_friction { n * params.max_contacts } else { 1 };
+        let empty = vec![GpuSlot { spring: [0.0; 3], partner: super::state::EMPTY }; slots];
+        let buf_tables = [storage(d, "table_a", bytemuck::cast_slice(&empty)), storage(d, "table_b", bytemuck::cast_slice(&empty))];
+        let buf_spheres = storage(d, "spheres", bytemuck::cast_slice(&spheres_to_gpu(&geom)));
+        let buf_obstacle_force = storage(d, "obstacle_force", &vec![0u8; n * MAX_OBSTACLES * 16]);
+
+        use Kind::*;
+        let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite]);
+        let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, Read, ReadWrite, Read, ReadWrite]);
+        let l_rolling = bind_layout(d, "rolling", &[Uniform, Read, ReadWrite, Read, Read, Read]);
+        let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
+        let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
+        let p_bin = pipelines(d, "bin", &l_bin, &["clear_cells", "count_cells", "scan_cells", "scatter_cells"]);
+        let p_contacts = pipelines(d, "contacts", &l_contacts, &["contacts"]).remove(0);
+        let p_rolling = pipelines(d, "rolling", &l_rolling, &["rolling"]).remove(0);
+        let p_predict = pipelines(d, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
+        let p_correct = pipelines(d, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
+        let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted]);
+        let contacts_bg = |a: usize| {
+            bind_group(
+                d,
+                &l_contacts,
+                &[&buf_params, &buf_grains, &buf_forces, &buf_cell_start, &buf_sorted, &buf_tables[a], &buf_tables[1 - a], &buf_spheres, &buf_obstacle_force],
+            )
+        };
+        let bg_contacts = [contacts_bg(0), contacts_bg(1)];
+        let bg_rolling = bind_group(d, &l_rolling, &[&buf_params, &buf_grains, &buf_forces, &buf_cell_start, &buf_sorted, &buf_spheres]);
+        let bg_predict = bind_group(d, &l_predict, &[&buf_params, &buf_grains]);
+        let bg_correct = bind_group(d, &l_correct, &[&buf_params, &buf_grains, &buf_forces]);
+        Ok(Self {
+            like: grains,
+            ctx: ctx.clone(),
+            params,
+            geom,
+            grid,
+            n,
+            buf_params,
+            buf_grains,
+            buf_forces,
+            buf_cell_count,
+            buf_cell_start,
+            buf_sorted,
+            buf_tables,
+            buf_obstacle_force,
+            p_bin,
+            p_contacts,
+            p_rolling,
+            p_predict,
+            p_correct,
+            bg_bin,
+            bg_contacts,
+            bg_rolling,
+            bg_predict,
+            bg_correct,
+            parity: 0,
+            steps_per_submit: steps_per_submit.max(1) as u64,
+            seconds: 0.0,
+        })
+    }
+
+    fn encode(&mut self, cp: &mut wgpu::ComputePass, pass: Pass) {
+        let (gx, gy) = groups(self.n);
+        match pass {
+            Pass::GearPredict => {
+                cp.set_pipeline(&self.p_predict);
+                cp.set_bind_group(0, &self.bg_predict, &[]);
+                cp.dispatch_workgroups(gx, gy, 1);
+            }
+            Pass::Bin => {
+                let (cx, cy) = groups(self.grid.n_cells());
+                cp.set_bind_group(0, &self.bg_bin, &[]);
+                cp.set_pipeline(&self.p_bin[0]);
+                cp.dispatch_workgroups(cx, cy, 1);
+                cp.set_pipeline(&self.p_bin[1]);
+                cp.dispatch_workgroups(gx, gy, 1);
+                cp.set_pipeline(&self.p_bin[2]);
+                cp.dispatch_workgroups(1, 1, 1);
+                cp.set_pipeline(&self.p_bin[3]);
+                cp.dispatch_workgroups(gx, gy, 1);
+            }
+            Pass::Contacts => {
+                cp.set_pipeline(&self.p_contacts);
+                cp.set_bind_group(0, &self.bg_contacts[self.parity], &[]);
+                cp.dispatch_workgroups(gx, gy, 1);
+                if self.params.static_friction {
+                    self.parity = 1 - self.parity;
+                }
+            }
+            Pass::Rolling => {
+                cp.set_pipeline(&self.p_rolling);
+                cp.set_bind_group(0, &self.bg_rolling, &[]);
+                cp.dispatch_workgroups(gx, gy, 1);
+            }
+            Pass::GearCorrect => {
+                cp.set_pipeline(&self.p_correct);
+                cp.set_bind_group(0, &self.bg_correct, &[]);
+                cp.dispatch_workgroups(gx, gy, 1);
+            }
+        }
+    }
+
+    fn submit(&mut self, passes: &[Pass], repeat: u64) {
+        let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("dem") });
+        {
+            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("dem step"), timestamp_writes: None });
+            for _ in 0..repeat {
+                for &p in passes {
+                    self.encode(&mut cp, p);
+                }
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Run one pass alone (and wait for it).
+    pub fn run_pass(&mut self, pass: Pass) -> Result<()> {
+        self.submit(&[pass], 1);
+        self.wait()
+    }
+
+    fn wait(&self) -> Result<()> {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| Error::Gpu(format!("device poll failed: {e}")))
+    }
+
+    /// The passes of one step, in order (rolling only with c > 0).
+    pub fn step_passes(&self) -> Vec<Pass> {
+        let mut v = vec![Pass::GearPredict, Pass::Bin, Pass::Contacts];
+        if self.params.rolling_on() {
+            v.push(Pass::Rolling);
+        }
+        v.push(Pass::GearCorrect);
+        v
+    }
+
+    /// Replace the grains on the device (the contact table is kept).
+    pub fn upload(&mut self, grains: &Grains) {
+        let mut g = grains.clone();
+        g.set_dt(self.params.dt);
+        self.ctx.queue.write_buffer(&self.buf_grains, 0, bytemuck::cast_slice(&grains_to_gpu(&g)));
+        self.like = g;
+    }
+
+    /// Upload a contact table (as the one the next contacts pass reads).
+    pub fn upload_table(&mut self, t: &ContactTable) {
+        if !self.params.static_friction {
+            return;
+        }
+        let v: Vec<GpuSlot> = t
+            .slots
+            .iter()
+            .map(|s| GpuSlot { spring: [s.spring.x as f32, s.spring.y as f32, s.spring.z as f32], partner: s.partner })
+            .collect();
+        self.ctx.queue.write_buffer(&self.buf_tables[self.parity], 0, bytemuck::cast_slice(&v));
+    }
+
+    /// Read the contact table last written by the contacts pass.
+    pub fn read_table(&self) -> Result<ContactTable> {
+        let mc = if self.params.static_friction { self.params.max_contacts } else { 0 };
+        if mc == 0 {
+            return Ok(ContactTable::new(self.n, 0));
+        }
+        let v: Vec<GpuSlot> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_tables[self.parity])?;
+        Ok(ContactTable { slots: v.iter().map(slot_from_gpu).collect(), max_contacts: mc })
+    }
+
+    /// Read the cell bins.
+    pub fn read_bins(&self) -> Result<CellBins> {
+        Ok(CellBins {
+            cell_count: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_count)?,
+            cell_start: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_start)?,
+            sorted: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_sorted)?,
+        })
+    }
+
+    /// Read the forces of the last contacts (and rolling) pass.
+    pub fn read_forces(&self) -> Result<GrainForces> {
+        let f: Vec<GpuForce> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_forces)?;
+        let ob: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_obstacle_force)?;
+        let d3 = |a: [f32; 4]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        Ok(GrainForces {
+            force: f.iter().map(|x| d3(x.force)).collect(),
+            torque: f.iter().map(|x| d3(x.torque)).collect(),
+            contacts: f.iter().map(|x| x.force[3] as u32).collect(),
+            overflow: f.iter().map(|x| x.torque[3] as u32).collect(),
+            obstacle_force: ob.iter().map(|&a| d3(a)).collect(),
+        })
+    }
+
+    /// Read the grains.
+    pub fn read_grains(&self) -> Result<Grains> {
+        let v: Vec<GpuGrain> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_grains)?;
+        Ok(grains_from_gpu(&v, &self.like))
+    }
+}
+
+impl DemBackend for GpuDem {
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn adapter(&self) -> String {
+        self.ctx.describe()
+    }
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        let t = Instant::now();
+        let passes = self.step_passes();
+        let mut left = steps;
+        while left > 0 {
+            let k = left.min(self.steps_per_submit);
+            self.submit(&passes, k);
+            left -= k;
+            // keep the queue short so that progress and readback stay responsive
+            self.wait()?;
+        }
+        self.seconds += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+    fn snapshot(&mut self) -> Result<Snapshot> {
+        Ok(Snapshot { grains: self.read_grains()?, forces: self.read_forces()? })
+    }
+    fn set_geometry(&mut self, geom: &Geometry) -> Result<()> {
+        if geom.spheres.len() != self.geom.spheres.len() {
+            return Err(Error::Gpu("obstacle spheres cannot change during a run".into()));
+        }
+        self.geom = geom.clone();
+        self.ctx.queue.write_buffer(&self.buf_params, 0, &ParamsU::new(&self.params, &self.geom, &self.grid, self.n).bytes());
+        Ok(())
+    }
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        vec![("gpu step (all passes)", self.seconds)]
+    }
+}

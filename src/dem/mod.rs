@@ -1,0 +1,17 @@
+//! Discrete element method: spheres with linear or Hertzian contacts, Cundall-Strack
+//! friction with contact history, rolling resistance, walls and obstacles, cell binning and
+//! Gear predictor-corrector integration (physics.md section 1).
+//!
+//! A step is a list of named stages (see [`step`]): `gear_predict`, `bin`, `contacts`,
+//! `rolling` (only with c > 0), `gear_correct`. Each stage exists twice, as a WGSL shader
+//! in `shaders/dem/` and as its f64 CPU twin in [`cpu`].
+
+pub mod contact_law;
+pub mod cpu;
+pub mod gear;
+pub mod geometry;
+pub mod gpu;
+pub mod grid;
+pub mod params;
+pub mod state;
+pub mod step;

@@ -1,0 +1,126 @@
+//! The DEM step as a list of named stages, and the backend interface shared by the CPU
+//! reference and the GPU driver.
+
+use std::time::Instant;
+
+use super::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling};
+use super::geometry::Geometry;
+use super::grid::{CellBins, Grid};
+use super::params::DemParams;
+use super::state::{ContactTable, GrainForces, Grains};
+use crate::error::Result;
+
+/// The stages of one DEM step, in order. `rolling` is skipped when c = 0.
+pub const STAGES: [&str; 5] = ["gear_predict", "bin", "contacts", "rolling", "gear_correct"];
+
+/// State and forces read back for output and measurement.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Grains (f64; from the GPU: hi + lo positions summed in f64).
+    pub grains: Grains,
+    /// Forces of the last step's force evaluation.
+    pub forces: GrainForces,
+}
+
+/// A DEM solver: the CPU reference or the GPU driver.
+pub trait DemBackend {
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &'static str;
+    /// Device description (adapter name, or the CPU thread count).
+    fn adapter(&self) -> String;
+    /// Advance `steps` steps.
+    fn advance(&mut self, steps: u64) -> Result<()>;
+    /// Read the state back.
+    fn snapshot(&mut self) -> Result<Snapshot>;
+    /// Replace the walls and obstacles (e.g. the gate opens).
+    fn set_geometry(&mut self, geom: &Geometry) -> Result<()>;
+    /// Seconds spent per stage so far.
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)>;
+}
+
+/// The CPU reference solver (f64, threads from rayon).
+pub struct CpuDem {
+    /// Model constants.
+    pub params: DemParams,
+    /// Walls and obstacles.
+    pub geom: Geometry,
+    /// Binning grid.
+    pub grid: Grid,
+    /// Grain state.
+    pub grains: Grains,
+    /// Forces of the last evaluation.
+    pub forces: GrainForces,
+    /// Cell bins.
+    pub bins: CellBins,
+    /// Contact tables (ping-pong: read [0], write [1]).
+    pub tables: [ContactTable; 2],
+    times: [f64; 5],
+}
+
+impl CpuDem {
+    /// A solver over `grains` (their scaled derivatives are brought to `params.dt`).
+    pub fn new(params: DemParams, geom: Geometry, grid: Grid, mut grains: Grains) -> Self {
+        grains.set_dt(params.dt);
+        let n = grains.len();
+        let mc = if params.static_friction { params.max_contacts } else { 0 };
+        Self {
+            forces: GrainForces::new(n),
+            bins: CellBins::default(),
+            tables: [ContactTable::new(n, mc), ContactTable::new(n, mc)],
+            params,
+            geom,
+            grid,
+            grains,
+            times: [0.0; 5],
+        }
+    }
+
+    /// One step: the stages of [`STAGES`] in order.
+    pub fn step(&mut self) {
+        let mut t = Instant::now();
+        let mut lap = |k: usize, times: &mut [f64; 5]| {
+            let now = Instant::now();
+            times[k] += (now - t).as_secs_f64();
+            t = now;
+        };
+        gear_predict(&mut self.grains);
+        lap(0, &mut self.times);
+        bin_particles(&mut self.bins, &self.grid, &self.grains);
+        lap(1, &mut self.times);
+        let [t_in, t_out] = &mut self.tables;
+        contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
+        self.tables.swap(0, 1);
+        lap(2, &mut self.times);
+        if self.params.rolling_on() {
+            rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
+        }
+        lap(3, &mut self.times);
+        gear_correct(&self.params, &mut self.grains, &self.forces);
+        lap(4, &mut self.times);
+    }
+}
+
+impl DemBackend for CpuDem {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn adapter(&self) -> String {
+        format!("CPU reference, f64, {} threads", rayon::current_num_threads())
+    }
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step();
+        }
+        Ok(())
+    }
+    fn snapshot(&mut self) -> Result<Snapshot> {
+        Ok(Snapshot { grains: self.grains.clone(), forces: self.forces.clone() })
+    }
+    fn set_geometry(&mut self, geom: &Geometry) -> Result<()> {
+        self.geom = geom.clone();
+        Ok(())
+    }
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        STAGES.iter().copied().zip(self.times).collect()
+    }
+}

@@ -1,0 +1,34 @@
+//! Shader sources: each DEM pass is `shaders/dem/common.wgsl` followed by the pass file.
+
+/// The DEM passes: (file stem, entry points).
+pub const DEM_PASSES: [(&str, &[&str]); 5] = [
+    ("bin", &["clear_cells", "count_cells", "scan_cells", "scatter_cells"]),
+    ("contacts", &["contacts"]),
+    ("rolling", &["rolling"]),
+    ("gear_predict", &["gear_predict"]),
+    ("gear_correct", &["gear_correct"]),
+];
+
+const DEM_COMMON: &str = include_str!("../../shaders/dem/common.wgsl");
+
+/// Full WGSL source of a DEM pass.
+pub fn dem_source(pass: &str) -> String {
+    let body = match pass {
+        "bin" => include_str!("../../shaders/dem/bin.wgsl"),
+        "contacts" => include_str!("../../shaders/dem/contacts.wgsl"),
+        "rolling" => include_str!("../../shaders/dem/rolling.wgsl"),
+        "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
+        "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
+        other => panic!("unknown DEM pass {other}"),
+    };
+    format!("{DEM_COMMON}\n{body}")
+}
+
+/// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.
+pub fn validate(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+        .validate(&module)
+        .map_err(|e| e.emit_to_string(source))?;
+    Ok((module, info))
+}

@@ -1,0 +1,16 @@
+//! granflow-gpu: granular flows with a discrete element method (DEM) on the GPU through
+//! wgpu compute shaders, checked against an f64 CPU reference of every pass.
+//!
+//! Layout: [`config`] (TOML schema and validation), [`dem`] (the solver: laws, passes, CPU
+//! twin, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
+//! particle files), [`measure`] (H, L, energies), [`output`] (VTK, CSV, summary),
+//! [`run`] (the run loop).
+
+pub mod config;
+pub mod dem;
+pub mod error;
+pub mod gpu;
+pub mod measure;
+pub mod output;
+pub mod run;
+pub mod scene;

@@ -1,0 +1,136 @@
+//! `granflow-gpu`: command-line front end (run, check, info).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use granflow::config;
+use granflow::error::Error;
+use granflow::run::{self, Backend, RunOptions};
+
+#[derive(Parser)]
+#[command(name = "granflow-gpu", version, about = "Granular flows (DEM) on the GPU with an f64 CPU reference")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scene and write its output folder.
+    Run {
+        /// Scene config (TOML).
+        config: PathBuf,
+        /// Solver path.
+        #[arg(long, value_enum, default_value = "gpu")]
+        backend: Backend,
+        /// Output folder (new or empty; default runs/<config name>[-N]).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config key, e.g. --set dem.critical_ratio=0.02 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Use the adapter whose name contains this text.
+        #[arg(long)]
+        adapter: Option<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a config and print the derived quantities.
+    Check {
+        /// Scene config (TOML).
+        config: PathBuf,
+        /// Override a config key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List the GPU adapters found and their limits.
+    Info,
+}
+
+fn default_out(config: &std::path::Path) -> PathBuf {
+    let stem = config.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "run".into());
+    let base = PathBuf::from("runs").join(&stem);
+    if !base.exists() {
+        return base;
+    }
+    (2..).map(|k| PathBuf::from("runs").join(format!("{stem}-{k}"))).find(|p| !p.exists()).unwrap()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.cmd {
+        Cmd::Run { config, backend, out, set, adapter, quiet } => (|| {
+            let l = config::load(&config, &set)?;
+            let out = out.unwrap_or_else(|| default_out(&config));
+            let opts = RunOptions { backend, out: out.clone(), adapter, quiet };
+            let s = run::run(&l, &opts)?;
+            println!("output: {}", out.display());
+            println!(
+                "H_i = {:.4} m  H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg  t_stop = {}",
+                s.h_i,
+                s.h_f,
+                s.l_f,
+                s.angle_deg,
+                s.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
+            );
+            println!(
+                "{} steps in {:.1} s on {} ({}): {:.3e} particle-steps/s",
+                s.steps, s.wall_s, s.backend, s.adapter, s.particle_steps_per_s
+            );
+            Ok(())
+        })(),
+        Cmd::Check { config, set } => (|| {
+            let l = config::load(&config, &set)?;
+            let (_, d) = run::derive(&l)?;
+            let p = &d.params;
+            println!("config: {} (valid)", config.display());
+            println!("grains: {}", d.grains);
+            println!("contact model: {:?}, alpha_n = {:.4}", p.normal_law, p.alpha_n);
+            println!("contact time t_coll = {:.4e} s", p.t_coll);
+            println!("critical_ratio = {}  ->  dt = {:.4e} s", p.critical_ratio, p.dt);
+            println!("steps: {} (run.max_time = {} s)", d.steps, l.config.run.max_time);
+            println!("grid: {:?} cells of {:.3e} m", d.grid.dims, d.grid.cell_size);
+            println!("estimated GPU memory: {:.2} MiB", d.gpu_bytes as f64 / 1048576.0);
+            println!("passes per step: {}", d.passes.join(", "));
+            println!(
+                "friction: {}",
+                if p.static_friction { "Cundall-Strack springs (contact table on)" } else { "viscous (no contact table)" }
+            );
+            if let Some(path) = &d.prepared_path {
+                if d.needs_settling {
+                    println!("preparation: grid grains settle behind the gate first, stored as {}", path.display());
+                } else {
+                    println!("preparation: settled state loaded from {}", path.display());
+                }
+            }
+            Ok(())
+        })(),
+        Cmd::Info => {
+            let list = granflow::gpu::context::list_adapters();
+            if list.is_empty() {
+                println!("no Vulkan adapter found (install mesa-vulkan-drivers for lavapipe)");
+            }
+            for (info, lim) in list {
+                println!("{}", granflow::gpu::context::describe(&info));
+                println!(
+                    "  max storage binding {} MiB, max buffer {} MiB, storage buffers per stage {}, workgroups per dim {}",
+                    lim.max_storage_buffer_binding_size >> 20,
+                    lim.max_buffer_size >> 20,
+                    lim.max_storage_buffers_per_shader_stage,
+                    lim.max_compute_workgroups_per_dimension
+                );
+            }
+            Ok::<(), Error>(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! The granular column of scenes.md section 1: an ordered grid of grains behind a gate,
+//! settled under gravity, stored, and reloaded by later runs.
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::{particle_file, Scene};
+use crate::config::LoadedConfig;
+use crate::dem::geometry::Geometry;
+use crate::dem::state::Grains;
+use crate::error::Result;
+
+/// Grid grains of the preparation: `columns x rows` at spacing
+/// `spacing_factor (d + spread d)`, centres at `(i + 0.5) spacing` (counted from 0),
+/// x jitter +-`jitter_x`, y = W/2 +- `jitter_y`, diameters uniform in `d (1 +- spread)`,
+/// all at rest. Reproducible from `seed`.
+pub fn grid_grains(l: &LoadedConfig) -> Grains {
+    let c = &l.config;
+    let s = &c.scene;
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let spacing = s.spacing_factor * s.diameter * (1.0 + s.diameter_spread);
+    let w = c.domain.size[1];
+    let mut g = Grains::default();
+    for k in 0..s.rows {
+        for i in 0..s.columns {
+            let d = s.diameter * (1.0 + s.diameter_spread * rng.random_range(-1.0..=1.0));
+            let jx = s.jitter_x * rng.random_range(-1.0..=1.0);
+            let jy = s.jitter_y * rng.random_range(-1.0..=1.0);
+            let pos = DVec3::new((i as f64 + 0.5) * spacing + jx, 0.5 * w + jy, (k as f64 + 0.5) * spacing);
+            g.push(pos, 0.5 * d, c.dem.density, DVec3::ZERO, DVec3::ZERO);
+        }
+    }
+    g
+}
+
+/// Key of a settled state: every parameter the preparation depends on.
+pub fn preparation_key(l: &LoadedConfig) -> String {
+    let c = &l.config;
+    let s = &c.scene;
+    let d = &c.dem;
+    let text = format!(
+        "{:?}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}",
+        c.domain.size,
+        c.domain.walls,
+        s.seed,
+        s.columns,
+        s.rows,
+        s.diameter,
+        s.diameter_spread,
+        s.spacing_factor,
+        s.gate_x,
+        s.jitter_x,
+        s.jitter_y,
+        d.contact_model,
+        d.density,
+        d.linear_stiffness,
+        d.young_modulus,
+        d.restitution,
+        d.friction_particle,
+        d.friction_wall,
+        d.rolling_coefficient,
+        d.tangential_damping,
+        d.static_friction,
+        c.run.gravity,
+        s.settle_energy_ratio,
+    );
+    // FNV-1a, 64 bit
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("column_{}x{}_seed{}_{h:016x}", s.columns, s.rows, s.seed)
+}
+
+/// The column scene: the stored settled state if there is one (or `particle_file`), else the
+/// grid grains, which the run settles behind the gate first.
+pub fn build(l: &LoadedConfig, mut geom: Geometry) -> Result<Scene> {
+    let c = &l.config;
+    geom.add_gate(c.scene.gate_x, c.dem.friction_wall);
+    if let Some(f) = &c.scene.particle_file {
+        let path = l.resolve(f);
+        let grains = particle_file::read(&path, c.scene.particle_format, c.dem.density, c.scene.translate, c.scene.scale)?;
+        particle_file::check_inside(&grains, c.domain.size, &path)?;
+        return Ok(Scene { grains, geom, needs_settling: false, prepared_path: Some(path) });
+    }
+    let dir = l.resolve(&c.scene.prepared_dir);
+    let path = dir.join(format!("{}.particles", preparation_key(l)));
+    if path.exists() {
+        let grains = particle_file::read(&path, crate::config::ParticleFormat::Granflow, c.dem.density, [0.0; 3], 1.0)?;
+        return Ok(Scene { grains, geom, needs_settling: false, prepared_path: Some(path) });
+    }
+    Ok(Scene { grains: grid_grains(l), geom, needs_settling: true, prepared_path: Some(path) })
+}
