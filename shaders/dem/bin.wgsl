@@ -1,5 +1,5 @@
 // Cell binning: counting sort of grains by cell. Entry points, in order:
-// clear_cells, count_cells, scan_cells (one workgroup), scatter_cells.
+// clear_cells, count_cells, scan_blocks, scan_block_sums, add_block_offsets, scatter_cells.
 // CPU twin: src/dem/cpu/bin.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -7,6 +7,7 @@
 @group(0) @binding(2) var<storage, read_write> cell_count: array<atomic<u32>>;
 @group(0) @binding(3) var<storage, read_write> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read_write> sorted: array<u32>;
+@group(0) @binding(5) var<storage, read_write> block_sums: array<u32>;
 
 @compute @workgroup_size(64)
 fn clear_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -22,27 +23,20 @@ fn count_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let c = cell_index(cell_coords(grains[i].pos_hi.xyz));
+    let c = cell_index(cell_coords(grain_pos(grains[i])));
     atomicAdd(&cell_count[c], 1u);
 }
 
-const SCAN_THREADS: u32 = 256u;
+// Prefix sum of the counts in three passes (coalesced, parallel for any grid size):
+// scan_blocks (exclusive scan within blocks of 256 cells, block totals to block_sums),
+// scan_block_sums (one workgroup: exclusive scan of the block totals),
+// add_block_offsets (add each block's offset; counts reset to 0 for scatter).
+const BLOCK: u32 = 256u;
 var<workgroup> partial: array<u32, 256>;
 
-@compute @workgroup_size(256)
-fn scan_cells(@builtin(local_invocation_index) t: u32) {
-    let n = params.n_cells;
-    let chunk = (n + SCAN_THREADS - 1u) / SCAN_THREADS;
-    let b = min(t * chunk, n);
-    let e = min(b + chunk, n);
-    var s = 0u;
-    for (var c = b; c < e; c = c + 1u) {
-        s = s + atomicLoad(&cell_count[c]);
-    }
-    partial[t] = s;
-    workgroupBarrier();
-    // Hillis-Steele inclusive scan of the 256 chunk sums
-    for (var off = 1u; off < SCAN_THREADS; off = off * 2u) {
+// inclusive Hillis-Steele scan of partial[] over the workgroup
+fn workgroup_scan(t: u32) {
+    for (var off = 1u; off < BLOCK; off = off * 2u) {
         var v = 0u;
         if (t >= off) {
             v = partial[t - off];
@@ -51,14 +45,58 @@ fn scan_cells(@builtin(local_invocation_index) t: u32) {
         partial[t] = partial[t] + v;
         workgroupBarrier();
     }
-    var run = partial[t] - s;
-    for (var c = b; c < e; c = c + 1u) {
-        cell_start[c] = run;
-        run = run + atomicLoad(&cell_count[c]);
-        atomicStore(&cell_count[c], 0u);
+}
+
+@compute @workgroup_size(256)
+fn scan_blocks(@builtin(local_invocation_index) t: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let block = wg.x + wg.y * 65535u;
+    let c = block * BLOCK + t;
+    var k = 0u;
+    if (c < params.n_cells) {
+        k = atomicLoad(&cell_count[c]);
     }
-    if (t == SCAN_THREADS - 1u) {
-        cell_start[n] = partial[t];
+    partial[t] = k;
+    workgroupBarrier();
+    workgroup_scan(t);
+    if (c < params.n_cells) {
+        cell_start[c] = partial[t] - k;
+    }
+    if (t == BLOCK - 1u) {
+        block_sums[block] = partial[t];
+    }
+}
+
+@compute @workgroup_size(256)
+fn scan_block_sums(@builtin(local_invocation_index) t: u32) {
+    let n = (params.n_cells + BLOCK - 1u) / BLOCK;
+    let chunk = (n + BLOCK - 1u) / BLOCK;
+    let b = min(t * chunk, n);
+    let e = min(b + chunk, n);
+    var s = 0u;
+    for (var i = b; i < e; i = i + 1u) {
+        s = s + block_sums[i];
+    }
+    partial[t] = s;
+    workgroupBarrier();
+    workgroup_scan(t);
+    var run = partial[t] - s;
+    for (var i = b; i < e; i = i + 1u) {
+        let v = block_sums[i];
+        block_sums[i] = run;
+        run = run + v;
+    }
+    if (t == BLOCK - 1u) {
+        cell_start[params.n_cells] = partial[t];
+    }
+}
+
+@compute @workgroup_size(256)
+fn add_block_offsets(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wg: vec3<u32>) {
+    let block = wg.x + wg.y * 65535u;
+    let c = block * BLOCK + (gid.x % BLOCK);
+    if (c < params.n_cells) {
+        cell_start[c] = cell_start[c] + block_sums[block];
+        atomicStore(&cell_count[c], 0u);
     }
 }
 
@@ -68,7 +106,7 @@ fn scatter_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let c = cell_index(cell_coords(grains[i].pos_hi.xyz));
+    let c = cell_index(cell_coords(grain_pos(grains[i])));
     let slot = cell_start[c] + atomicAdd(&cell_count[c], 1u);
     sorted[slot] = i;
 }

@@ -1,14 +1,22 @@
 // Shared by every DEM pass (prepended to each shader): data layouts and the contact laws
 // of physics.md 1.2-1.5 in f32. CPU twins: src/dem/contact_law.rs, src/dem/gpu/layout.rs.
 
+// Positions are 64-bit fixed point, units of 2^-45 m (2.8e-14 m), as a low u32 word and
+// a high i32 word per axis (physics.md 1.9): integer adds are exact on every GPU and no
+// shader compiler can reassociate them away.
+
+// a plane wall through the point p (fixed point) with inward normal n
 struct Wall {
-    nx: f32, ny: f32, nz: f32, offset: f32,
-    friction: f32, active: u32, pad0: u32, pad1: u32,
+    nx: f32, ny: f32, nz: f32, friction: f32,
+    enabled: u32, p_lo_x: u32, p_lo_y: u32, p_lo_z: u32,
+    p_hi_x: i32, p_hi_y: i32, p_hi_z: i32, pad0: u32,
 }
 
+// an axis-aligned box from min (fixed point) spanning size [m]
 struct BoxObstacle {
-    min_x: f32, min_y: f32, min_z: f32, friction: f32,
-    max_x: f32, max_y: f32, max_z: f32, obstacle: u32,
+    min_lo_x: u32, min_lo_y: u32, min_lo_z: u32, obstacle: u32,
+    min_hi_x: i32, min_hi_y: i32, min_hi_z: i32, friction: f32,
+    size_x: f32, size_y: f32, size_z: f32, pad0: f32,
 }
 
 struct Params {
@@ -24,14 +32,14 @@ struct Params {
     boxes: array<BoxObstacle, 4>,
 }
 
-// Grain state: position as an unevaluated sum hi + lo of two f32 (physics.md 1.9), so that
-// increments far below the f32 resolution of the coordinate survive.
-// pos_hi.w = radius, pos_lo.w = mass, x[0].w = moment of inertia.
+// Grain state: fixed-point position, shape (radius [m], mass [kg], moment of inertia
+// [kg m^2]), the scaled derivatives x1..x5 (x1 = dt u) and the angular values w0..w5.
 struct Grain {
-    pos_hi: vec4<f32>,
-    pos_lo: vec4<f32>,
-    x: array<vec4<f32>, 5>,   // scaled derivatives x1..x5 (x1 = dt u)
-    w: array<vec4<f32>, 6>,   // angular velocity and its scaled derivatives
+    pos_lo: vec4<u32>,
+    pos_hi: vec4<i32>,
+    shape: vec4<f32>,
+    x: array<vec4<f32>, 5>,
+    w: array<vec4<f32>, 6>,
 }
 
 // force.w = contact count, torque.w = contacts that did not fit the table
@@ -46,11 +54,12 @@ struct ContactSlot {
 }
 
 struct ObstacleSphere {
-    centre: vec4<f32>,   // w = radius
+    c_lo: vec4<u32>,     // fixed-point centre; w unused
+    c_hi: vec4<i32>,
+    radius: f32,
     friction: f32,
     obstacle: u32,
     pad0: u32,
-    pad1: u32,
 }
 
 const EMPTY: u32 = 0xFFFFFFFFu;
@@ -141,24 +150,24 @@ fn rolling_moment(w_rel: vec3<f32>, f_n: f32, a_r: f32, inv_j1: f32, inv_j2: f32
 }
 
 // closest-point contact of a sphere with a box; xi <= 0 when apart. n from grain to box.
+// `rel` is the grain centre relative to the box's min corner.
 struct BoxHit {
     xi: f32,
     n: vec3<f32>,
 }
 
-fn box_contact(b: BoxObstacle, x: vec3<f32>, r: f32) -> BoxHit {
-    let bmin = vec3<f32>(b.min_x, b.min_y, b.min_z);
-    let bmax = vec3<f32>(b.max_x, b.max_y, b.max_z);
-    let q = clamp(x, bmin, bmax);
-    let d = q - x;
+fn box_contact(b: BoxObstacle, rel: vec3<f32>, r: f32) -> BoxHit {
+    let size = vec3<f32>(b.size_x, b.size_y, b.size_z);
+    let q = clamp(rel, vec3<f32>(0.0), size);
+    let d = q - rel;
     let dist = length(d);
     if (dist > 0.0) {
         return BoxHit(r - dist, d / max(dist, 1e-30));
     }
     var best = 3.0e38;
     var n = vec3<f32>(0.0);
-    let lo = x - bmin;
-    let hi = bmax - x;
+    let lo = rel;
+    let hi = size - rel;
     if (lo.x < best) { best = lo.x; n = vec3<f32>(1.0, 0.0, 0.0); }
     if (hi.x < best) { best = hi.x; n = vec3<f32>(-1.0, 0.0, 0.0); }
     if (lo.y < best) { best = lo.y; n = vec3<f32>(0.0, 1.0, 0.0); }
@@ -168,19 +177,61 @@ fn box_contact(b: BoxObstacle, x: vec3<f32>, r: f32) -> BoxHit {
     return BoxHit(r + best, n);
 }
 
-// position difference (b - a) of two hi + lo positions
-fn pos_diff(a: Grain, b: Grain) -> vec3<f32> {
-    return (b.pos_hi.xyz - a.pos_hi.xyz) + (b.pos_lo.xyz - a.pos_lo.xyz);
+const FIX_UNIT: f32 = 2.842170943040401e-14;   // 2^-45 m
+const FIX_SCALE: f32 = 35184372088832.0;       // 2^45
+const TWO32: f32 = 4294967296.0;
+
+// (a - b) [m] of two fixed-point positions: exact integer difference, then one rounding
+fn fix_diff(a_lo: vec3<u32>, a_hi: vec3<i32>, b_lo: vec3<u32>, b_hi: vec3<i32>) -> vec3<f32> {
+    let lo = a_lo - b_lo;
+    let borrow = select(vec3<i32>(0), vec3<i32>(1), a_lo < b_lo);
+    let hi = a_hi - b_hi - borrow;
+    // small differences: hi is 0 or -1, and the low word read as signed is exact
+    let small = (hi == vec3<i32>(0) & bitcast<vec3<i32>>(lo) >= vec3<i32>(0))
+              | (hi == vec3<i32>(-1) & bitcast<vec3<i32>>(lo) < vec3<i32>(0));
+    let wide = vec3<f32>(hi) * TWO32 + vec3<f32>(lo);
+    return select(wide, vec3<f32>(bitcast<vec3<i32>>(lo)), small) * FIX_UNIT;
 }
 
-// hi + lo += d with an error-free two-sum, then renormalised (physics.md 1.9)
-fn add_compensated(g: ptr<function, Grain>, d: vec3<f32>) {
+// position [m] of a fixed-point value (rounded to f32: for cells and output only)
+fn fix_to_f32(lo: vec3<u32>, hi: vec3<i32>) -> vec3<f32> {
+    return (vec3<f32>(hi) * TWO32 + vec3<f32>(lo)) * FIX_UNIT;
+}
+
+fn grain_pos(g: Grain) -> vec3<f32> {
+    return fix_to_f32(g.pos_lo.xyz, g.pos_hi.xyz);
+}
+
+// position difference (b - a) [m] of two grains
+fn pos_diff(a: Grain, b: Grain) -> vec3<f32> {
+    return fix_diff(b.pos_lo.xyz, b.pos_hi.xyz, a.pos_lo.xyz, a.pos_hi.xyz);
+}
+
+// grain centre relative to a wall's point [m]
+fn rel_to_wall(g: Grain, w: Wall) -> vec3<f32> {
+    return fix_diff(g.pos_lo.xyz, g.pos_hi.xyz, vec3<u32>(w.p_lo_x, w.p_lo_y, w.p_lo_z), vec3<i32>(w.p_hi_x, w.p_hi_y, w.p_hi_z));
+}
+
+// grain centre relative to a box's min corner [m]
+fn rel_to_box(g: Grain, b: BoxObstacle) -> vec3<f32> {
+    return fix_diff(g.pos_lo.xyz, g.pos_hi.xyz, vec3<u32>(b.min_lo_x, b.min_lo_y, b.min_lo_z), vec3<i32>(b.min_hi_x, b.min_hi_y, b.min_hi_z));
+}
+
+// position += d [m]: d is split exactly into high and low words of fixed point (d carries
+// 24 significant bits; below 2^-13 m the low word is rounded to the nearest 2^-45 m)
+fn fix_add(g: ptr<function, Grain>, d: vec3<f32>) {
+    let s = abs(d) * FIX_SCALE;
+    let h = floor(s * (1.0 / TWO32));
+    let l = round(s - h * TWO32);
+    let hu = vec3<i32>(h);
+    let lu = vec3<u32>(l);
+    let lo = (*g).pos_lo.xyz;
     let hi = (*g).pos_hi.xyz;
-    let s = hi + d;
-    let bb = s - hi;
-    let err = (hi - (s - bb)) + (d - bb);
-    let t = (*g).pos_lo.xyz + err;
-    let h2 = s + t;
-    (*g).pos_hi = vec4<f32>(h2, (*g).pos_hi.w);
-    (*g).pos_lo = vec4<f32>(t - (h2 - s), (*g).pos_lo.w);
+    let neg = d < vec3<f32>(0.0);
+    let up_lo = lo + lu;
+    let up_hi = hi + hu + select(vec3<i32>(0), vec3<i32>(1), up_lo < lo);
+    let dn_lo = lo - lu;
+    let dn_hi = hi - hu - select(vec3<i32>(0), vec3<i32>(1), lo < lu);
+    (*g).pos_lo = vec4<u32>(select(up_lo, dn_lo, neg), 0u);
+    (*g).pos_hi = vec4<i32>(select(up_hi, dn_hi, neg), 0);
 }

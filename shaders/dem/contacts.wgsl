@@ -72,11 +72,10 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let gi = grains[i];
-    let ri = gi.pos_hi.w;
-    let mi = gi.pos_lo.w;
+    let ri = gi.shape.x;
+    let mi = gi.shape.y;
     let vi = gi.x[0].xyz / params.dt;
     let wi = gi.w[0].xyz;
-    let xpos = gi.pos_hi.xyz + gi.pos_lo.xyz;
     acc_force = vec3<f32>(0.0);
     acc_torque = vec3<f32>(0.0);
     acc_count = 0u;
@@ -85,7 +84,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
         acc_obstacle[k] = vec3<f32>(0.0);
     }
-    let c = cell_coords(gi.pos_hi.xyz);
+    let c = cell_coords(grain_pos(gi));
     for (var dz = -1; dz <= 1; dz = dz + 1) {
         let z = c.z + dz;
         if (z < 0 || z >= i32(params.grid_nz)) { continue; }
@@ -102,11 +101,11 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let gj = grains[j];
                     let d = pos_diff(gi, gj);
                     let dist = length(d);
-                    let rj = gj.pos_hi.w;
+                    let rj = gj.shape.x;
                     let xi = ri + rj - dist;
                     if (xi <= 0.0 || dist <= 0.0) { continue; }
                     let n = d / dist;
-                    let mj = gj.pos_lo.w;
+                    let mj = gj.shape.y;
                     let wj = gj.w[0].xyz;
                     let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
                     apply_contact(i, ri, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
@@ -116,9 +115,9 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     for (var k = 0u; k < params.n_walls; k = k + 1u) {
         let w = params.walls[k];
-        if (w.active == 0u) { continue; }
+        if (w.enabled == 0u) { continue; }
         let nw = vec3<f32>(w.nx, w.ny, w.nz);
-        let dist = dot(nw, gi.pos_hi.xyz) - w.offset + dot(nw, gi.pos_lo.xyz);
+        let dist = dot(nw, rel_to_wall(gi, w));
         let xi = ri - dist;
         if (xi > 0.0) {
             apply_contact(i, ri, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES);
@@ -126,16 +125,16 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
-        let d = s.centre.xyz - xpos;
+        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.pos_lo.xyz, gi.pos_hi.xyz);
         let dist = length(d);
-        let xi = ri + s.centre.w - dist;
+        let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
-            apply_contact(i, ri, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.centre.w / (ri + s.centre.w), vec3<f32>(0.0), s.friction, s.obstacle);
+            apply_contact(i, ri, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.radius / (ri + s.radius), vec3<f32>(0.0), s.friction, s.obstacle);
         }
     }
     for (var k = 0u; k < params.n_boxes; k = k + 1u) {
         let b = params.boxes[k];
-        let h = box_contact(b, xpos, ri);
+        let h = box_contact(b, rel_to_box(gi, b), ri);
         if (h.xi > 0.0) {
             apply_contact(i, ri, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle);
         }

@@ -1,5 +1,5 @@
 // Gear predictor (physics.md 1.6): Pascal-triangle Taylor step of the 6 scaled position
-// derivatives (position kept as hi + lo, physics.md 1.9) and of the 6 angular-velocity
+// derivatives (position in fixed point, physics.md 1.9) and of the 6 angular-velocity
 // values. CPU twin: src/dem/cpu/gear_predict.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -17,8 +17,8 @@ fn gear_predict(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x3 = g.x[2].xyz;
     let x4 = g.x[3].xyz;
     let x5 = g.x[4].xyz;
-    add_compensated(&g, x1 + x2 + x3 + x4 + x5);
-    g.x[0] = vec4<f32>(x1 + 2.0 * x2 + 3.0 * x3 + 4.0 * x4 + 5.0 * x5, g.x[0].w);
+    fix_add(&g, x1 + x2 + x3 + x4 + x5);
+    g.x[0] = vec4<f32>(x1 + 2.0 * x2 + 3.0 * x3 + 4.0 * x4 + 5.0 * x5, 0.0);
     g.x[1] = vec4<f32>(x2 + 3.0 * x3 + 6.0 * x4 + 10.0 * x5, 0.0);
     g.x[2] = vec4<f32>(x3 + 4.0 * x4 + 10.0 * x5, 0.0);
     g.x[3] = vec4<f32>(x4 + 5.0 * x5, 0.0);

@@ -24,14 +24,13 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let gi = grains[i];
-    let ri = gi.pos_hi.w;
-    let mi = gi.pos_lo.w;
-    let inv_ji = 1.0 / gi.x[0].w;
+    let ri = gi.shape.x;
+    let mi = gi.shape.y;
+    let inv_ji = 1.0 / gi.shape.z;
     let vi = gi.x[0].xyz / params.dt;
     let wi = gi.w[0].xyz;
-    let xpos = gi.pos_hi.xyz + gi.pos_lo.xyz;
     var m = vec3<f32>(0.0);
-    let c = cell_coords(gi.pos_hi.xyz);
+    let c = cell_coords(grain_pos(gi));
     for (var dz = -1; dz <= 1; dz = dz + 1) {
         let z = c.z + dz;
         if (z < 0 || z >= i32(params.grid_nz)) { continue; }
@@ -48,15 +47,15 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let gj = grains[j];
                     let d = pos_diff(gi, gj);
                     let dist = length(d);
-                    let rj = gj.pos_hi.w;
+                    let rj = gj.shape.x;
                     let xi = ri + rj - dist;
                     if (xi <= 0.0 || dist <= 0.0) { continue; }
                     let n = d / dist;
-                    let mj = gj.pos_lo.w;
+                    let mj = gj.shape.y;
                     let wj = gj.w[0].xyz;
                     let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
                     let r_eff = ri * rj / (ri + rj);
-                    m = m + moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.x[0].w);
+                    m = m + moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.shape.z);
                 }
             }
         }
@@ -64,24 +63,25 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
     let zero = vec3<f32>(0.0);
     for (var k = 0u; k < params.n_walls; k = k + 1u) {
         let w = params.walls[k];
-        if (w.active == 0u) { continue; }
+        if (w.enabled == 0u) { continue; }
         let nw = vec3<f32>(w.nx, w.ny, w.nz);
-        let xi = ri - (dot(nw, gi.pos_hi.xyz) - w.offset + dot(nw, gi.pos_lo.xyz));
+        let xi = ri - dot(nw, rel_to_wall(gi, w));
         if (xi > 0.0) {
             m = m + moment_of(ri, vi, wi, inv_ji, -nw, xi, mi, ri, ri, zero, zero, 0.0);
         }
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
-        let d = s.centre.xyz - xpos;
+        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.pos_lo.xyz, gi.pos_hi.xyz);
         let dist = length(d);
-        let xi = ri + s.centre.w - dist;
+        let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
-            m = m + moment_of(ri, vi, wi, inv_ji, d / dist, xi, mi, ri * s.centre.w / (ri + s.centre.w), ri, zero, zero, 0.0);
+            m = m + moment_of(ri, vi, wi, inv_ji, d / dist, xi, mi, ri * s.radius / (ri + s.radius), ri, zero, zero, 0.0);
         }
     }
     for (var k = 0u; k < params.n_boxes; k = k + 1u) {
-        let h = box_contact(params.boxes[k], xpos, ri);
+        let b = params.boxes[k];
+        let h = box_contact(b, rel_to_box(gi, b), ri);
         if (h.xi > 0.0) {
             m = m + moment_of(ri, vi, wi, inv_ji, h.n, h.xi, mi, ri, ri, zero, zero, 0.0);
         }

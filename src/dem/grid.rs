@@ -54,6 +54,8 @@ pub struct CellBins {
     pub cell_start: Vec<u32>,
     /// Grain indices sorted by cell.
     pub sorted: Vec<u32>,
+    /// Per-block totals, then offsets, of the three-pass prefix sum.
+    pub block_sums: Vec<u32>,
 }
 
 impl CellBins {

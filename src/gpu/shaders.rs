@@ -2,7 +2,7 @@
 
 /// The DEM passes: (file stem, entry points).
 pub const DEM_PASSES: [(&str, &[&str]); 5] = [
-    ("bin", &["clear_cells", "count_cells", "scan_cells", "scatter_cells"]),
+    ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
     ("contacts", &["contacts"]),
     ("rolling", &["rolling"]),
     ("gear_predict", &["gear_predict"]),

@@ -16,18 +16,46 @@ pub fn count_cells(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     }
 }
 
-/// `scan_cells`: exclusive prefix sum of the counts into `cell_start`; counts reset to 0.
-pub fn scan_cells(bins: &mut CellBins) {
+/// Cells per block of the three-pass prefix sum (the workgroup size of `scan_blocks`).
+pub const BLOCK: usize = 256;
+
+/// `scan_blocks`: exclusive prefix sum within each block of 256 cells into `cell_start`;
+/// block totals into `block_sums`.
+pub fn scan_blocks(bins: &mut CellBins) {
     let n = bins.cell_count.len();
     bins.cell_start.clear();
     bins.cell_start.resize(n + 1, 0);
+    bins.block_sums.clear();
+    for (b, counts) in bins.cell_count.chunks(BLOCK).enumerate() {
+        let mut run = 0u32;
+        for (k, &c) in counts.iter().enumerate() {
+            bins.cell_start[b * BLOCK + k] = run;
+            run += c;
+        }
+        bins.block_sums.push(run);
+    }
+}
+
+/// `scan_block_sums`: exclusive prefix sum of the block totals; the grand total goes to
+/// `cell_start[n_cells]`.
+pub fn scan_block_sums(bins: &mut CellBins) {
     let mut run = 0u32;
+    for s in bins.block_sums.iter_mut() {
+        let v = *s;
+        *s = run;
+        run += v;
+    }
+    let n = bins.cell_count.len();
+    bins.cell_start[n] = run;
+}
+
+/// `add_block_offsets`: add each block's offset to its cells; counts reset to 0.
+pub fn add_block_offsets(bins: &mut CellBins) {
+    let n = bins.cell_count.len();
     for c in 0..n {
-        bins.cell_start[c] = run;
-        run += bins.cell_count[c];
+        bins.cell_start[c] += bins.block_sums[c / BLOCK];
         bins.cell_count[c] = 0;
     }
-    bins.cell_start[n] = run;
 }
 
 /// `scatter_cells`: place each grain's index in its cell's range.
@@ -42,10 +70,12 @@ pub fn scatter_cells(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     }
 }
 
-/// The four binning passes in order.
+/// The binning passes in order.
 pub fn bin_particles(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     clear_cells(bins, grid);
     count_cells(bins, grid, grains);
-    scan_cells(bins);
+    scan_blocks(bins);
+    scan_block_sums(bins);
+    add_block_offsets(bins);
     scatter_cells(bins, grid, grains);
 }

@@ -10,6 +10,7 @@ use crate::dem::contact_law::{cundall_strack, normal_force, tangential_stiffness
 use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
+use super::PARALLEL_MIN;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
 
 /// One contact of grain i (grain 1) with a partner (grain 2), seen from grain i.
@@ -189,10 +190,12 @@ pub fn contacts(
         s
     };
     let mut sums: Vec<GrainSum> = Vec::with_capacity(g.len());
-    if p.static_friction {
-        table_out.slots.par_chunks_mut(p.max_contacts).enumerate().map(|(i, sl)| grain(i, sl)).collect_into_vec(&mut sums);
-    } else {
-        (0..g.len()).into_par_iter().map(|i| grain(i, &mut [])).collect_into_vec(&mut sums);
+    let parallel = g.len() >= PARALLEL_MIN;
+    match (p.static_friction, parallel) {
+        (true, true) => table_out.slots.par_chunks_mut(p.max_contacts).enumerate().map(|(i, sl)| grain(i, sl)).collect_into_vec(&mut sums),
+        (true, false) => sums.extend(table_out.slots.chunks_mut(p.max_contacts).enumerate().map(|(i, sl)| grain(i, sl))),
+        (false, true) => (0..g.len()).into_par_iter().map(|i| grain(i, &mut [])).collect_into_vec(&mut sums),
+        (false, false) => sums.extend((0..g.len()).map(|i| grain(i, &mut []))),
     }
     for (i, s) in sums.iter().enumerate() {
         out.force[i] = s.force;

@@ -10,11 +10,16 @@ use rayon::prelude::*;
 pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
     let dt = p.dt;
     let (radius, mass, inertia) = (&grains.radius, &grains.mass, &grains.inertia);
-    grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(|(i, (x, w))| {
+    let body = |(i, (x, w)): (usize, (&mut [glam::DVec3; 6], &mut [glam::DVec3; 6]))| {
         let vel = x[1] / dt;
         let drag = vel * (p.drag * 2.0 * radius[i]);
         let a = (f.force[i] - drag) / mass[i] + p.gravity;
         gear::correct_second(x, a, dt, p.gear_c0);
         gear::correct_first(w, f.torque[i] / inertia[i], dt);
-    });
+    };
+    if grains.x.len() >= 4 * super::PARALLEL_MIN {
+        grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
+    } else {
+        grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);
+    }
 }

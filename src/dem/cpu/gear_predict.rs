@@ -6,6 +6,11 @@ use rayon::prelude::*;
 
 /// `gear_predict`: Pascal-triangle Taylor step of positions and angular velocities.
 pub fn gear_predict(grains: &mut Grains) {
-    grains.x.par_iter_mut().for_each(gear::predict);
-    grains.w.par_iter_mut().for_each(gear::predict);
+    if grains.len() >= 4 * super::PARALLEL_MIN {
+        grains.x.par_iter_mut().for_each(gear::predict);
+        grains.w.par_iter_mut().for_each(gear::predict);
+    } else {
+        grains.x.iter_mut().for_each(gear::predict);
+        grains.w.iter_mut().for_each(gear::predict);
+    }
 }

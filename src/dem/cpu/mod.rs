@@ -6,3 +6,7 @@ pub mod contacts;
 pub mod gear_correct;
 pub mod gear_predict;
 pub mod rolling;
+
+/// Below this many grains a pass runs on the calling thread: handing a few hundred grains
+/// to the thread pool costs more than it saves.
+pub const PARALLEL_MIN: usize = 768;

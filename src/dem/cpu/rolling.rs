@@ -13,7 +13,7 @@ use crate::dem::state::{GrainForces, Grains};
 /// `rolling`: add to each grain's moment the capped constant directional moment of each of
 /// its contacts, `M_r = -c F_n A_r w_rel/|w_rel|`, `w_rel = w_i - w_partner`.
 pub fn rolling(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, out: &mut GrainForces) {
-    out.torque.par_iter_mut().enumerate().for_each(|(i, t)| {
+    let body = |(i, t): (usize, &mut glam::DVec3)| {
         let ri = g.radius[i];
         let wi = g.w[i][0];
         let inv_ji = 1.0 / g.inertia[i];
@@ -24,5 +24,10 @@ pub fn rolling(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: 
             let f_n = normal_force(p, c.xi, xi_dot, c.m_eff, c.r_eff);
             *t += rolling_moment(p, wi - c.w_partner, f_n, c.a_r, inv_ji, c.inv_j_partner);
         });
-    });
+    };
+    if g.len() >= super::PARALLEL_MIN {
+        out.torque.par_iter_mut().enumerate().for_each(body);
+    } else {
+        out.torque.iter_mut().enumerate().for_each(body);
+    }
 }

@@ -13,15 +13,36 @@ use crate::dem::state::{ContactSlot, Grains};
 /// Most boxes in the uniform (`array<BoxObstacle, 4>`).
 pub const MAX_BOXES: usize = 4;
 
-/// WGSL `Grain`: position hi + lo (w: radius, mass), x1..x5 (x1.w = inertia), w0..w5.
+/// Fixed-point unit of GPU positions: 2^-45 m (physics.md 1.9).
+pub const FIX_UNIT: f64 = 1.0 / 35184372088832.0;
+
+/// Fixed-point words (low u32, high i32) of a coordinate [m].
+pub fn to_fixed(x: f64) -> (u32, i32) {
+    let v = (x / FIX_UNIT).round() as i64;
+    (v as u32, (v >> 32) as i32)
+}
+
+/// Coordinate [m] of fixed-point words.
+pub fn from_fixed(lo: u32, hi: i32) -> f64 {
+    (((hi as i64) << 32) | lo as i64) as f64 * FIX_UNIT
+}
+
+fn fixed3(p: glam::DVec3) -> ([u32; 4], [i32; 4]) {
+    let (a, b, c) = (to_fixed(p.x), to_fixed(p.y), to_fixed(p.z));
+    ([a.0, b.0, c.0, 0], [a.1, b.1, c.1, 0])
+}
+
+/// WGSL `Grain`: fixed-point position, shape (radius, mass, inertia), x1..x5, w0..w5.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuGrain {
-    /// High part of the position; w = radius [m].
-    pub pos_hi: [f32; 4],
-    /// Low part of the position; w = mass [kg].
-    pub pos_lo: [f32; 4],
-    /// Scaled derivatives x1..x5; x[0].w = moment of inertia [kg m^2].
+    /// Low words of the fixed-point position.
+    pub pos_lo: [u32; 4],
+    /// High words of the fixed-point position.
+    pub pos_hi: [i32; 4],
+    /// Radius [m], mass [kg], moment of inertia [kg m^2], 0.
+    pub shape: [f32; 4],
+    /// Scaled derivatives x1..x5.
     pub x: [[f32; 4]; 5],
     /// Angular velocity and its scaled derivatives.
     pub w: [[f32; 4]; 6],
@@ -51,40 +72,52 @@ pub struct GpuSlot {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuSphere {
-    /// Centre [m]; w = radius.
-    pub centre: [f32; 4],
+    /// Low words of the fixed-point centre.
+    pub c_lo: [u32; 4],
+    /// High words of the fixed-point centre.
+    pub c_hi: [i32; 4],
+    /// Radius [m].
+    pub radius: f32,
     /// Friction.
     pub friction: f32,
     /// Obstacle body.
     pub obstacle: u32,
     /// Padding.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
-/// WGSL `Wall`.
+/// WGSL `Wall`: inward normal, friction, and a point of the plane in fixed point.
 #[derive(Debug, Clone, Copy, Default, ShaderType)]
 pub struct WallU {
     nx: f32,
     ny: f32,
     nz: f32,
-    offset: f32,
     friction: f32,
-    active: u32,
+    enabled: u32,
+    p_lo_x: u32,
+    p_lo_y: u32,
+    p_lo_z: u32,
+    p_hi_x: i32,
+    p_hi_y: i32,
+    p_hi_z: i32,
     pad0: u32,
-    pad1: u32,
 }
 
-/// WGSL `BoxObstacle`.
+/// WGSL `BoxObstacle`: min corner in fixed point, size [m].
 #[derive(Debug, Clone, Copy, Default, ShaderType)]
 pub struct BoxU {
-    min_x: f32,
-    min_y: f32,
-    min_z: f32,
-    friction: f32,
-    max_x: f32,
-    max_y: f32,
-    max_z: f32,
+    min_lo_x: u32,
+    min_lo_y: u32,
+    min_lo_z: u32,
     obstacle: u32,
+    min_hi_x: i32,
+    min_hi_y: i32,
+    min_hi_z: i32,
+    friction: f32,
+    size_x: f32,
+    size_y: f32,
+    size_z: f32,
+    pad0: f32,
 }
 
 /// WGSL `Params`: the uniform of every DEM pass.
@@ -135,28 +168,39 @@ impl ParamsU {
         };
         let mut walls = [WallU::default(); MAX_WALLS];
         for (w, g) in walls.iter_mut().zip(&geom.walls) {
+            let (lo, hi) = fixed3(g.normal * g.offset);
             *w = WallU {
                 nx: g.normal.x as f32,
                 ny: g.normal.y as f32,
                 nz: g.normal.z as f32,
-                offset: g.offset as f32,
                 friction: g.friction as f32,
-                active: g.active as u32,
+                enabled: g.active as u32,
+                p_lo_x: lo[0],
+                p_lo_y: lo[1],
+                p_lo_z: lo[2],
+                p_hi_x: hi[0],
+                p_hi_y: hi[1],
+                p_hi_z: hi[2],
                 pad0: 0,
-                pad1: 0,
             };
         }
         let mut boxes = [BoxU::default(); MAX_BOXES];
         for (b, g) in boxes.iter_mut().zip(&geom.boxes) {
+            let (lo, hi) = fixed3(g.min);
+            let size = g.max - g.min;
             *b = BoxU {
-                min_x: g.min.x as f32,
-                min_y: g.min.y as f32,
-                min_z: g.min.z as f32,
-                friction: g.friction as f32,
-                max_x: g.max.x as f32,
-                max_y: g.max.y as f32,
-                max_z: g.max.z as f32,
+                min_lo_x: lo[0],
+                min_lo_y: lo[1],
+                min_lo_z: lo[2],
                 obstacle: g.obstacle as u32,
+                min_hi_x: hi[0],
+                min_hi_y: hi[1],
+                min_hi_z: hi[2],
+                friction: g.friction as f32,
+                size_x: size.x as f32,
+                size_y: size.y as f32,
+                size_z: size.z as f32,
+                pad0: 0.0,
             };
         }
         Self {
@@ -209,33 +253,30 @@ fn v4(v: glam::DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
 }
 
-/// Grains (f64) to GPU layout: position split into hi + lo f32.
+/// Grains (f64) to GPU layout: position in fixed point, the rest in f32.
 pub fn grains_to_gpu(g: &Grains) -> Vec<GpuGrain> {
     (0..g.len())
         .map(|i| {
-            let p = g.x[i][0];
-            let hi = p.as_vec3();
-            let lo = p - hi.as_dvec3();
+            let (pos_lo, pos_hi) = fixed3(g.x[i][0]);
             let mut x = [[0.0f32; 4]; 5];
             for k in 0..5 {
                 x[k] = v4(g.x[i][k + 1], 0.0);
             }
-            x[0][3] = g.inertia[i] as f32;
             let mut w = [[0.0f32; 4]; 6];
             for k in 0..6 {
                 w[k] = v4(g.w[i][k], 0.0);
             }
-            GpuGrain { pos_hi: [hi.x, hi.y, hi.z, g.radius[i] as f32], pos_lo: v4(lo, g.mass[i] as f32), x, w }
+            GpuGrain { pos_lo, pos_hi, shape: [g.radius[i] as f32, g.mass[i] as f32, g.inertia[i] as f32, 0.0], x, w }
         })
         .collect()
 }
 
-/// GPU layout back to grains (hi + lo summed in f64); masses and radii as stored.
+/// GPU layout back to grains (fixed point to f64 exactly); masses and radii as `like`.
 pub fn grains_from_gpu(v: &[GpuGrain], like: &Grains) -> Grains {
     let mut g = like.clone();
     for (i, s) in v.iter().enumerate() {
         let d = |a: [f32; 4]| glam::DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
-        g.x[i][0] = d(s.pos_hi) + d(s.pos_lo);
+        g.x[i][0] = glam::DVec3::new(from_fixed(s.pos_lo[0], s.pos_hi[0]), from_fixed(s.pos_lo[1], s.pos_hi[1]), from_fixed(s.pos_lo[2], s.pos_hi[2]));
         for k in 0..5 {
             g.x[i][k + 1] = d(s.x[k]);
         }
@@ -260,7 +301,10 @@ pub fn spheres_to_gpu(geom: &Geometry) -> Vec<GpuSphere> {
     let mut v: Vec<GpuSphere> = geom
         .spheres
         .iter()
-        .map(|s| GpuSphere { centre: v4(s.centre, s.radius as f32), friction: s.friction as f32, obstacle: s.obstacle as u32, pad: [0; 2] })
+        .map(|s| {
+            let (c_lo, c_hi) = fixed3(s.centre);
+            GpuSphere { c_lo, c_hi, radius: s.radius as f32, friction: s.friction as f32, obstacle: s.obstacle as u32, pad: 0 }
+        })
         .collect();
     if v.is_empty() {
         v.push(GpuSphere::zeroed());

@@ -26,7 +26,7 @@ use crate::gpu::GpuContext;
 pub enum Pass {
     /// `gear_predict.wgsl`.
     GearPredict,
-    /// `bin.wgsl` (clear, count, scan, scatter).
+    /// `bin.wgsl` (clear, count, three-pass scan, scatter).
     Bin,
     /// `contacts.wgsl`.
     Contacts,
@@ -189,17 +189,18 @@ impl GpuDem {
         let buf_obstacle_force = storage(d, "obstacle_force", &vec![0u8; n * MAX_OBSTACLES * 16]);
 
         use Kind::*;
-        let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite]);
+        let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, Read, ReadWrite, Read, ReadWrite]);
         let l_rolling = bind_layout(d, "rolling", &[Uniform, Read, ReadWrite, Read, Read, Read]);
         let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
         let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
-        let p_bin = pipelines(d, "bin", &l_bin, &["clear_cells", "count_cells", "scan_cells", "scatter_cells"]);
+        let p_bin = pipelines(d, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
         let p_contacts = pipelines(d, "contacts", &l_contacts, &["contacts"]).remove(0);
         let p_rolling = pipelines(d, "rolling", &l_rolling, &["rolling"]).remove(0);
         let p_predict = pipelines(d, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
         let p_correct = pipelines(d, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
-        let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted]);
+        let buf_block_sums = storage(d, "block_sums", &vec![0u8; nc.div_ceil(crate::dem::cpu::bin::BLOCK) * 4]);
+        let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted, &buf_block_sums]);
         let contacts_bg = |a: usize| {
             bind_group(
                 d,
@@ -257,9 +258,15 @@ impl GpuDem {
                 cp.dispatch_workgroups(cx, cy, 1);
                 cp.set_pipeline(&self.p_bin[1]);
                 cp.dispatch_workgroups(gx, gy, 1);
+                let blocks = self.grid.n_cells().div_ceil(crate::dem::cpu::bin::BLOCK);
+                let (bx, by) = if blocks <= 65535 { (blocks as u32, 1) } else { (65535, blocks.div_ceil(65535) as u32) };
                 cp.set_pipeline(&self.p_bin[2]);
-                cp.dispatch_workgroups(1, 1, 1);
+                cp.dispatch_workgroups(bx, by, 1);
                 cp.set_pipeline(&self.p_bin[3]);
+                cp.dispatch_workgroups(1, 1, 1);
+                cp.set_pipeline(&self.p_bin[4]);
+                cp.dispatch_workgroups(bx, by, 1);
+                cp.set_pipeline(&self.p_bin[5]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
             Pass::Contacts => {
@@ -357,6 +364,7 @@ impl GpuDem {
             cell_count: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_count)?,
             cell_start: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_start)?,
             sorted: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_sorted)?,
+            block_sums: Vec::new(),
         })
     }
 

@@ -1,0 +1,54 @@
+//! Helpers shared by the tests: small scenes built in code, the GPU context for tests.
+#![allow(dead_code)]
+
+use std::sync::Arc;
+
+use glam::DVec3;
+use granflow::config::DemConfig;
+use granflow::dem::geometry::Geometry;
+use granflow::dem::grid::Grid;
+use granflow::dem::params::DemParams;
+use granflow::dem::state::Grains;
+use granflow::dem::step::CpuDem;
+use granflow::gpu::context::Needs;
+use granflow::gpu::GpuContext;
+
+/// Glass beads of the reference column.
+pub const RHO: f64 = 3750.0;
+
+/// DEM parameters of the reference runs with overrides applied by `f`.
+pub fn params(gravity: [f64; 3], r: f64, f: impl FnOnce(&mut DemConfig)) -> DemParams {
+    let mut c = DemConfig::default();
+    f(&mut c);
+    DemParams::new(&c, gravity, r, 1.0)
+}
+
+/// A CPU solver in a box of `size` with the given walls.
+pub fn cpu(p: DemParams, geom: Geometry, size: [f64; 3], grains: Grains) -> CpuDem {
+    let (_, r_max) = grains.radius_range();
+    CpuDem::new(p, geom, Grid::new(size, r_max), grains)
+}
+
+/// A grain list.
+pub fn grains(list: &[(DVec3, f64, DVec3, DVec3)]) -> Grains {
+    let mut g = Grains::default();
+    for &(p, r, v, w) in list {
+        g.push(p, r, RHO, v, w);
+    }
+    g
+}
+
+/// The test GPU context (lavapipe in CI). With CI=true a missing adapter fails the test;
+/// elsewhere the test says loudly that it did not run on a GPU and returns None.
+pub fn gpu() -> Option<Arc<GpuContext>> {
+    match GpuContext::new(None, Needs { max_binding_bytes: 0, storage_buffers_per_stage: 8, what: "test" }) {
+        Ok(c) => Some(Arc::new(c)),
+        Err(e) => {
+            if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+                panic!("CI=true and no GPU adapter: {e}");
+            }
+            eprintln!("NOT RUN ON A GPU (no adapter: {e}); set CI=true to make this a failure");
+            None
+        }
+    }
+}

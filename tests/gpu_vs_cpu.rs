@@ -1,0 +1,238 @@
+//! Each GPU pass against its CPU twin on a small scene, and 1000 steps of a small pile.
+//! Tolerances: positions 2e-9 m (two f32 ulps of a 1e-2 m coordinate); forces 2e-3 of the
+//! largest force (the f32 overlap of a 1e-6 m contact carries about 1e-4 relative error);
+//! contact partners identical.
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use granflow::dem::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling};
+use granflow::dem::geometry::{BoxObstacle, Geometry, ObstacleSphere};
+use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
+use granflow::dem::gpu::{GpuDem, Pass};
+use granflow::dem::grid::Grid;
+use granflow::dem::state::{ContactTable, GrainForces, Grains};
+use granflow::dem::step::{CpuDem, DemBackend};
+use rand::{Rng, SeedableRng};
+
+const SIZE: [f64; 3] = [0.02, 0.0024, 0.02];
+
+/// A loose pile of 150 grains with random velocities and spins, slight overlaps, against
+/// walls, a box and a fixed sphere.
+fn scene(seed: u64) -> (Grains, Geometry) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut g = Grains::default();
+    let d = 2.0e-3;
+    for k in 0..15 {
+        for i in 0..10 {
+            let r = 0.5 * d * (1.0 + 0.05 * rng.random_range(-1.0..1.0));
+            let p = DVec3::new(
+                0.0011 + i as f64 * 0.00199 + rng.random_range(-1e-5..1e-5),
+                0.0012 + rng.random_range(-1e-4..1e-4),
+                0.0011 + k as f64 * 0.00199,
+            );
+            let v = DVec3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.01..0.01), rng.random_range(-0.1..0.1));
+            let w = DVec3::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            g.push(p, r, RHO, v, w);
+        }
+    }
+    let mut geom = Geometry::domain_box(SIZE, [true, true, true, true, true, false], 0.35);
+    geom.obstacle_names = vec!["box".into(), "spheres".into()];
+    geom.boxes.push(BoxObstacle { min: DVec3::new(0.0195, 0.0, 0.0), max: DVec3::new(0.03, 0.0024, 0.01), friction: 0.4, obstacle: 0 });
+    geom.spheres.push(ObstacleSphere { centre: DVec3::new(0.0105, 0.0012, 0.031), radius: 0.001, friction: 0.3, obstacle: 1 });
+    (g, geom)
+}
+
+/// The state as the GPU holds it (f32 hi + lo), back in f64, so both paths start equal.
+fn as_gpu_sees(g: &Grains, dt: f64) -> Grains {
+    let mut g = g.clone();
+    g.set_dt(dt);
+    grains_from_gpu(&grains_to_gpu(&g), &g)
+}
+
+fn max_norm(v: &[DVec3]) -> f64 {
+    v.iter().map(|x| x.length()).fold(0.0, f64::max)
+}
+
+fn assert_vecs(name: &str, gpu: &[DVec3], cpu: &[DVec3], tol_rel: f64, tol_abs: f64) {
+    let scale = max_norm(cpu);
+    for (i, (a, b)) in gpu.iter().zip(cpu).enumerate() {
+        let err = (*a - *b).length();
+        assert!(err <= tol_rel * scale + tol_abs, "{name}[{i}]: gpu {a:?} cpu {b:?} (err {err:.3e}, scale {scale:.3e})");
+    }
+}
+
+struct Pair {
+    cpu: CpuDem,
+    gpu: GpuDem,
+}
+
+fn pair(static_friction: bool, rolling_c: f64) -> Option<Pair> {
+    let ctx = gpu()?;
+    let (g, geom) = scene(7);
+    let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+        c.static_friction = static_friction;
+        c.rolling_coefficient = rolling_c;
+        c.critical_ratio = 0.005;
+    });
+    let g = as_gpu_sees(&g, p.dt);
+    let (_, r_max) = g.radius_range();
+    let grid = Grid::new(SIZE, r_max);
+    let cpu = CpuDem::new(p.clone(), geom.clone(), grid, g.clone());
+    let gpu = GpuDem::new(ctx, p, geom, grid, g, 100).unwrap();
+    Some(Pair { cpu, gpu })
+}
+
+#[test]
+fn gear_predict_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    gear_predict(&mut s.cpu.grains);
+    s.gpu.run_pass(Pass::GearPredict).unwrap();
+    let g = s.gpu.read_grains().unwrap();
+    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
+    assert_vecs("position", &pos(&g), &pos(&s.cpu.grains), 0.0, 2e-9);
+    for k in 1..6 {
+        let a: Vec<DVec3> = g.x.iter().map(|x| x[k]).collect();
+        let b: Vec<DVec3> = s.cpu.grains.x.iter().map(|x| x[k]).collect();
+        assert_vecs(&format!("x{k}"), &a, &b, 1e-6, 0.0);
+        let a: Vec<DVec3> = g.w.iter().map(|x| x[k - 1]).collect();
+        let b: Vec<DVec3> = s.cpu.grains.w.iter().map(|x| x[k - 1]).collect();
+        assert_vecs(&format!("w{}", k - 1), &a, &b, 1e-6, 0.0);
+    }
+}
+
+#[test]
+fn bin_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
+    s.gpu.run_pass(Pass::Bin).unwrap();
+    let b = s.gpu.read_bins().unwrap();
+    assert_eq!(b.cell_start, s.cpu.bins.cell_start, "cell_start");
+    assert_eq!(b.cell_count, s.cpu.bins.cell_count, "cell counts");
+    for c in 0..s.cpu.grid.n_cells() {
+        let r = b.cell_start[c] as usize..b.cell_start[c + 1] as usize;
+        let mut gs = b.sorted[r.clone()].to_vec();
+        let mut cs = s.cpu.bins.sorted[r].to_vec();
+        gs.sort();
+        cs.sort();
+        assert_eq!(gs, cs, "grains of cell {c}");
+    }
+}
+
+fn cpu_forces(s: &mut Pair, table_in: &ContactTable) -> (GrainForces, ContactTable) {
+    bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
+    let mut out = GrainForces::new(s.cpu.grains.len());
+    let mut t_out = ContactTable::new(s.cpu.grains.len(), table_in.max_contacts);
+    contacts(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, table_in, &mut t_out, &mut out);
+    (out, t_out)
+}
+
+fn compare_forces(gpu: &GrainForces, cpu: &GrainForces) {
+    assert_eq!(gpu.contacts, cpu.contacts, "contact counts");
+    assert!(cpu.contacts.iter().sum::<u32>() > 200, "the scene must have many contacts");
+    assert_vecs("force", &gpu.force, &cpu.force, 2e-3, 0.0);
+    assert_vecs("torque", &gpu.torque, &cpu.torque, 2e-3, 0.0);
+    assert_vecs("obstacle force", &gpu.obstacle_force, &cpu.obstacle_force, 2e-3, 1e-12);
+    assert!(max_norm(&cpu.obstacle_force) > 0.0, "the obstacles must be touched");
+}
+
+fn compare_tables(gpu: &ContactTable, cpu: &ContactTable) {
+    let n = cpu.slots.len() / cpu.max_contacts;
+    let springs: Vec<DVec3> = cpu.slots.iter().map(|s| s.spring).collect();
+    let scale = max_norm(&springs);
+    for i in 0..n {
+        for k in 0..cpu.max_contacts {
+            let (a, b) = (gpu.slots[i * cpu.max_contacts + k], cpu.slots[i * cpu.max_contacts + k]);
+            if b.partner != u32::MAX {
+                // the GPU visits the grains of a cell in another order: find by partner
+                let sa = gpu.spring(i, b.partner);
+                assert!((sa - b.spring).length() <= 2e-3 * scale, "spring of grain {i} with {}: {sa:?} vs {:?}", b.partner, b.spring);
+            }
+            let _ = a;
+        }
+        let mut pa: Vec<u32> = gpu.slots[i * cpu.max_contacts..(i + 1) * cpu.max_contacts].iter().map(|s| s.partner).collect();
+        let mut pb: Vec<u32> = cpu.slots[i * cpu.max_contacts..(i + 1) * cpu.max_contacts].iter().map(|s| s.partner).collect();
+        pa.sort();
+        pb.sort();
+        assert_eq!(pa, pb, "partners of grain {i}");
+    }
+}
+
+#[test]
+fn contacts_gpu_matches_cpu_with_and_without_history() {
+    for static_friction in [true, false] {
+        let Some(mut s) = pair(static_friction, 0.0) else { return };
+        let mc = if static_friction { s.cpu.params.max_contacts } else { 0 };
+        let empty = ContactTable::new(s.cpu.grains.len(), mc);
+        let (cf, ct) = cpu_forces(&mut s, &empty);
+        s.gpu.run_pass(Pass::Bin).unwrap();
+        s.gpu.run_pass(Pass::Contacts).unwrap();
+        compare_forces(&s.gpu.read_forces().unwrap(), &cf);
+        if static_friction {
+            let gt = s.gpu.read_table().unwrap();
+            compare_tables(&gt, &ct);
+            // second evaluation: springs read back from the table written by the first
+            let (cf2, ct2) = cpu_forces(&mut s, &ct);
+            s.gpu.run_pass(Pass::Contacts).unwrap();
+            compare_forces(&s.gpu.read_forces().unwrap(), &cf2);
+            compare_tables(&s.gpu.read_table().unwrap(), &ct2);
+            assert!(ct2.slots.iter().any(|x| x.spring.length() > 0.0));
+        }
+    }
+}
+
+#[test]
+fn rolling_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    let empty = ContactTable::new(s.cpu.grains.len(), s.cpu.params.max_contacts);
+    let (mut cf, _) = cpu_forces(&mut s, &empty);
+    let before = cf.torque.clone();
+    rolling(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, &mut cf);
+    assert!(cf.torque.iter().zip(&before).any(|(a, b)| (*a - *b).length() > 0.0), "rolling must change moments");
+    s.gpu.run_pass(Pass::Bin).unwrap();
+    s.gpu.run_pass(Pass::Contacts).unwrap();
+    s.gpu.run_pass(Pass::Rolling).unwrap();
+    let gf = s.gpu.read_forces().unwrap();
+    assert_vecs("torque with rolling", &gf.torque, &cf.torque, 2e-3, 0.0);
+}
+
+#[test]
+fn gear_correct_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    let empty = ContactTable::new(s.cpu.grains.len(), s.cpu.params.max_contacts);
+    s.gpu.run_pass(Pass::Bin).unwrap();
+    s.gpu.run_pass(Pass::Contacts).unwrap();
+    // correct both from the same (GPU) forces, so the comparison isolates the corrector
+    let f = s.gpu.read_forces().unwrap();
+    let _ = empty;
+    gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
+    s.gpu.run_pass(Pass::GearCorrect).unwrap();
+    let g = s.gpu.read_grains().unwrap();
+    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
+    assert_vecs("position", &pos(&g), &pos(&s.cpu.grains), 0.0, 2e-9);
+    for k in 1..6 {
+        let a: Vec<DVec3> = g.x.iter().map(|x| x[k]).collect();
+        let b: Vec<DVec3> = s.cpu.grains.x.iter().map(|x| x[k]).collect();
+        assert_vecs(&format!("x{k}"), &a, &b, 1e-5, 0.0);
+    }
+    let a: Vec<DVec3> = g.w.iter().map(|x| x[0]).collect();
+    let b: Vec<DVec3> = s.cpu.grains.w.iter().map(|x| x[0]).collect();
+    assert_vecs("omega", &a, &b, 1e-5, 0.0);
+}
+
+/// 1000 full steps of the small pile on both paths: positions within 1e-6 m (the paths
+/// diverge slowly through f32 round-off in a chaotic system), kinetic energy within 1%.
+#[test]
+fn small_pile_1000_steps_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    s.cpu.advance(1000).unwrap();
+    s.gpu.advance(1000).unwrap();
+    let a = s.gpu.snapshot().unwrap();
+    let b = s.cpu.snapshot().unwrap();
+    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
+    assert_vecs("position after 1000 steps", &pos(&a.grains), &pos(&b.grains), 0.0, 1e-6);
+    let ke = |g: &Grains| (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum::<f64>();
+    let (ka, kb) = (ke(&a.grains), ke(&b.grains));
+    assert!((ka - kb).abs() / kb < 0.01, "kinetic energy gpu {ka:.6e} cpu {kb:.6e}");
+}

@@ -1,0 +1,44 @@
+//! Every shader validates with naga (no adapter needed), and the Rust layouts match the
+//! sizes naga computes for the WGSL structs.
+
+use granflow::dem::gpu::layout::{GpuForce, GpuGrain, GpuSlot, GpuSphere, ParamsU};
+use granflow::gpu::shaders::{dem_source, validate, DEM_PASSES};
+
+#[test]
+fn every_dem_shader_validates_with_naga() {
+    for (pass, entries) in DEM_PASSES {
+        let src = dem_source(pass);
+        let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl: {e}"));
+        for e in entries {
+            assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
+        }
+    }
+}
+
+#[test]
+fn every_shader_file_is_a_known_pass() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/dem")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().to_string();
+        let stem = name.trim_end_matches(".wgsl");
+        assert!(stem == "common" || DEM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+    }
+}
+
+fn wgsl_size(module: &naga::Module, name: &str) -> u32 {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let (h, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no struct {name}"));
+    layouter[h].size
+}
+
+#[test]
+fn rust_layouts_match_wgsl_structs() {
+    let (module, _) = validate(&dem_source("contacts")).unwrap();
+    assert_eq!(wgsl_size(&module, "Grain") as usize, std::mem::size_of::<GpuGrain>());
+    assert_eq!(wgsl_size(&module, "GrainForce") as usize, std::mem::size_of::<GpuForce>());
+    assert_eq!(wgsl_size(&module, "ContactSlot") as usize, std::mem::size_of::<GpuSlot>());
+    assert_eq!(wgsl_size(&module, "ObstacleSphere") as usize, std::mem::size_of::<GpuSphere>());
+    use encase::ShaderType;
+    assert_eq!(wgsl_size(&module, "Params") as u64, ParamsU::min_size().get());
+    assert_eq!(ParamsU::default().bytes().len() as u64, ParamsU::min_size().get());
+}
