@@ -80,7 +80,7 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     let sc = scene::build(l)?;
     let params = params_for(l, &sc.grains, l.config.dem.critical_ratio);
     let (_, r_max) = sc.grains.radius_range();
-    let grid = Grid::new(l.config.domain.size, r_max);
+    let grid = Grid::new(l.config.domain.size, r_max, sc.grains.len());
     let run = &l.config.run;
     let mut steps = if run.max_time > 0.0 { (run.max_time / params.dt).ceil() as u64 } else { u64::MAX };
     if run.max_steps > 0 {
@@ -134,7 +134,7 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
     let ratio = if s.settle_critical_ratio > 0.0 { s.settle_critical_ratio } else { l.config.dem.critical_ratio };
     let params = params_for(l, &sc.grains, ratio);
     let (_, r_max) = sc.grains.radius_range();
-    let grid = Grid::new(l.config.domain.size, r_max);
+    let grid = Grid::new(l.config.domain.size, r_max, sc.grains.len());
     let dt = params.dt;
     let gravity = params.gravity;
     let mut b = make_backend(opts, ctx, params, sc.geom.clone(), grid, sc.grains.clone(), l.config.run.steps_per_submit)?;

@@ -78,7 +78,7 @@ fn pair(static_friction: bool, rolling_c: f64) -> Option<Pair> {
     });
     let g = as_gpu_sees(&g, p.dt);
     let (_, r_max) = g.radius_range();
-    let grid = Grid::new(SIZE, r_max);
+    let grid = Grid::new(SIZE, r_max, g.len());
     let cpu = CpuDem::new(p.clone(), geom.clone(), grid, g.clone());
     let gpu = GpuDem::new(ctx, p, geom, grid, g, 100).unwrap();
     Some(Pair { cpu, gpu })

@@ -64,3 +64,189 @@ fn binary_collision_restitution_and_contact_time() {
         }
     }
 }
+
+/// Friction opposes slip in both models: grain 2 slides tangentially over grain 1; the
+/// friction on grain 2 points against its slip and grain 1 is dragged along.
+#[test]
+fn friction_opposes_slip() {
+    use granflow::dem::cpu::contacts::{contact_force, for_each_contact};
+    use granflow::dem::cpu::bin::bin_particles;
+    use granflow::dem::grid::CellBins;
+    for sf in [true, false] {
+        let p = params([0.0; 3], R, |c| {
+            c.static_friction = sf;
+            c.rolling_coefficient = 0.0;
+        });
+        let size = [0.02, 0.02, 0.02];
+        let slip = DVec3::new(0.0, 0.03, 0.0);
+        let mut g = grains(&[
+            (DVec3::new(0.01, 0.01, 0.01), R, DVec3::ZERO, DVec3::ZERO),
+            (DVec3::new(0.01 + 1.999 * R, 0.01, 0.01), R, slip, DVec3::ZERO),
+        ]);
+        g.set_dt(p.dt);
+        let s = cpu(p.clone(), Geometry::default(), size, g);
+        let mut bins = CellBins::default();
+        bin_particles(&mut bins, &s.grid, &s.grains);
+        for (i, sign) in [(0usize, 1.0), (1usize, -1.0)] {
+            let mut seen = false;
+            for_each_contact(&p, &s.geom, &s.grid, &bins, &s.grains, i, |c| {
+                let (f, m, f_n, _) = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
+                let f_t = f + c.n * f_n;
+                assert!(f_t.dot(slip) * sign > 0.0, "sf {sf}: grain {i} tangential force {f_t:?}");
+                assert!(f_t.length() <= p.mu_p * f_n * 1.000001, "Coulomb limit");
+                assert!(m.length() > 0.0, "friction spins the grain");
+                seen = true;
+            });
+            assert!(seen);
+        }
+    }
+}
+
+/// A block-like grain (rotation locked by a huge moment of inertia) on a plane tilted by
+/// theta sticks when tan(theta) < mu and slides with a = g (sin - mu_d cos) when above.
+#[test]
+fn block_on_incline_sticks_below_and_slides_above_friction_angle() {
+    let mu = 0.35;
+    for (tan_theta, slides) in [(0.30, false), (0.40, true)] {
+        let th = f64::atan(tan_theta);
+        let g0 = 9.81;
+        let gravity = [g0 * th.sin(), 0.0, -g0 * th.cos()];
+        let p = params(gravity, R, |c| {
+            c.friction_wall = mu;
+            c.rolling_coefficient = 0.0;
+            c.critical_ratio = 0.005;
+        });
+        let size = [0.2, 0.01, 0.01];
+        let geom = Geometry::domain_box(size, [false, false, false, false, true, false], mu);
+        let mut g = grains(&[(DVec3::new(0.02, 0.005, R - 5e-9), R, DVec3::ZERO, DVec3::ZERO)]);
+        g.inertia[0] *= 1e9;
+        let dt = p.dt;
+        let mut s = cpu(p, geom, size, g);
+        s.advance((0.02 / dt) as u64).unwrap();
+        let (x1, v1) = (s.grains.pos(0).x, s.grains.vel(0).x);
+        s.advance((0.1 / dt) as u64).unwrap();
+        let (x2, v2) = (s.grains.pos(0).x, s.grains.vel(0).x);
+        if slides {
+            let a = (v2 - v1) / (((0.1 / dt) as u64) as f64 * dt);
+            let expect = g0 * (th.sin() - 0.9 * mu * th.cos());
+            assert!((a - expect).abs() / expect < 0.02, "tan {tan_theta}: a = {a}, expected {expect}");
+        } else {
+            assert!((x2 - x1).abs() < 1e-7, "tan {tan_theta}: crept by {:.3e} m", x2 - x1);
+            assert!(v2.abs() < 1e-5, "tan {tan_theta}: v = {v2}");
+        }
+    }
+}
+
+/// A sphere rolling on a plane with rolling resistance decelerates at c g / 1.4 (within 2%)
+/// and then stays at rest: no chatter of the constant moment.
+#[test]
+fn rolling_sphere_decelerates_at_c_g_over_1_4_and_stays_at_rest() {
+    let c_roll = 0.02;
+    let g0 = 9.81;
+    // cr = 0.003: inside the first-order Gear stability limit of a resting contact (gear.rs)
+    let p = params([0.0, 0.0, -g0], R, |c| {
+        c.rolling_coefficient = c_roll;
+        c.critical_ratio = 0.003;
+    });
+    let size = [0.2, 0.01, 0.01];
+    let geom = Geometry::domain_box(size, [false, false, false, false, true, false], 0.35);
+    let v0 = 0.02;
+    let g = grains(&[(DVec3::new(0.02, 0.005, R - 5.1e-9), R, DVec3::new(v0, 0.0, 0.0), DVec3::new(0.0, v0 / R, 0.0))]);
+    let dt = p.dt;
+    let mut s = cpu(p, geom, size, g);
+    let chunk = (0.01 / dt) as u64;
+    s.advance(chunk).unwrap();
+    let v_a = s.grains.vel(0).x;
+    s.advance(5 * chunk).unwrap();
+    let v_b = s.grains.vel(0).x;
+    let a = (v_a - v_b) / (5.0 * chunk as f64 * dt);
+    let expect = c_roll * g0 / 1.4;
+    assert!((a - expect).abs() / expect < 0.02, "deceleration {a}, expected {expect}");
+    // stops after v0 / a = 0.143 s; watch it for 0.2 s more
+    s.advance((0.15 / dt) as u64).unwrap();
+    let x_stop = s.grains.pos(0).x;
+    let mut max_v: f64 = 0.0;
+    let mut max_w: f64 = 0.0;
+    for _ in 0..20 {
+        s.advance(chunk).unwrap();
+        max_v = max_v.max(s.grains.vel(0).length());
+        max_w = max_w.max(s.grains.omega(0).length());
+    }
+    let creep = s.grains.pos(0).x - x_stop;
+    eprintln!("after stopping: |v| up to {max_v:.2e} m/s, |w| up to {max_w:.2e} rad/s, creep {creep:.2e} m");
+    assert!(max_v < 1e-6 && max_w < 1e-3, "at rest: |v| up to {max_v:.2e} m/s, |w| up to {max_w:.2e} rad/s");
+    assert!(creep.abs() < 1e-8, "crept {creep:.2e} m after stopping");
+}
+
+/// With e = 1 and no friction or rolling, grains bouncing in a box under gravity keep their
+/// mechanical energy (to the elastic energy in contacts at the sample times).
+#[test]
+fn energy_is_conserved_with_elastic_frictionless_contacts() {
+    let p = params([0.0, 0.0, -9.81], R, |c| {
+        c.restitution = 1.0;
+        c.friction_particle = 0.0;
+        c.friction_wall = 0.0;
+        c.rolling_coefficient = 0.0;
+        c.tangential_damping = 0.0;
+        c.critical_ratio = 0.005;
+    });
+    let size = [0.02, 0.0024, 0.03];
+    let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.0);
+    let mut list = Vec::new();
+    for k in 0..4 {
+        for i in 0..4 {
+            list.push((DVec3::new(0.003 + 0.0045 * i as f64, 0.0012, 0.004 + 0.005 * k as f64), R, DVec3::new(0.05 * (i as f64 - 1.5), 0.0, 0.02 * k as f64), DVec3::ZERO));
+        }
+    }
+    let g = grains(&list);
+    let dt = p.dt;
+    let mut s = cpu(p, geom, size, g);
+    let energy = |s: &granflow::dem::step::CpuDem| {
+        let g = &s.grains;
+        (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared() + g.mass[i] * 9.81 * g.pos(i).z).sum::<f64>()
+    };
+    let e0 = energy(&s);
+    let mut max_up: f64 = 0.0;
+    for _ in 0..20 {
+        s.advance((0.01 / dt) as u64).unwrap();
+        max_up = max_up.max((0..s.grains.len()).map(|i| s.grains.vel(i).z).fold(0.0, f64::max));
+        let e = energy(&s);
+        assert!((e - e0).abs() / e0 < 2e-3, "energy drifted from {e0:.6e} to {e:.6e} J");
+    }
+    // the bottom row falls 3 mm and bounces back up at sqrt(2 g h) = 0.24 m/s
+    assert!(max_up > 0.15, "the grains must bounce (max upward speed {max_up})");
+}
+
+/// A too-large critical_ratio makes the total energy grow; the run loop detects it (see
+/// `tests/cli.rs`); here the mechanism: at cr = 0.02 the tangential spring-dashpot of a
+/// rolling sphere is outside Gear's stability region and the friction force chatters.
+#[test]
+fn tangential_force_chatters_only_above_the_stability_limit() {
+    let run = |cr: f64| {
+        let p = params([0.0, 0.0, -9.81], R, |c| {
+            c.rolling_coefficient = 0.02;
+            c.critical_ratio = cr;
+        });
+        let size = [0.2, 0.01, 0.01];
+        let geom = Geometry::domain_box(size, [false, false, false, false, true, false], 0.35);
+        let g = grains(&[(DVec3::new(0.02, 0.005, R - 5.1e-9), R, DVec3::new(0.02, 0.0, 0.0), DVec3::new(0.0, 20.0, 0.0))]);
+        let dt = p.dt;
+        let mut s = cpu(p, geom, size, g);
+        s.advance((0.01 / dt) as u64).unwrap();
+        let mut flips = 0;
+        let mut last = 0.0f64;
+        for _ in 0..200 {
+            s.advance(1).unwrap();
+            let fx = s.forces.force[0].x;
+            if fx * last < 0.0 {
+                flips += 1;
+            }
+            last = fx;
+        }
+        flips
+    };
+    let (stable, unstable) = (run(0.005), run(0.02));
+    eprintln!("sign flips of the friction force in 200 steps: {stable} at cr = 0.005, {unstable} at cr = 0.02");
+    assert_eq!(stable, 0, "stable: no sign flips of the friction force");
+    assert!(unstable > 50, "unstable: the friction force flips sign step after step");
+}

@@ -76,8 +76,21 @@ fn cell_coords(p: vec3<f32>) -> vec3<i32> {
     return clamp(vec3<i32>(floor(q)), vec3<i32>(0), hi);
 }
 
+// linear index of a cell (unique per cell)
+fn cell_linear(c: vec3<i32>) -> u32 {
+    let u = vec3<u32>(c);
+    return u.x + params.grid_nx * (u.y + params.grid_ny * u.z);
+}
+
+// bin of a cell (n_cells bins, a power of two): the linear index when every cell has a bin
+// of its own, else a spatial hash; twin of Grid::index in src/dem/grid.rs
 fn cell_index(c: vec3<i32>) -> u32 {
-    return u32(c.x) + params.grid_nx * (u32(c.y) + params.grid_ny * u32(c.z));
+    let u = vec3<u32>(c);
+    if (params.grid_nx * params.grid_ny * params.grid_nz <= params.n_cells) {
+        return cell_linear(c);
+    }
+    let h = (u.x * 73856093u) ^ (u.y * 19349663u) ^ (u.z * 83492791u);
+    return h & (params.n_cells - 1u);
 }
 
 // normal stiffness: constant k_n, or (2/3) E/(1-nu^2) sqrt(r~ xi)
@@ -138,13 +151,15 @@ fn cundall_strack(eps_old: vec3<f32>, n: vec3<f32>, u_t: vec3<f32>, f_n: f32, mu
     return Friction(f, (f - damp) / k_t);
 }
 
-// M_r = -c F_n A_r w_rel/|w_rel|, capped at |w_rel| / (dt (1/J1 + 1/J2))
+// M_r = -c F_n A_r w_rel/|w_rel|, capped at ROLLING_CAP |w_rel| / (dt (1/J1 + 1/J2))
+// (ROLLING_CAP: see src/dem/contact_law.rs)
+const ROLLING_CAP: f32 = 0.02;
 fn rolling_moment(w_rel: vec3<f32>, f_n: f32, a_r: f32, inv_j1: f32, inv_j2: f32) -> vec3<f32> {
     let s = length(w_rel);
     if (s <= 0.0 || f_n <= 0.0) {
         return vec3<f32>(0.0);
     }
-    let cap = s / (params.dt * (inv_j1 + inv_j2));
+    let cap = ROLLING_CAP * s / (params.dt * (inv_j1 + inv_j2));
     let mag = min(params.rolling_c * f_n * a_r, cap);
     return -w_rel * (mag / s);
 }

@@ -6,7 +6,7 @@
 @group(0) @binding(1) var<storage, read> grains: array<Grain>;
 @group(0) @binding(2) var<storage, read_write> forces: array<GrainForce>;
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
-@group(0) @binding(4) var<storage, read> sorted: array<u32>;
+@group(0) @binding(4) var<storage, read> sorted: array<vec2<u32>>;
 @group(0) @binding(5) var<storage, read> spheres: array<ObstacleSphere>;
 
 fn moment_of(ri: f32, vi: vec3<f32>, wi: vec3<f32>, inv_ji: f32, n: vec3<f32>, xi: f32, m_eff: f32, r_eff: f32,
@@ -41,9 +41,11 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let x = c.x + dx;
                 if (x < 0 || x >= i32(params.grid_nx)) { continue; }
                 let cell = cell_index(vec3<i32>(x, y, z));
+                let linear = cell_linear(vec3<i32>(x, y, z));
                 for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s = s + 1u) {
-                    let j = sorted[s];
-                    if (j == i) { continue; }
+                    let e = sorted[s];
+                    let j = e.x;
+                    if (j == i || e.y != linear) { continue; }
                     let gj = grains[j];
                     let d = pos_diff(gi, gj);
                     let dist = length(d);

@@ -112,15 +112,23 @@ pub fn cundall_strack(
     }
 }
 
+/// Fraction of `w_rel` the rolling moment may remove in one step. Near `w_rel = 0` the capped
+/// moment is a damper of rate ROLLING_CAP / dt; Gear's 6-value first-order corrector is
+/// stable only for rates below 0.075 / dt (`tests/gear.rs`, `gear_first_order_stability_limit`).
+/// A cap of 1 (bring `w_rel` to zero in one step) makes the moment flip sign every step and a
+/// resting sphere creep; 0.02 leaves room for the rotational damping of the tangential
+/// dashpots (checked by `rolling_sphere_decelerates_at_c_g_over_1_4_and_stays_at_rest`).
+pub const ROLLING_CAP: f64 = 0.02;
+
 /// Rolling resistance on grain 1 (physics.md 1.5): `M_r = -c F_n A_r w_rel / |w_rel|`,
-/// with `w_rel = w1 - w2`, capped so that within one step it can at most bring `w_rel`
-/// to zero: `|M_r| <= |w_rel| / (dt (1/J1 + 1/J2))` (`inv_j2 = 0` for walls and obstacles).
+/// with `w_rel = w1 - w2`, capped so that it can never reverse `w_rel` within one step:
+/// `|M_r| <= ROLLING_CAP |w_rel| / (dt (1/J1 + 1/J2))` (`inv_j2 = 0` for walls and obstacles).
 pub fn rolling_moment(p: &DemParams, w_rel: DVec3, f_n: f64, a_r: f64, inv_j1: f64, inv_j2: f64) -> DVec3 {
     let s = w_rel.length();
     if s <= 0.0 || f_n <= 0.0 {
         return DVec3::ZERO;
     }
-    let cap = s / (p.dt * (inv_j1 + inv_j2));
+    let cap = ROLLING_CAP * s / (p.dt * (inv_j1 + inv_j2));
     let mag = (p.rolling_coefficient * f_n * a_r).min(cap);
     -w_rel * (mag / s)
 }

@@ -5,12 +5,26 @@
 //! `Delta = dt^2/2 a - x2_p` (second order, positions) or `Delta = dt w' - w1_p` (first
 //! order, angular velocity).
 
-/// c_0 of the second-order corrector. Published sources give 3/16 (position-only forces)
-/// or 3/20 (velocity-dependent forces). Decided by `tests/gear.rs`
-/// (`gear_c0_is_settled_by_the_damped_oscillator`): on the damped oscillator 3/16 keeps the
-/// scheme's order while 3/20 drops to first order in the velocity-dependent error, and on
-/// the undamped oscillator both are stable with 3/16 the more accurate.
-pub const GEAR_C0: f64 = 3.0 / 16.0;
+/// c_0 of the second-order corrector. Published sources give 3/16 or 3/20 and disagree on
+/// which belongs to velocity-dependent forces; the reference code uses 3/16. Decided by
+/// `tests/gear.rs` (`gear_c0_is_settled_by_the_damped_oscillator`, `gear_stability_limits`):
+/// on x'' = -w^2 x - 2 zeta w x' both are fourth order or better in x, 3/20 has the smaller
+/// error everywhere (150x smaller undamped, about 1.1-1.7x smaller at zeta = 0.1-0.5) and
+/// the same stability limits (w dt = 0.51, 0.13, 0.08, 0.04 at zeta = 0, 0.59, 1, 1.9).
+/// So 3/20.
+///
+/// Those limits also bound `critical_ratio`: with dt = cr t_coll, the normal mode has
+/// w dt = 3.9 cr (zeta = 0.59 for e = 0.1: cr < 0.033) and the tangential spring-dashpot of a
+/// grain pair with k_t = k_n and alpha_t = 1 is overdamped (zeta = 1.87) at 1.87 times the
+/// normal frequency: cr < 0.0055. Above that the tangential force chatters.
+///
+/// The first-order set is stable on w' = -lambda w only for lambda dt < 0.075
+/// (`gear_first_order_stability_limit`). Each tangential dashpot damps a grain's rotation at
+/// lambda = 2 alpha_t sqrt(k_t m~) r^2 / J, i.e. lambda dt = 13.8 cr per wall contact
+/// (k_t = k_n, alpha_t = 1), plus ROLLING_CAP from the rolling moment: a grain resting on
+/// one contact needs cr < 0.004, a grain in a pile with n contacts cr < 0.004 / n. This is
+/// why the reference study needed critical_ratio = 0.001 (see README, speed and accuracy).
+pub const GEAR_C0: f64 = 3.0 / 20.0;
 
 /// Corrector coefficients c_1..c_5 of the second-order 6-value set.
 pub const GEAR2_C: [f64; 5] = [251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0];

@@ -5,6 +5,11 @@ use glam::DVec3;
 /// A uniform grid over the domain; cells are at least one largest grain diameter wide, so
 /// contacts are found in the 27 cells around a grain. Grains outside are clamped to the
 /// border cells (they still interact, only less efficiently).
+///
+/// Cells are binned into `n_bins` bins (a power of two) by a spatial hash.
+/// A sparse scene (a column in a large box) then sorts over about 2 bins per grain instead of
+/// every cell of the domain; grains of other cells that share a bin are skipped by comparing
+/// their cell coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
     /// Lower corner [m].
@@ -13,19 +18,23 @@ pub struct Grid {
     pub cell_size: f64,
     /// Cells along x, y, z.
     pub dims: [u32; 3],
+    /// Number of bins (power of two).
+    pub n_bins: u32,
 }
 
 impl Grid {
-    /// Grid over the box `[0, size]` for grains up to `r_max` [m].
-    pub fn new(size: [f64; 3], r_max: f64) -> Self {
+    /// Grid over the box `[0, size]` for `n_grains` grains of radius up to `r_max` [m].
+    pub fn new(size: [f64; 3], r_max: f64, n_grains: usize) -> Self {
         let cell_size = 2.0 * r_max * 1.001;
         let dims = [0, 1, 2].map(|a| ((size[a] / cell_size).ceil() as u32).max(1));
-        Self { origin: DVec3::ZERO, cell_size, dims }
+        let total = dims.iter().map(|&d| d as u64).product::<u64>();
+        let n_bins = total.next_power_of_two().min((2 * n_grains as u64).next_power_of_two().max(256)) as u32;
+        Self { origin: DVec3::ZERO, cell_size, dims, n_bins }
     }
 
-    /// Number of cells.
+    /// Number of bins of the counting sort.
     pub fn n_cells(&self) -> usize {
-        (self.dims[0] * self.dims[1] * self.dims[2]) as usize
+        self.n_bins as usize
     }
 
     /// Integer cell coordinates of a position (clamped to the grid).
@@ -34,12 +43,24 @@ impl Grid {
         [0, 1, 2].map(|a| (q[a].floor() as i64).clamp(0, self.dims[a] as i64 - 1) as i32)
     }
 
-    /// Linear index of cell coordinates.
+    /// Bin of cell coordinates: the linear cell index where all cells have a bin of their
+    /// own, else the spatial hash `(73856093 x ^ 19349663 y ^ 83492791 z) mod n_bins`.
     pub fn index(&self, c: [i32; 3]) -> usize {
-        (c[0] as u32 + self.dims[0] * (c[1] as u32 + self.dims[1] * c[2] as u32)) as usize
+        let total = self.dims[0] as u64 * self.dims[1] as u64 * self.dims[2] as u64;
+        if total <= self.n_bins as u64 {
+            self.linear(c) as usize
+        } else {
+            let h = (c[0] as u32).wrapping_mul(73856093) ^ (c[1] as u32).wrapping_mul(19349663) ^ (c[2] as u32).wrapping_mul(83492791);
+            (h & (self.n_bins - 1)) as usize
+        }
     }
 
-    /// Cell index of a position.
+    /// Linear index of cell coordinates (unique per cell).
+    pub fn linear(&self, c: [i32; 3]) -> u32 {
+        c[0] as u32 + self.dims[0] * (c[1] as u32 + self.dims[1] * c[2] as u32)
+    }
+
+    /// Bin of a position.
     pub fn cell_of(&self, p: DVec3) -> usize {
         self.index(self.coords(p))
     }
@@ -52,14 +73,15 @@ pub struct CellBins {
     pub cell_count: Vec<u32>,
     /// Start of each cell in `sorted`, n_cells + 1 entries.
     pub cell_start: Vec<u32>,
-    /// Grain indices sorted by cell.
-    pub sorted: Vec<u32>,
+    /// (grain index, linear index of its cell), sorted by bin.
+    pub sorted: Vec<[u32; 2]>,
     /// Per-block totals, then offsets, of the three-pass prefix sum.
     pub block_sums: Vec<u32>,
 }
 
 impl CellBins {
-    /// Call `f(j)` for every grain j in the 27 cells around position `p`.
+    /// Call `f(j)` for every grain j in the 27 cells around position `p` (grains of other
+    /// cells sharing a bin are skipped by their stored linear cell index).
     pub fn for_each_near(&self, grid: &Grid, p: DVec3, mut f: impl FnMut(usize)) {
         let c = grid.coords(p);
         for dz in -1..=1 {
@@ -78,8 +100,12 @@ impl CellBins {
                         continue;
                     }
                     let cell = grid.index([x, y, z]);
+                    let linear = grid.linear([x, y, z]);
                     for s in self.cell_start[cell]..self.cell_start[cell + 1] {
-                        f(self.sorted[s as usize] as usize);
+                        let [j, c] = self.sorted[s as usize];
+                        if c == linear {
+                            f(j as usize);
+                        }
                     }
                 }
             }

@@ -26,7 +26,8 @@ pub fn params(gravity: [f64; 3], r: f64, f: impl FnOnce(&mut DemConfig)) -> DemP
 /// A CPU solver in a box of `size` with the given walls.
 pub fn cpu(p: DemParams, geom: Geometry, size: [f64; 3], grains: Grains) -> CpuDem {
     let (_, r_max) = grains.radius_range();
-    CpuDem::new(p, geom, Grid::new(size, r_max), grains)
+    let n = grains.len();
+    CpuDem::new(p, geom, Grid::new(size, r_max, n), grains)
 }
 
 /// A grain list.

@@ -16,10 +16,10 @@ pub fn count_cells(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     }
 }
 
-/// Cells per block of the three-pass prefix sum (the workgroup size of `scan_blocks`).
-pub const BLOCK: usize = 256;
+/// Bins per block of the three-pass prefix sum (serial per thread in `scan_blocks`).
+pub const BLOCK: usize = 16;
 
-/// `scan_blocks`: exclusive prefix sum within each block of 256 cells into `cell_start`;
+/// `scan_blocks`: exclusive prefix sum within each block of 16 bins into `cell_start`;
 /// block totals into `block_sums`.
 pub fn scan_blocks(bins: &mut CellBins) {
     let n = bins.cell_count.len();
@@ -58,15 +58,16 @@ pub fn add_block_offsets(bins: &mut CellBins) {
     }
 }
 
-/// `scatter_cells`: place each grain's index in its cell's range.
+/// `scatter_cells`: place each grain's index, with its cell's linear index, in its bin's range.
 pub fn scatter_cells(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     bins.sorted.clear();
-    bins.sorted.resize(grains.len(), 0);
+    bins.sorted.resize(grains.len(), [0, 0]);
     for (i, x) in grains.x.iter().enumerate() {
-        let c = grid.cell_of(x[0]);
+        let cc = grid.coords(x[0]);
+        let c = grid.index(cc);
         let slot = bins.cell_start[c] + bins.cell_count[c];
         bins.cell_count[c] += 1;
-        bins.sorted[slot as usize] = i as u32;
+        bins.sorted[slot as usize] = [i as u32, grid.linear(cc)];
     }
 }
 

@@ -180,7 +180,7 @@ impl GpuDem {
         let nc = grid.n_cells();
         let buf_cell_count = storage(d, "cell_count", &vec![0u8; nc * 4]);
         let buf_cell_start = storage(d, "cell_start", &vec![0u8; (nc + 1) * 4]);
-        let buf_sorted = storage(d, "sorted", &vec![0u8; n * 4]);
+        let buf_sorted = storage(d, "sorted", &vec![0u8; n * 8]);
         // no spring table with static friction off: 16-byte placeholders for the bindings
         let slots = if params.static_friction { n * params.max_contacts } else { 1 };
         let empty = vec![GpuSlot { spring: [0.0; 3], partner: super::state::EMPTY }; slots];
@@ -259,13 +259,12 @@ impl GpuDem {
                 cp.set_pipeline(&self.p_bin[1]);
                 cp.dispatch_workgroups(gx, gy, 1);
                 let blocks = self.grid.n_cells().div_ceil(crate::dem::cpu::bin::BLOCK);
-                let (bx, by) = if blocks <= 65535 { (blocks as u32, 1) } else { (65535, blocks.div_ceil(65535) as u32) };
                 cp.set_pipeline(&self.p_bin[2]);
-                cp.dispatch_workgroups(bx, by, 1);
+                cp.dispatch_workgroups(blocks.div_ceil(64) as u32, 1, 1);
                 cp.set_pipeline(&self.p_bin[3]);
                 cp.dispatch_workgroups(1, 1, 1);
                 cp.set_pipeline(&self.p_bin[4]);
-                cp.dispatch_workgroups(bx, by, 1);
+                cp.dispatch_workgroups(cx, cy, 1);
                 cp.set_pipeline(&self.p_bin[5]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
@@ -363,7 +362,7 @@ impl GpuDem {
         Ok(CellBins {
             cell_count: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_count)?,
             cell_start: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_cell_start)?,
-            sorted: read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_sorted)?,
+            sorted: read_buffer::<[u32; 2]>(&self.ctx.device, &self.ctx.queue, &self.buf_sorted)?,
             block_sums: Vec::new(),
         })
     }
