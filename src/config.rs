@@ -34,7 +34,7 @@ pub struct Config {
 
 /// Solver switches of the original code (1 = on). Only what is on runs.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SolverSwitches {
     /// `demSolve`: run the DEM.
     pub dem: bool,

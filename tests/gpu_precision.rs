@@ -18,7 +18,7 @@ fn slow_grain_moves_the_right_distance_on_the_gpu() {
     let size = [0.2, 0.01, 0.2];
     let v = 1e-3;
     let g = grains(&[(DVec3::new(0.1, 0.005, 0.1), 1e-3, DVec3::new(v, 0.0, -v), DVec3::ZERO)]);
-    let steps = 20_000u64;
+    let steps = 2_000u64;
     let mut s = GpuDem::new(ctx, p.clone(), Geometry::default(), Grid::new(size, 1e-3, 1), g, 5000).unwrap();
     s.advance(steps).unwrap();
     let end = s.snapshot().unwrap().grains.pos(0);

@@ -1,0 +1,158 @@
+//! The command line end to end: `check`, a short `run` on both backends, a diverging run
+//! that stops with its cause, a bad config that writes nothing.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_granflow-gpu")
+}
+
+/// A 4 x 3 column (12 grains) that settles for 0.02 s and runs 0.02 s.
+fn small_config(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column.toml")).unwrap();
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn small_sets(dir: &Path) -> Vec<String> {
+    [
+        "scene.columns=4",
+        "scene.rows=3",
+        "scene.gate_x=0.012",
+        "scene.settle_max_time=0.02",
+        "run.max_time=0.02",
+        "run.series_interval=0.002",
+        "run.particle_output_interval=0.01",
+        "dem.critical_ratio=0.01",
+        "scene.settle_critical_ratio=0.01",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain(std::iter::once(format!("scene.prepared_dir=\"{}\"", dir.join("prepared").display())))
+    .collect()
+}
+
+fn run(args: &[String]) -> std::process::Output {
+    Command::new(exe()).args(args).output().unwrap()
+}
+
+fn with_sets(mut a: Vec<String>, sets: &[String]) -> Vec<String> {
+    for s in sets {
+        a.push("--set".into());
+        a.push(s.clone());
+    }
+    a
+}
+
+#[test]
+fn check_prints_the_derived_quantities() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &small_sets(dir.path())));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text} {}", String::from_utf8_lossy(&out.stderr));
+    for k in ["grains: 12", "contact time t_coll", "dt = ", "steps:", "estimated GPU memory", "passes per step: gear_predict, bin, contacts, rolling, gear_correct"] {
+        assert!(text.contains(k), "check output lacks `{k}`:\n{text}");
+    }
+    let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &[small_sets(dir.path()), vec!["dem.rolling_coefficient=0".into(), "dem.static_friction=false".into()]].concat()));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("passes per step: gear_predict, bin, contacts, gear_correct"), "{text}");
+    assert!(text.contains("no contact table"), "{text}");
+}
+
+fn check_run_output(out_dir: &Path, backend: &str) {
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    for k in ["H_f", "L_f", "angle_deg", "t_stop", "steps", "wall_s", "backend", "adapter", "particle_steps_per_s", "isolated_grains", "H_i"] {
+        assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
+    }
+    assert_eq!(s["backend"], backend);
+    assert_eq!(s["grains"], 12);
+    let h_f = s["H_f"].as_f64().unwrap();
+    assert!(h_f > 0.002 && h_f < 0.01, "H_f = {h_f}");
+    assert!(std::fs::read_to_string(out_dir.join("config.toml")).unwrap().contains("columns = 4"));
+    let csv = std::fs::read_to_string(out_dir.join("series.csv")).unwrap();
+    assert!(csv.lines().count() >= 10, "series.csv: {csv}");
+    let pvd = std::fs::read_to_string(out_dir.join("grains.pvd")).unwrap();
+    let files: Vec<&str> = pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|r| r.trim_end_matches("\"/>")).collect();
+    assert!(files.len() >= 3, "{pvd}");
+    for f in files {
+        let vtk = vtkio::Vtk::import(out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        match vtk.data {
+            vtkio::model::DataSet::UnstructuredGrid { pieces, .. } => {
+                let piece = pieces[0].load_piece_data(None).unwrap();
+                assert_eq!(piece.num_points(), 12);
+                let names: Vec<String> = piece.data.point.iter().map(|a| a.name().to_string()).collect();
+                for n in ["radius", "velocity", "angular_velocity", "force", "contacts"] {
+                    assert!(names.iter().any(|x| x == n), "{f} lacks {n}: {names:?}");
+                }
+            }
+            other => panic!("{f}: not an unstructured grid: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn short_run_writes_summary_series_and_readable_vtk_on_both_backends() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let mut backends = vec!["cpu"];
+    if common::gpu().is_some() {
+        backends.push("gpu");
+    }
+    for b in backends {
+        let out_dir = dir.path().join(format!("out_{b}"));
+        let args = with_sets(
+            vec!["run".into(), cfg.display().to_string(), "--backend".into(), b.into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()],
+            &small_sets(dir.path()),
+        );
+        let out = run(&args);
+        assert!(out.status.success(), "{b}: {}", String::from_utf8_lossy(&out.stderr));
+        check_run_output(&out_dir, b);
+    }
+    // the settled state was stored once and reused
+    assert_eq!(std::fs::read_dir(dir.path().join("prepared")).unwrap().count(), 1);
+}
+
+#[test]
+fn a_diverging_run_stops_with_its_cause_and_keeps_its_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let out_dir = dir.path().join("out");
+    let mut sets = small_sets(dir.path());
+    sets.retain(|s| !s.starts_with("dem.critical_ratio") && !s.starts_with("run.max_time"));
+    sets.push("dem.critical_ratio=0.45".into());
+    sets.push("run.max_time=0.2".into());
+    let args = with_sets(vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &sets);
+    let out = run(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("diverged"), "{err}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert!(s["stopped"].as_str().unwrap().contains("diverged"), "{s}");
+    assert!(out_dir.join("final.particles").exists());
+    assert!(std::fs::read_to_string(out_dir.join("grains.pvd")).unwrap().contains(".vtu"));
+}
+
+#[test]
+fn a_bad_config_writes_nothing_and_names_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let out_dir = dir.path().join("out");
+    let args = vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--set".into(), "dem.restitution=2".into()];
+    let out = run(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(err.contains("dem.restitution") && err.contains("(0, 1]"), "{err}");
+    assert!(!out_dir.exists(), "nothing may be written for a bad config");
+    // an existing output folder with content is never overwritten
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join("summary.json"), "keep").unwrap();
+    let args = with_sets(vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string()], &small_sets(dir.path()));
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(out_dir.join("summary.json")).unwrap(), "keep");
+}
