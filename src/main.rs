@@ -48,6 +48,20 @@ enum Cmd {
     },
     /// List the GPU adapters found and their limits.
     Info,
+    /// Time the DEM step of a scene on the chosen backends (no output written).
+    Bench {
+        /// Scene config (TOML).
+        config: PathBuf,
+        /// Steps to time per backend.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Backends to time.
+        #[arg(long, value_enum, num_args = 1.., default_values = ["cpu", "gpu"])]
+        backend: Vec<Backend>,
+        /// Override a config key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
 }
 
 fn default_out(config: &std::path::Path) -> PathBuf {
@@ -105,6 +119,17 @@ fn main() -> ExitCode {
                 } else {
                     println!("preparation: settled state loaded from {}", path.display());
                 }
+            }
+            Ok(())
+        })(),
+        Cmd::Bench { config, steps, backend, set } => (|| {
+            let l = config::load(&config, &set)?;
+            for b in backend {
+                let r = run::bench(&l, b, steps)?;
+                println!(
+                    "{:>3}: {} grains, {} steps in {:.2} s: {:.1} us/step, {:.3e} particle-steps/s ({})",
+                    r.backend, r.grains, r.steps, r.wall_s, 1e6 * r.wall_s / r.steps as f64, r.particle_steps_per_s, r.adapter
+                );
             }
             Ok(())
         })(),

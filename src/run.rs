@@ -383,3 +383,47 @@ fn record(series: &mut CsvSeries, t: f64, m: &Measures, h_i: f64, l_i: f64) -> R
         m.outside as f64,
     ])
 }
+
+/// Result of `granflow-gpu bench`.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    /// "cpu" or "gpu".
+    pub backend: &'static str,
+    /// Device description.
+    pub adapter: String,
+    /// Grains.
+    pub grains: usize,
+    /// Steps timed.
+    pub steps: u64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Grains x steps per second.
+    pub particle_steps_per_s: f64,
+}
+
+/// Time `steps` DEM steps of the scene's initial state (gate open), after 10 warm-up steps.
+pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResult> {
+    let (sc, d) = derive(l)?;
+    let opts = RunOptions { backend, out: PathBuf::new(), adapter: None, quiet: true };
+    let ctx = match backend {
+        Backend::Gpu => Some(Arc::new(GpuContext::new(None, crate::dem::gpu::needs(sc.grains.len(), &d.params))?)),
+        Backend::Cpu => None,
+    };
+    let mut geom = sc.geom.clone();
+    geom.open_gate();
+    let mut b = make_backend(&opts, &ctx, d.params.clone(), geom, d.grid, sc.grains.clone(), l.config.run.steps_per_submit)?;
+    b.advance(10)?;
+    b.snapshot()?;
+    let t = Instant::now();
+    b.advance(steps)?;
+    b.snapshot()?;
+    let wall_s = t.elapsed().as_secs_f64();
+    Ok(BenchResult {
+        backend: b.backend(),
+        adapter: b.adapter(),
+        grains: sc.grains.len(),
+        steps,
+        wall_s,
+        particle_steps_per_s: sc.grains.len() as f64 * steps as f64 / wall_s,
+    })
+}
