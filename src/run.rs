@@ -269,6 +269,9 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
         );
         pb
     };
+    // without a terminal (a log file, a batch job) a plain line every screen_interval instead
+    let plain_lines = !opts.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()) && c.run.screen_interval > 0.0;
+    let mut next_line = c.run.screen_interval;
     let t_start = Instant::now();
     let mut step = 0u64;
     let mut e_min = m0.total();
@@ -335,6 +338,18 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
         }
         bar.set_position(step);
         bar.set_message(format!("{t:.3} s"));
+        if plain_lines && t >= next_line {
+            next_line += c.run.screen_interval * ((t - next_line) / c.run.screen_interval).floor().max(0.0) + c.run.screen_interval;
+            let done = step as f64 / total_steps as f64;
+            let el = t_start.elapsed().as_secs_f64();
+            eprintln!(
+                "t = {t:.3} s  step {step}/{total_steps}  H = {:.4} m  L = {:.4} m  E_kin = {:.3e} J  elapsed {el:.0} s  ETA {:.0} s",
+                m.height,
+                m.front,
+                m.kinetic(),
+                el * (1.0 - done) / done.max(1e-9)
+            );
+        }
         last_good = snap;
         last_m = m;
         if c.run.stop_at_rest && summary.t_stop.is_some() {

@@ -23,7 +23,7 @@ fn count_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let c = cell_index(cell_coords(grain_pos(grains[i])));
+    let c = cell_index(cell_coords(grain_pos(load_body(i))));
     atomicAdd(&cell_count[c], 1u);
 }
 
@@ -103,7 +103,7 @@ fn scatter_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let cc = cell_coords(grain_pos(grains[i]));
+    let cc = cell_coords(grain_pos(load_body(i)));
     let c = cell_index(cc);
     let slot = cell_start[c] + atomicAdd(&cell_count[c], 1u);
     sorted[slot] = vec2<u32>(i, cell_linear(cc));

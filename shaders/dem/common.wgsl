@@ -213,23 +213,38 @@ fn fix_to_f32(lo: vec3<u32>, hi: vec3<i32>) -> vec3<f32> {
     return (vec3<f32>(hi) * TWO32 + vec3<f32>(lo)) * FIX_UNIT;
 }
 
-fn grain_pos(g: Grain) -> vec3<f32> {
-    return fix_to_f32(g.pos_lo.xyz, g.pos_hi.xyz);
+// What the force passes read of a grain, loaded field by field (copying the whole Grain
+// with its arrays into private memory is slow on software adapters).
+struct Body {
+    lo: vec3<u32>,
+    hi: vec3<i32>,
+    shape: vec4<f32>,   // radius, mass, inertia
+    v: vec3<f32>,       // velocity [m/s] = x1 / dt
+    w: vec3<f32>,       // angular velocity [rad/s]
+}
+
+// every pass binds its grains as `grains`
+fn load_body(j: u32) -> Body {
+    return Body(grains[j].pos_lo.xyz, grains[j].pos_hi.xyz, grains[j].shape, grains[j].x[0].xyz / params.dt, grains[j].w[0].xyz);
+}
+
+fn grain_pos(g: Body) -> vec3<f32> {
+    return fix_to_f32(g.lo, g.hi);
 }
 
 // position difference (b - a) [m] of two grains
-fn pos_diff(a: Grain, b: Grain) -> vec3<f32> {
-    return fix_diff(b.pos_lo.xyz, b.pos_hi.xyz, a.pos_lo.xyz, a.pos_hi.xyz);
+fn pos_diff(a: Body, b: Body) -> vec3<f32> {
+    return fix_diff(b.lo, b.hi, a.lo, a.hi);
 }
 
 // grain centre relative to a wall's point [m]
-fn rel_to_wall(g: Grain, w: Wall) -> vec3<f32> {
-    return fix_diff(g.pos_lo.xyz, g.pos_hi.xyz, vec3<u32>(w.p_lo_x, w.p_lo_y, w.p_lo_z), vec3<i32>(w.p_hi_x, w.p_hi_y, w.p_hi_z));
+fn rel_to_wall(g: Body, w: Wall) -> vec3<f32> {
+    return fix_diff(g.lo, g.hi, vec3<u32>(w.p_lo_x, w.p_lo_y, w.p_lo_z), vec3<i32>(w.p_hi_x, w.p_hi_y, w.p_hi_z));
 }
 
 // grain centre relative to a box's min corner [m]
-fn rel_to_box(g: Grain, b: BoxObstacle) -> vec3<f32> {
-    return fix_diff(g.pos_lo.xyz, g.pos_hi.xyz, vec3<u32>(b.min_lo_x, b.min_lo_y, b.min_lo_z), vec3<i32>(b.min_hi_x, b.min_hi_y, b.min_hi_z));
+fn rel_to_box(g: Body, b: BoxObstacle) -> vec3<f32> {
+    return fix_diff(g.lo, g.hi, vec3<u32>(b.min_lo_x, b.min_lo_y, b.min_lo_z), vec3<i32>(b.min_hi_x, b.min_hi_y, b.min_hi_z));
 }
 
 // position += d [m]: d is split exactly into high and low words of fixed point (d carries

@@ -18,7 +18,6 @@ var<private> acc_torque: vec3<f32>;
 var<private> acc_count: u32;
 var<private> acc_stored: u32;
 var<private> acc_overflow: u32;
-var<private> acc_obstacle: array<vec3<f32>, 4>;
 
 fn find_spring(i: u32, partner: u32) -> vec3<f32> {
     let base = i * params.max_contacts;
@@ -61,7 +60,9 @@ fn apply_contact(i: u32, ri: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n:
     acc_torque = acc_torque + cross(ri * n, f_t);
     acc_count = acc_count + 1u;
     if (obstacle < MAX_OBSTACLES) {
-        acc_obstacle[obstacle] = acc_obstacle[obstacle] - f;
+        // the grain's own row: no other thread writes it
+        let k = i * MAX_OBSTACLES + obstacle;
+        obstacle_force[k] = obstacle_force[k] - vec4<f32>(f, 0.0);
     }
 }
 
@@ -71,18 +72,18 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let gi = grains[i];
+    let gi = load_body(i);
     let ri = gi.shape.x;
     let mi = gi.shape.y;
-    let vi = gi.x[0].xyz / params.dt;
-    let wi = gi.w[0].xyz;
+    let vi = gi.v;
+    let wi = gi.w;
     acc_force = vec3<f32>(0.0);
     acc_torque = vec3<f32>(0.0);
     acc_count = 0u;
     acc_stored = 0u;
     acc_overflow = 0u;
     for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
-        acc_obstacle[k] = vec3<f32>(0.0);
+        obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(0.0);
     }
     let c = cell_coords(grain_pos(gi));
     for (var dz = -1; dz <= 1; dz = dz + 1) {
@@ -100,7 +101,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let e = sorted[s];
                     let j = e.x;
                     if (j == i || e.y != linear) { continue; }
-                    let gj = grains[j];
+                    let gj = load_body(j);
                     let d = pos_diff(gi, gj);
                     let dist = length(d);
                     let rj = gj.shape.x;
@@ -108,8 +109,8 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                     if (xi <= 0.0 || dist <= 0.0) { continue; }
                     let n = d / dist;
                     let mj = gj.shape.y;
-                    let wj = gj.w[0].xyz;
-                    let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
+                    let wj = gj.w;
+                    let u_j = gj.v + cross(wj, -rj * n);
                     apply_contact(i, ri, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
                 }
             }
@@ -127,7 +128,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
-        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.pos_lo.xyz, gi.pos_hi.xyz);
+        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.lo, gi.hi);
         let dist = length(d);
         let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
@@ -147,7 +148,4 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     forces[i] = GrainForce(vec4<f32>(acc_force, f32(acc_count)), vec4<f32>(acc_torque, f32(acc_overflow)));
-    for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
-        obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(acc_obstacle[k], 0.0);
-    }
 }

@@ -23,12 +23,12 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    let gi = grains[i];
+    let gi = load_body(i);
     let ri = gi.shape.x;
     let mi = gi.shape.y;
     let inv_ji = 1.0 / gi.shape.z;
-    let vi = gi.x[0].xyz / params.dt;
-    let wi = gi.w[0].xyz;
+    let vi = gi.v;
+    let wi = gi.w;
     var m = vec3<f32>(0.0);
     let c = cell_coords(grain_pos(gi));
     for (var dz = -1; dz <= 1; dz = dz + 1) {
@@ -46,7 +46,7 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let e = sorted[s];
                     let j = e.x;
                     if (j == i || e.y != linear) { continue; }
-                    let gj = grains[j];
+                    let gj = load_body(j);
                     let d = pos_diff(gi, gj);
                     let dist = length(d);
                     let rj = gj.shape.x;
@@ -54,8 +54,8 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
                     if (xi <= 0.0 || dist <= 0.0) { continue; }
                     let n = d / dist;
                     let mj = gj.shape.y;
-                    let wj = gj.w[0].xyz;
-                    let u_j = gj.x[0].xyz / params.dt + cross(wj, -rj * n);
+                    let wj = gj.w;
+                    let u_j = gj.v + cross(wj, -rj * n);
                     let r_eff = ri * rj / (ri + rj);
                     m = m + moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.shape.z);
                 }
@@ -74,7 +74,7 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
-        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.pos_lo.xyz, gi.pos_hi.xyz);
+        let d = fix_diff(s.c_lo.xyz, s.c_hi.xyz, gi.lo, gi.hi);
         let dist = length(d);
         let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
