@@ -250,3 +250,29 @@ fn tangential_force_chatters_only_above_the_stability_limit() {
     assert_eq!(stable, 0, "stable: no sign flips of the friction force");
     assert!(unstable > 50, "unstable: the friction force flips sign step after step");
 }
+
+/// The force on an obstacle is the sum of what the grains exert on it: a grain resting on
+/// a box obstacle and one on a fixed sphere press with their weights.
+#[test]
+fn obstacle_force_equals_the_weight_of_resting_grains() {
+    use granflow::dem::geometry::{BoxObstacle, ObstacleSphere, MAX_OBSTACLES};
+    let p = params([0.0, 0.0, -9.81], R, |c| c.critical_ratio = 0.003);
+    let size = [0.05, 0.01, 0.05];
+    let mut geom = Geometry::default();
+    geom.obstacle_names = vec!["box".into(), "sphere".into()];
+    geom.boxes.push(BoxObstacle { min: DVec3::new(0.01, 0.0, 0.0), max: DVec3::new(0.02, 0.01, 0.01), friction: 0.35, obstacle: 0 });
+    geom.spheres.push(ObstacleSphere { centre: DVec3::new(0.035, 0.005, 0.01), radius: 2e-3, friction: 0.35, obstacle: 1 });
+    let g = grains(&[
+        (DVec3::new(0.015, 0.005, 0.01 + R + 1e-6), R, DVec3::ZERO, DVec3::ZERO),
+        (DVec3::new(0.035, 0.005, 0.01 + 3e-3 + 1e-6), R, DVec3::ZERO, DVec3::ZERO),
+    ]);
+    let weight = g.mass[0] * 9.81;
+    let dt = p.dt;
+    let mut s = cpu(p, geom, size, g);
+    s.advance((0.05 / dt) as u64).unwrap();
+    for k in 0..2 {
+        let f = s.forces.obstacle_force[k * MAX_OBSTACLES + k];
+        assert!((f.z + weight).abs() / weight < 0.01, "obstacle {k}: force {f:?}, weight {weight:e}");
+        assert!(f.x.abs() < 1e-3 * weight);
+    }
+}
