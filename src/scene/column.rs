@@ -40,7 +40,7 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
     let s = &c.scene;
     let d = &c.dem;
     let text = format!(
-        "{:?}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}",
+        "{:?}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}",
         c.domain.size,
         c.domain.walls,
         s.seed,
@@ -64,6 +64,10 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
         d.static_friction,
         c.run.gravity,
         s.settle_energy_ratio,
+        s.settle_max_time,
+        if s.settle_critical_ratio > 0.0 { s.settle_critical_ratio } else { d.critical_ratio },
+        d.tangential_stiffness_ratio,
+        d.poisson,
     );
     // FNV-1a, 64 bit
     let mut h: u64 = 0xcbf29ce484222325;
