@@ -8,5 +8,3 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq mesa-vulkan-drivers >/dev/null
 fi
-# lavapipe's window-system layer complains without a runtime dir; compute needs none
-export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"

@@ -63,6 +63,23 @@ fn assert_vecs(name: &str, gpu: &[DVec3], cpu: &[DVec3], tol_rel: f64, tol_abs: 
     }
 }
 
+/// Gear values of both paths: positions to 2e-9 m, the scaled derivatives x1..x5 and the
+/// angular values w0..w5 to `rel` of their largest magnitude.
+fn assert_gear_values(gpu: &Grains, cpu: &Grains, rel: f64) {
+    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
+    assert_vecs("position", &pos(gpu), &pos(cpu), 0.0, 2e-9);
+    for k in 0..6 {
+        if k > 0 {
+            let a: Vec<DVec3> = gpu.x.iter().map(|x| x[k]).collect();
+            let b: Vec<DVec3> = cpu.x.iter().map(|x| x[k]).collect();
+            assert_vecs(&format!("x{k}"), &a, &b, rel, 0.0);
+        }
+        let a: Vec<DVec3> = gpu.w.iter().map(|x| x[k]).collect();
+        let b: Vec<DVec3> = cpu.w.iter().map(|x| x[k]).collect();
+        assert_vecs(&format!("w{k}"), &a, &b, rel, 0.0);
+    }
+}
+
 struct Pair {
     cpu: CpuDem,
     gpu: GpuDem,
@@ -89,17 +106,7 @@ fn gear_predict_gpu_matches_cpu() {
     let Some(mut s) = pair(true, 0.02) else { return };
     gear_predict(&mut s.cpu.grains);
     s.gpu.run_pass(Pass::GearPredict).unwrap();
-    let g = s.gpu.read_grains().unwrap();
-    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
-    assert_vecs("position", &pos(&g), &pos(&s.cpu.grains), 0.0, 2e-9);
-    for k in 1..6 {
-        let a: Vec<DVec3> = g.x.iter().map(|x| x[k]).collect();
-        let b: Vec<DVec3> = s.cpu.grains.x.iter().map(|x| x[k]).collect();
-        assert_vecs(&format!("x{k}"), &a, &b, 1e-6, 0.0);
-        let a: Vec<DVec3> = g.w.iter().map(|x| x[k - 1]).collect();
-        let b: Vec<DVec3> = s.cpu.grains.w.iter().map(|x| x[k - 1]).collect();
-        assert_vecs(&format!("w{}", k - 1), &a, &b, 1e-6, 0.0);
-    }
+    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-6);
 }
 
 #[test]
@@ -200,25 +207,13 @@ fn rolling_gpu_matches_cpu() {
 #[test]
 fn gear_correct_gpu_matches_cpu() {
     let Some(mut s) = pair(true, 0.02) else { return };
-    let empty = ContactTable::new(s.cpu.grains.len(), s.cpu.params.max_contacts);
     s.gpu.run_pass(Pass::Bin).unwrap();
     s.gpu.run_pass(Pass::Contacts).unwrap();
     // correct both from the same (GPU) forces, so the comparison isolates the corrector
     let f = s.gpu.read_forces().unwrap();
-    let _ = empty;
     gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
     s.gpu.run_pass(Pass::GearCorrect).unwrap();
-    let g = s.gpu.read_grains().unwrap();
-    let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();
-    assert_vecs("position", &pos(&g), &pos(&s.cpu.grains), 0.0, 2e-9);
-    for k in 1..6 {
-        let a: Vec<DVec3> = g.x.iter().map(|x| x[k]).collect();
-        let b: Vec<DVec3> = s.cpu.grains.x.iter().map(|x| x[k]).collect();
-        assert_vecs(&format!("x{k}"), &a, &b, 1e-5, 0.0);
-    }
-    let a: Vec<DVec3> = g.w.iter().map(|x| x[0]).collect();
-    let b: Vec<DVec3> = s.cpu.grains.w.iter().map(|x| x[0]).collect();
-    assert_vecs("omega", &a, &b, 1e-5, 0.0);
+    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
 }
 
 /// 1000 full steps of the small pile on both paths: positions within 1e-6 m (the paths
