@@ -197,7 +197,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
     } else {
         (sc.grains.clone(), 0.0)
     };
-    let params = params_for(l, &sc.grains, c.dem.critical_ratio);
+    let params = derived.params.clone();
     let dt = params.dt;
     let gravity = params.gravity;
     let mut geom = sc.geom.clone();
