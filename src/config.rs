@@ -30,6 +30,12 @@ pub struct Config {
     /// Obstacles in the flow path (`objectFile`, or boxes).
     #[serde(default)]
     pub obstacles: Vec<ObstacleConfig>,
+    /// LBM lattice, units, boundaries and free surface (physics.md section 2).
+    #[serde(default)]
+    pub lbm: LbmConfig,
+    /// LBM rheology: the apparent viscosity law (physics.md 2.3).
+    #[serde(default)]
+    pub rheology: RheologyConfig,
 }
 
 /// Solver switches of the original code (1 = on). Only what is on runs.
@@ -38,10 +44,14 @@ pub struct Config {
 pub struct SolverSwitches {
     /// `demSolve`: run the DEM.
     pub dem: bool,
-    /// `lbSolve`: run the LBM (not part of this build yet: rejected when true).
+    /// `lbSolve`: run the LBM.
     pub lbm: bool,
+    /// `freeSurfaceSolve`: mass-tracking free surface (off: the box is full of fluid).
+    pub free_surface: bool,
     /// `forceFieldsSolve`: body forces (gravity) on.
     pub body_forces: bool,
+    /// `turbulenceSolve`: Smagorinsky eddy viscosity added to the rheology.
+    pub turbulence: bool,
     /// `coriolisSolve`: rotating frame Coriolis term (not implemented: rejected when true).
     pub coriolis: bool,
     /// `centrifugalSolve`: rotating frame centrifugal term (not implemented: rejected when true).
@@ -50,7 +60,7 @@ pub struct SolverSwitches {
 
 impl Default for SolverSwitches {
     fn default() -> Self {
-        Self { dem: true, lbm: false, body_forces: true, coriolis: false, centrifugal: false }
+        Self { dem: true, lbm: false, free_surface: true, body_forces: true, turbulence: false, coriolis: false, centrifugal: false }
     }
 }
 
@@ -74,6 +84,16 @@ pub struct RunConfig {
     pub series_interval: f64,
     /// `objectExpTime`: interval of the obstacle force series [s] (0 = series_interval).
     pub object_interval: f64,
+    /// `fluidExpTime`: interval of fluid VTK image files [s] (0 = only first and last).
+    pub fluid_output_interval: f64,
+    /// `fluidLagrangianExpTime`: fluid nodes as points (not written by this program:
+    /// must be 0).
+    pub fluid_lagrangian_interval: f64,
+    /// `fluidRecycleExpTime`: fluid restart files (not written by this program: must be 0).
+    pub fluid_recycle_interval: f64,
+    /// `fluid2DExpTime`: interval of the topographic map `topography.csv`, the height of
+    /// the material (fill >= 0.5) over each (x, y) column [s] (0 = only the last).
+    pub fluid_2d_interval: f64,
     /// Stop time: kinetic energy below this fraction of the initial potential energy
     /// (measured above the floor), scenes.md section 5.
     pub rest_energy_ratio: f64,
@@ -97,6 +117,10 @@ impl Default for RunConfig {
             recycle_interval: 0.0,
             series_interval: 0.005,
             object_interval: 0.0,
+            fluid_output_interval: 0.1,
+            fluid_lagrangian_interval: 0.0,
+            fluid_recycle_interval: 0.0,
+            fluid_2d_interval: 0.0,
             rest_energy_ratio: 1e-6,
             stop_at_rest: false,
             energy_growth_tolerance: 0.02,
@@ -207,6 +231,9 @@ pub enum SceneKind {
     Column,
     /// Grains read from `particle_file` as they are (no settling, no gate).
     ParticleFile,
+    /// LBM: a block of fluid from `block_min` to `block_max` at rest with hydrostatic
+    /// density (the column of scenes.md 2, the liquid column of scenes.md 3).
+    FluidBlock,
 }
 
 /// Format of a particle file.
@@ -280,6 +307,12 @@ pub struct SceneConfig {
     /// parameters and the seed).
     #[serde(default = "default_prepared")]
     pub prepared_dir: PathBuf,
+    /// `fluid_block`: lower corner of the fluid block [m].
+    #[serde(default)]
+    pub block_min: [f64; 3],
+    /// `fluid_block`: upper corner of the fluid block [m] (the column: [L_i, W, H_i]).
+    #[serde(default)]
+    pub block_max: [f64; 3],
 }
 
 fn default_seed() -> u64 {
@@ -358,6 +391,176 @@ impl ObstacleConfig {
     pub fn name(&self) -> &str {
         match self {
             ObstacleConfig::Box { name, .. } | ObstacleConfig::Spheres { name, .. } => name,
+        }
+    }
+}
+
+/// Boundary of one face of the LBM domain (`boundary0..5`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "toml::Value", into = "String")]
+pub enum BoundaryKind {
+    /// Static no-slip wall, half-way bounce-back (original code 7).
+    Wall,
+    /// Static slip wall (original code 5): a fraction `lbm.slip_coefficient` of each
+    /// population is reflected specularly, the rest bounced back (1 = free slip).
+    Slip,
+    /// Periodic (original code 4).
+    Periodic,
+}
+
+impl TryFrom<toml::Value> for BoundaryKind {
+    type Error = String;
+    fn try_from(v: toml::Value) -> std::result::Result<Self, String> {
+        match &v {
+            toml::Value::String(s) => match s.as_str() {
+                "wall" | "no_slip" => Ok(BoundaryKind::Wall),
+                "slip" => Ok(BoundaryKind::Slip),
+                "periodic" => Ok(BoundaryKind::Periodic),
+                other => Err(format!("unknown boundary `{other}`: use \"wall\", \"slip\" or \"periodic\" (or the original codes 7, 5, 4)")),
+            },
+            toml::Value::Integer(4) => Ok(BoundaryKind::Periodic),
+            toml::Value::Integer(5) => Ok(BoundaryKind::Slip),
+            toml::Value::Integer(7) => Ok(BoundaryKind::Wall),
+            toml::Value::Integer(c @ (6 | 8)) => Err(format!("boundary code {c} (moving wall) is not implemented: use 7 (wall), 5 (slip) or 4 (periodic)")),
+            other => Err(format!("unknown boundary {other}: use \"wall\", \"slip\", \"periodic\" or the codes 7, 5, 4")),
+        }
+    }
+}
+
+impl From<BoundaryKind> for String {
+    fn from(b: BoundaryKind) -> String {
+        match b {
+            BoundaryKind::Wall => "wall",
+            BoundaryKind::Slip => "slip",
+            BoundaryKind::Periodic => "periodic",
+        }
+        .into()
+    }
+}
+
+/// LBM lattice, units and free surface (physics.md 2.1-2.5, original keys in the README).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LbmConfig {
+    /// `unitLength`: lattice spacing dx [m].
+    pub unit_length: f64,
+    /// `unitTime`: time step dt [s].
+    pub unit_time: f64,
+    /// `unitDensity`: density of the fluid at rest [kg/m^3].
+    pub unit_density: f64,
+    /// Lower clamp of the relaxation time (0.500001 in the reference runs).
+    pub tau_min: f64,
+    /// Upper clamp of the relaxation time (1.8 in the reference runs).
+    pub tau_max: f64,
+    /// `boundary0..5`: faces -x, +x, -y, +y, -z, +z.
+    pub boundaries: [BoundaryKind; 6],
+    /// `slipCoefficient`: fraction of specular reflection at `slip` faces (1 = free slip).
+    pub slip_coefficient: f64,
+    /// `initVelocityX/Y/Z`: initial velocity of the fluid [m/s].
+    pub initial_velocity: [f64; 3],
+    /// Fill / empty margin k of the free surface: an interface cell fills above
+    /// (1 + k) rho and empties below -k rho.
+    pub mass_margin: f64,
+    /// Largest Mach number u / c_s allowed: checked on the expected speed before the run
+    /// and on the largest node speed during it.
+    pub mach_limit: f64,
+    /// Width of the moving average of the obstacle force [s].
+    pub force_window: f64,
+    /// `lbRestart` + `lbRestartFile`: start from a saved fluid state (not implemented:
+    /// must be absent).
+    pub restart_file: Option<PathBuf>,
+    /// `lbTopography` + `lbTopographyFile`: terrain from a file (not implemented: must be
+    /// absent).
+    pub topography_file: Option<PathBuf>,
+    /// `lbRotX/Y/Z`: frame rotation [rad/s] (needs `solvers.coriolis`/`centrifugal`).
+    pub rotation: [f64; 3],
+    /// `lbRotCenterX/Y/Z`: centre of the frame rotation [m].
+    pub rotation_center: [f64; 3],
+}
+
+impl Default for LbmConfig {
+    fn default() -> Self {
+        Self {
+            unit_length: 1.6e-3,
+            unit_time: 2.0e-6,
+            unit_density: 1713.0,
+            tau_min: 0.500001,
+            tau_max: 1.8,
+            boundaries: [BoundaryKind::Wall, BoundaryKind::Wall, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Wall, BoundaryKind::Wall],
+            slip_coefficient: 0.0,
+            initial_velocity: [0.0; 3],
+            mass_margin: 1e-3,
+            mach_limit: 0.3,
+            force_window: 0.005,
+            restart_file: None,
+            topography_file: None,
+            rotation: [0.0; 3],
+            rotation_center: [0.0; 3],
+        }
+    }
+}
+
+/// Rheology model (`rheologyModel`), physics.md 2.3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RheologyModel {
+    /// eta = `viscosity` (NEWTONIAN).
+    Newtonian,
+    /// eta = eta_B + sigma_y / gamma_dot (BINGHAM).
+    Bingham,
+    /// eta = eta_0 + p tan(phi) / gamma_dot (FRICTIONAL).
+    Frictional,
+    /// eta = (p tan(phi) + rho g u^2 / xi) / gamma_dot (VOELLMY).
+    Voellmy,
+    /// eta = eta_0 + p mu(I) / gamma_dot (mu(I), Jop et al.).
+    MuI,
+}
+
+/// Parameters of the rheology, SI units (physics.md 2.3, original keys in the README).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RheologyConfig {
+    /// `rheologyModel`.
+    pub model: RheologyModel,
+    /// `initVisc`: Newtonian viscosity, or eta_0 of the frictional and mu(I) laws [Pa s].
+    pub viscosity: f64,
+    /// `plasticVisc`: Bingham plastic viscosity eta_B [Pa s].
+    pub plastic_viscosity: f64,
+    /// `yieldStress`: Bingham yield stress sigma_y [Pa].
+    pub yield_stress: f64,
+    /// `frictionCoefFluid`: tan(phi) of the frictional and Voellmy laws.
+    pub friction_coefficient: f64,
+    /// `voellmyConstant`: Voellmy's turbulence coefficient xi [m/s^2].
+    pub voellmy_constant: f64,
+    /// mu(I): static friction coefficient mu_s.
+    pub mu_s: f64,
+    /// mu(I): limiting friction coefficient mu_2.
+    pub mu_2: f64,
+    /// mu(I): inertial number scale I_0.
+    pub i_0: f64,
+    /// mu(I): grain diameter d [m].
+    pub grain_diameter: f64,
+    /// mu(I): grain density rho_p [kg/m^3].
+    pub grain_density: f64,
+    /// `turbConst`: Smagorinsky constant C = C_s^2 (with `solvers.turbulence`).
+    pub turbulence_constant: f64,
+}
+
+impl Default for RheologyConfig {
+    fn default() -> Self {
+        Self {
+            model: RheologyModel::Frictional,
+            viscosity: 0.001,
+            plastic_viscosity: 0.01,
+            yield_stress: 225.0,
+            friction_coefficient: 0.35,
+            voellmy_constant: 50.0,
+            mu_s: 0.38,
+            mu_2: 0.64,
+            i_0: 0.279,
+            grain_diameter: 2.0e-3,
+            grain_density: 3750.0,
+            turbulence_constant: 0.0256,
         }
     }
 }
@@ -466,10 +669,21 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     let c = &l.config;
     let d = &c.dem;
     let finite = |v: f64| v.is_finite();
-    check(!c.solvers.lbm, "solvers.lbm", c.solvers.lbm, "the LBM solver is not part of this build yet")?;
     check(!c.solvers.coriolis, "solvers.coriolis", true, "rotating frames are not implemented")?;
     check(!c.solvers.centrifugal, "solvers.centrifugal", true, "rotating frames are not implemented")?;
-    check(c.solvers.dem, "solvers.dem", false, "no solver is switched on: nothing would run")?;
+    check(c.solvers.dem || c.solvers.lbm, "solvers.dem", false, "no solver is switched on: nothing would run")?;
+    check(
+        !(c.solvers.dem && c.solvers.lbm),
+        "solvers.lbm",
+        true,
+        "DEM-LBM coupling is not implemented: switch one of solvers.dem / solvers.lbm off",
+    )?;
+    for (i, s) in c.domain.size.iter().enumerate() {
+        check(finite(*s) && *s > 0.0, &format!("domain.size[{i}]"), s, "domain extent must be positive")?;
+    }
+    if c.solvers.lbm {
+        return crate::lbm::params::validate(c);
+    }
     for (i, s) in c.domain.size.iter().enumerate() {
         check(finite(*s) && *s > 0.0, &format!("domain.size[{i}]"), s, "domain extent must be positive")?;
     }

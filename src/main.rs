@@ -10,7 +10,7 @@ use granflow::error::Error;
 use granflow::run::{self, Backend, RunOptions};
 
 #[derive(Parser)]
-#[command(name = "granflow-gpu", version, about = "Granular flows (DEM) on the GPU with an f64 CPU reference")]
+#[command(name = "granflow-gpu", version, about = "Granular flows (DEM and free-surface LBM) on the GPU with an f64 CPU reference")]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -48,7 +48,7 @@ enum Cmd {
     },
     /// List the GPU adapters found and their limits.
     Info,
-    /// Time the DEM step of a scene on the chosen backends (no output written).
+    /// Time the DEM or LBM step of a scene on the chosen backends (no output written).
     Bench {
         /// Scene config (TOML).
         config: PathBuf,
@@ -80,7 +80,25 @@ fn main() -> ExitCode {
             let l = config::load(&config, &set)?;
             let out = out.unwrap_or_else(|| default_out(&config));
             let opts = RunOptions { backend, out: out.clone(), adapter, quiet };
-            let s = run::run(&l, &opts)?;
+            let s = match run::run_scene(&l, &opts)? {
+                run::RunSummary::Dem(s) => s,
+                run::RunSummary::Lbm(s) => {
+                    println!("output: {}", out.display());
+                    println!(
+                        "H_i = {:.4} m  H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg  t_stop = {}",
+                        s.h_i,
+                        s.h_f,
+                        s.l_f,
+                        s.angle_deg,
+                        s.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
+                    );
+                    println!(
+                        "{} steps in {:.1} s on {} ({}): {:.2} MLUPS ({:.2} fluid MLUPS); mass change {:.2e}",
+                        s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
+                    );
+                    return Ok(());
+                }
+            };
             println!("output: {}", out.display());
             println!(
                 "H_i = {:.4} m  H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg  t_stop = {}",
@@ -98,6 +116,13 @@ fn main() -> ExitCode {
         })(),
         Cmd::Check { config, set } => (|| {
             let l = config::load(&config, &set)?;
+            if l.config.solvers.lbm {
+                println!("config: {} (valid)", config.display());
+                for line in granflow::lbm::run::check_report(&l) {
+                    println!("{line}");
+                }
+                return Ok(());
+            }
             let (_, d) = run::derive(&l)?;
             let p = &d.params;
             println!("config: {} (valid)", config.display());
@@ -124,6 +149,23 @@ fn main() -> ExitCode {
         })(),
         Cmd::Bench { config, steps, backend, set } => (|| {
             let l = config::load(&config, &set)?;
+            if l.config.solvers.lbm {
+                for b in backend {
+                    let r = granflow::lbm::run::bench(&l, b, steps)?;
+                    println!(
+                        "{:>3}: {} nodes ({} fluid), {} steps in {:.2} s: {:.2} MLUPS, {:.2} fluid MLUPS ({})",
+                        r.backend,
+                        r.nodes,
+                        r.fluid_nodes,
+                        r.steps,
+                        r.wall_s,
+                        r.mlups,
+                        r.mlups * r.fluid_nodes as f64 / r.nodes as f64,
+                        r.adapter
+                    );
+                }
+                return Ok(());
+            }
             for b in backend {
                 let r = run::bench(&l, b, steps)?;
                 println!(

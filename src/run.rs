@@ -179,6 +179,24 @@ pub fn prepare_out_dir(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out.join("vtk")).map_err(|e| Error::Io(format!("creating {}", out.display()), e))
 }
 
+/// What a finished run reports on screen.
+#[derive(Debug, Clone)]
+pub enum RunSummary {
+    /// A DEM run.
+    Dem(Summary),
+    /// An LBM run.
+    Lbm(crate::lbm::run::LbmSummary),
+}
+
+/// Run the scene of a config with the solver it switches on.
+pub fn run_scene(l: &LoadedConfig, opts: &RunOptions) -> Result<RunSummary> {
+    if l.config.solvers.lbm {
+        crate::lbm::run::run(l, opts).map(RunSummary::Lbm)
+    } else {
+        run(l, opts).map(RunSummary::Dem)
+    }
+}
+
 /// Run a DEM scene; writes the output folder and returns the summary. A run that diverges
 /// writes its summary with the cause, keeps its last good output and returns the error.
 pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {

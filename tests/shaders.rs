@@ -2,7 +2,7 @@
 //! sizes naga computes for the WGSL structs.
 
 use granflow::dem::gpu::layout::{GpuForce, GpuGrain, GpuSlot, GpuSphere, ParamsU};
-use granflow::gpu::shaders::{dem_source, validate, DEM_PASSES};
+use granflow::gpu::shaders::{dem_source, lbm_source, validate, DEM_PASSES, LBM_PASSES};
 
 #[test]
 fn every_dem_shader_validates_with_naga() {
@@ -13,6 +13,32 @@ fn every_dem_shader_validates_with_naga() {
             assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
         }
     }
+}
+
+#[test]
+fn every_lbm_shader_validates_with_naga() {
+    for (pass, entries) in LBM_PASSES {
+        let src = lbm_source(pass);
+        let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl: {e}"));
+        for e in entries {
+            assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
+        }
+    }
+}
+
+#[test]
+fn every_lbm_shader_file_is_a_known_pass() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().to_string();
+        let stem = name.trim_end_matches(".wgsl");
+        assert!(stem == "common" || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+    }
+}
+
+#[test]
+fn lbm_params_layout_matches_wgsl() {
+    let (module, _) = validate(&lbm_source("stream_collide")).unwrap();
+    assert_eq!(wgsl_size(&module, "Params") as usize, std::mem::size_of::<granflow::lbm::gpu::LbmParamsU>());
 }
 
 #[test]

@@ -88,8 +88,8 @@ impl GpuContext {
         if needs.storage_buffers_per_stage > limits.max_storage_buffers_per_shader_stage {
             if needs.storage_buffers_per_stage > have.max_storage_buffers_per_shader_stage {
                 return Err(Error::Gpu(format!(
-                    "the DEM contact pass binds {} storage buffers; adapter {} allows {}",
-                    needs.storage_buffers_per_stage, info.name, have.max_storage_buffers_per_shader_stage
+                    "{} binds {} storage buffers per shader; adapter {} allows {}",
+                    needs.what, needs.storage_buffers_per_stage, info.name, have.max_storage_buffers_per_shader_stage
                 )));
             }
             limits.max_storage_buffers_per_shader_stage = needs.storage_buffers_per_stage;

@@ -1,6 +1,7 @@
 //! GPU runtime shared by the solvers: device context, buffers, shader loading, readback.
 
 pub mod context;
+pub mod pipeline;
 pub mod readback;
 pub mod shaders;
 

@@ -1,4 +1,5 @@
-//! Shader sources: each DEM pass is `shaders/dem/common.wgsl` followed by the pass file.
+//! Shader sources: each DEM pass is `shaders/dem/common.wgsl` followed by the pass file,
+//! each LBM pass `shaders/lbm/common.wgsl` followed by the pass file.
 
 /// The DEM passes: (file stem, entry points).
 pub const DEM_PASSES: [(&str, &[&str]); 5] = [
@@ -22,6 +23,26 @@ pub fn dem_source(pass: &str) -> String {
         other => panic!("unknown DEM pass {other}"),
     };
     format!("{DEM_COMMON}\n{body}")
+}
+
+/// The LBM passes: (file stem, entry points).
+pub const LBM_PASSES: [(&str, &[&str]); 3] = [
+    ("stream_collide", &["stream_collide"]),
+    ("surface", &["surface_mark", "surface_convert", "surface_finalize"]),
+    ("macroscopic", &["macroscopic"]),
+];
+
+const LBM_COMMON: &str = include_str!("../../shaders/lbm/common.wgsl");
+
+/// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl` followed by the pass file.
+pub fn lbm_source(pass: &str) -> String {
+    let body = match pass {
+        "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
+        "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
+        "macroscopic" => include_str!("../../shaders/lbm/macroscopic.wgsl"),
+        other => panic!("unknown LBM pass {other}"),
+    };
+    format!("{LBM_COMMON}\n{body}")
 }
 
 /// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.

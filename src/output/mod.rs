@@ -1,5 +1,7 @@
-//! Run output: VTK particle files and their `.pvd` collection, CSV time series, summary.
+//! Run output: VTK particle files (DEM) and image data (LBM) with their `.pvd`
+//! collections, CSV time series, summary.
 
 pub mod csv;
 pub mod summary;
+pub mod vti;
 pub mod vtk;

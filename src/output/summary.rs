@@ -86,7 +86,7 @@ pub struct ObstaclePeak {
 }
 
 /// Write the summary atomically.
-pub fn write(path: &std::path::Path, s: &Summary) -> Result<()> {
+pub fn write<S: Serialize>(path: &std::path::Path, s: &S) -> Result<()> {
     let text = serde_json::to_string_pretty(s).map_err(|e| Error::Output(e.to_string()))?;
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, text).map_err(|e| Error::Io(format!("writing {}", tmp.display()), e))?;

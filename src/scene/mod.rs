@@ -2,6 +2,7 @@
 //! (FluidX3D's separation of scene from solver: a new scene is a config plus a builder).
 
 pub mod column;
+pub mod fluid;
 pub mod obstacle;
 pub mod particle_file;
 
@@ -36,5 +37,8 @@ pub fn build(l: &LoadedConfig) -> Result<Scene> {
             particle_file::check_inside(&grains, c.domain.size, &path)?;
             Ok(Scene { grains, geom, needs_settling: false, prepared_path: None })
         }
+        SceneKind::FluidBlock => Err(crate::error::Error::Config(
+            "scene.kind = fluid_block is an LBM scene: set solvers.lbm = true and solvers.dem = false".into(),
+        )),
     }
 }

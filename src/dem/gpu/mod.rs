@@ -18,6 +18,7 @@ use super::step::{DemBackend, Snapshot};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
 use crate::gpu::readback::read_buffer;
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines, storage, BindKind as Kind};
 use crate::gpu::shaders::dem_source;
 use crate::gpu::GpuContext;
 
@@ -34,87 +35,6 @@ pub enum Pass {
     Rolling,
     /// `gear_correct.wgsl`.
     GearCorrect,
-}
-
-#[derive(Clone, Copy)]
-enum Kind {
-    Uniform,
-    Read,
-    ReadWrite,
-}
-
-fn bind_layout(device: &wgpu::Device, label: &str, kinds: &[Kind]) -> wgpu::BindGroupLayout {
-    let entries: Vec<wgpu::BindGroupLayoutEntry> = kinds
-        .iter()
-        .enumerate()
-        .map(|(b, k)| wgpu::BindGroupLayoutEntry {
-            binding: b as u32,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: match k {
-                    Kind::Uniform => wgpu::BufferBindingType::Uniform,
-                    Kind::Read => wgpu::BufferBindingType::Storage { read_only: true },
-                    Kind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
-                },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        })
-        .collect();
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
-}
-
-fn bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(b, buf)| wgpu::BindGroupEntry { binding: b as u32, resource: buf.as_entire_binding() })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout, entries: &entries })
-}
-
-fn pipelines(device: &wgpu::Device, pass: &str, layout: &wgpu::BindGroupLayout, entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(pass),
-        source: wgpu::ShaderSource::Wgsl(dem_source(pass).into()),
-    });
-    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(pass),
-        bind_group_layouts: &[Some(layout)],
-        immediate_size: 0,
-    });
-    entries
-        .iter()
-        .map(|e| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(e),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(e),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        })
-        .collect()
-}
-
-fn storage(device: &wgpu::Device, label: &str, bytes: &[u8]) -> wgpu::Buffer {
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-    })
-}
-
-/// Workgroups for `n` items of 64, split over y past 65535 (shaders use `gid.x + gid.y * 65535 * 64`).
-fn groups(n: usize) -> (u32, u32) {
-    let g = n.div_ceil(64).max(1) as u32;
-    if g <= 65535 {
-        (g, 1)
-    } else {
-        (65535, g.div_ceil(65535))
-    }
 }
 
 /// The DEM on the GPU (f32, positions as hi + lo).
@@ -194,11 +114,11 @@ impl GpuDem {
         let l_rolling = bind_layout(d, "rolling", &[Uniform, Read, ReadWrite, Read, Read, Read]);
         let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
         let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
-        let p_bin = pipelines(d, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
-        let p_contacts = pipelines(d, "contacts", &l_contacts, &["contacts"]).remove(0);
-        let p_rolling = pipelines(d, "rolling", &l_rolling, &["rolling"]).remove(0);
-        let p_predict = pipelines(d, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
-        let p_correct = pipelines(d, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
+        let p_bin = pipelines(d, &dem_source, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
+        let p_contacts = pipelines(d, &dem_source, "contacts", &l_contacts, &["contacts"]).remove(0);
+        let p_rolling = pipelines(d, &dem_source, "rolling", &l_rolling, &["rolling"]).remove(0);
+        let p_predict = pipelines(d, &dem_source, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
+        let p_correct = pipelines(d, &dem_source, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
         let buf_block_sums = storage(d, "block_sums", &vec![0u8; nc.div_ceil(crate::dem::cpu::bin::BLOCK) * 4]);
         let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted, &buf_block_sums]);
         let contacts_bg = |a: usize| {

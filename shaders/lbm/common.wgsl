@@ -1,0 +1,118 @@
+// LBM common: parameters, bindings, D3Q19 constants, topology (physics.md 2.1, 2.5).
+// Prepended to every LBM pass. Populations are deviations f_i - w_i, stored per direction
+// (f[i * N + node]); node = x + nx (y + ny z). Mirrors src/lbm/{lattice,state}.rs.
+
+struct Params {
+    dims: vec4<u32>,      // nx, ny, nz, number of nodes
+    bnd_lo: vec4<u32>,    // faces -x, -y, -z: 0 wall, 1 slip, 2 periodic
+    bnd_hi: vec4<u32>,    // faces +x, +y, +z
+    gravity: vec4<f32>,   // g [lattice], slip_coefficient
+    rheo0: vec4<f32>,     // eta, yield_stress, tan_phi, g_over_xi
+    rheo1: vec4<f32>,     // mu_s, mu_2, i_0, grain_diameter
+    rheo2: vec4<f32>,     // grain_density, smagorinsky, tau_min, tau_max
+    misc: vec4<f32>,      // mass_margin, constant tau, velocity_to_si, stress_to_si
+    misc2: vec4<f32>,     // viscosity_to_si, mass_to_si, 0, 0
+    model: vec4<u32>,     // rheology (0 newtonian 1 bingham 2 frictional 3 voellmy 4 mu_i), constant tau, free surface, 0
+    // the 19 velocities c_i (xyz) as a uniform table: loops over directions index it
+    // without copying a constant array into private memory
+    dirs: array<vec4<i32>, 19>,
+    // direction index of velocity c at (cx + 1) + 3 (cy + 1) + 9 (cz + 1), packed by 4
+    // (99: not a D3Q19 velocity)
+    dir_of: array<vec4<u32>, 7>,
+}
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read> f_src: array<f32>;
+@group(0) @binding(2) var<storage, read_write> f_dst: array<f32>;
+@group(0) @binding(3) var<storage, read> flags_src: array<u32>;
+@group(0) @binding(4) var<storage, read_write> flags_dst: array<u32>;
+// cell: (mass, fill, massex, tau)
+@group(0) @binding(5) var<storage, read_write> cell: array<vec4<f32>>;
+// rho_u: (u, rho - 1)
+@group(0) @binding(6) var<storage, read_write> rho_u: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> mark: array<atomic<u32>>;
+// force[n]: last step's link force, force[N + n]: sum since the last reset [lattice]
+@group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
+// fields[n]: (u [m/s], p [Pa]); fields[N + n]: (eta [Pa s], fill, type, mass [kg])
+@group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
+
+const GAS: u32 = 0u;
+const INTERFACE: u32 = 1u;
+const LIQUID: u32 = 2u;
+const SOLID: u32 = 3u;
+const TYPE_MASK: u32 = 3u;
+
+const MARK_FILL: u32 = 1u;
+const MARK_EMPTY: u32 = 2u;
+const MARK_MASK: u32 = 3u;
+const NEAR_FILL: u32 = 4u;
+const NEAR_EMPTY: u32 = 8u;
+
+const B_WALL: u32 = 0u;
+const B_SLIP: u32 = 1u;
+const B_PERIODIC: u32 = 2u;
+
+
+const W0: f32 = 0.33333334;
+const WF: f32 = 0.055555556;
+const WE: f32 = 0.027777778;
+
+fn node_index(gid: vec3<u32>) -> u32 {
+    return gid.x + gid.y * 65535u * 64u;
+}
+
+fn coords(n: u32) -> vec3<i32> {
+    let nx = P.dims.x;
+    let ny = P.dims.y;
+    return vec3<i32>(i32(n % nx), i32((n / nx) % ny), i32(n / (nx * ny)));
+}
+
+// The node at p + d across periodic faces (>= 0), or -1 - code when the step leaves the
+// domain: code bits 0..2 = axes left through, bit 3 = every face crossed is a slip face.
+fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
+    let dims = vec3<i32>(P.dims.xyz);
+    var q = p + d;
+    var out = 0u;
+    var slip = true;
+    if (q.x < 0 || q.x >= dims.x) {
+        let face = select(P.bnd_lo.x, P.bnd_hi.x, q.x >= dims.x);
+        if (face == B_PERIODIC) {
+            q.x = (q.x + dims.x) % dims.x;
+        } else {
+            out |= 1u;
+            slip = slip && face == B_SLIP;
+        }
+    }
+    if (q.y < 0 || q.y >= dims.y) {
+        let face = select(P.bnd_lo.y, P.bnd_hi.y, q.y >= dims.y);
+        if (face == B_PERIODIC) {
+            q.y = (q.y + dims.y) % dims.y;
+        } else {
+            out |= 2u;
+            slip = slip && face == B_SLIP;
+        }
+    }
+    if (q.z < 0 || q.z >= dims.z) {
+        let face = select(P.bnd_lo.z, P.bnd_hi.z, q.z >= dims.z);
+        if (face == B_PERIODIC) {
+            q.z = (q.z + dims.z) % dims.z;
+        } else {
+            out |= 4u;
+            slip = slip && face == B_SLIP;
+        }
+    }
+    if (out != 0u) {
+        return -1 - i32(out | select(0u, 8u, slip));
+    }
+    return q.x + dims.x * (q.y + dims.y * q.z);
+}
+
+fn dir(i: u32) -> vec3<i32> {
+    return P.dirs[i].xyz;
+}
+
+// f_i^eq - w_i at density rho = 1 + drho and velocity u.
+fn feq_dev(w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>) -> f32 {
+    let cu = dot(c, u);
+    return w * (drho + (1.0 + drho) * (3.0 * cu + 4.5 * cu * cu - 1.5 * dot(u, u)));
+}

@@ -1,0 +1,256 @@
+// stream_collide: pull streaming (bounce-back at walls and obstacles, specular reflection
+// at slip faces, populations from gas rebuilt from the gas pressure), interface mass
+// exchange, excess mass gathered from converted neighbours, tau from the rheology, BGK
+// collision with Guo forcing. CPU twin: src/lbm/cpu/stream_collide.rs.
+// The 19 directions are written out (no dynamic indexing of private arrays).
+
+var<private> acc_dm: f32;
+var<private> acc_ex: f32;
+var<private> acc_force: vec3<f32>;
+var<private> acc_links: u32;
+var<private> self_type: u32;
+var<private> self_fill: f32;
+var<private> self_u: vec3<f32>;
+var<private> self_n: u32;
+var<private> self_pos: vec3<i32>;
+
+// The population of direction i (velocity c, weight w, opposite o) arriving at this node.
+fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
+    let N = P.dims.w;
+    let own_o = f_src[o * N + self_n];
+    let s = step_to(self_pos, -c);
+    if (s >= 0) {
+        let su = u32(s);
+        let st = flags_src[su] & TYPE_MASK;
+        let nb = cell[su];
+        acc_ex += nb.z;
+        if (st == SOLID) {
+            acc_force += 2.0 * own_o * vec3<f32>(-c);
+            acc_links += 1u;
+            return own_o;
+        }
+        if (st == GAS) {
+            let cu = dot(vec3<f32>(c), self_u);
+            return 2.0 * w * (4.5 * cu * cu - 1.5 * dot(self_u, self_u)) - own_o;
+        }
+        let fin = f_src[i * N + su];
+        if (self_type == INTERFACE) {
+            let share = select(0.5 * (self_fill + nb.y), 1.0, st == LIQUID);
+            acc_dm += share * (fin - own_o);
+        }
+        return fin;
+    }
+    let code = u32(-1 - s);
+    if ((code & 8u) != 0u && P.gravity.w > 0.0) {
+        return slip_pull(own_o, c, code);
+    }
+    return own_o;
+}
+
+// Partial slip at a slip face: (1 - s) bounce-back + s the mirrored population of the node
+// beside (the reflected velocity has the components of the crossed axes negated).
+fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
+    let N = P.dims.w;
+    let sc = P.gravity.w;
+    let flip = vec3<bool>((code & 1u) != 0u, (code & 2u) != 0u, (code & 4u) != 0u);
+    let d = select(-c, vec3<i32>(0), flip);
+    let cr = select(c, -c, flip);
+    let s2 = step_to(self_pos, d);
+    if (s2 >= 0) {
+        let su = u32(s2);
+        let st = flags_src[su] & TYPE_MASK;
+        if (st == LIQUID || st == INTERFACE) {
+            let code27 = u32((cr.x + 1) + 3 * (cr.y + 1) + 9 * (cr.z + 1));
+            let k = P.dir_of[code27 / 4u][code27 % 4u];
+            let fk = f_src[k * N + su];
+            if (self_type == INTERFACE) {
+                let share = select(0.5 * (self_fill + cell[su].y), 1.0, st == LIQUID);
+                acc_dm += share * sc * (fk - own_o);
+            }
+            return (1.0 - sc) * own_o + sc * fk;
+        }
+    }
+    return own_o;
+}
+
+// One collided population: fd - (fd - feq) / tau + Guo's S_i.
+fn collide(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>, inv_tau: f32, fr: vec3<f32>) -> f32 {
+    let cu = dot(c, u);
+    let eq = w * (drho + (1.0 + drho) * (3.0 * cu + 4.5 * cu * cu - 1.5 * dot(u, u)));
+    let s = w * (1.0 - 0.5 * inv_tau) * (3.0 * dot(c - u, fr) + 9.0 * cu * dot(c, fr));
+    return fd - (fd - eq) * inv_tau + s;
+}
+
+fn neq(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>) -> f32 {
+    return fd - feq_dev(w, c, drho, u);
+}
+
+// tau from the rheology (src/lbm/rheology.rs), with the shear rate gd [lattice].
+fn relaxation_time(rho: f32, gd_in: f32, usq: f32) -> f32 {
+    let gd = max(gd_in, 1e-20);
+    let p = max(0.0, (rho - 1.0) / 3.0);
+    var eta = P.rheo0.x;
+    switch P.model.x {
+        case 1u: { eta = P.rheo0.x + P.rheo0.y / gd; }
+        case 2u: { eta = P.rheo0.x + p * P.rheo0.z / gd; }
+        case 3u: { eta = (p * P.rheo0.z + rho * P.rheo0.w * usq) / gd; }
+        case 4u: {
+            var mu = P.rheo1.y;
+            if (p > 0.0) {
+                let inertial = P.rheo1.w * gd / sqrt(p / P.rheo2.x);
+                mu = P.rheo1.x + (P.rheo1.y - P.rheo1.x) * inertial / (P.rheo1.z + inertial);
+            }
+            eta = P.rheo0.x + p * mu / gd;
+        }
+        default: {}
+    }
+    let tau = 0.5 + 3.0 * (eta / rho + P.rheo2.y * gd_in);
+    return clamp(tau, P.rheo2.z, P.rheo2.w);
+}
+
+// tau from the flux norm q = sqrt(2 Pi:Pi): exact for sigma = sigma_0 + eta_0 gamma_dot,
+// previous tau for mu(I) and Smagorinsky (src/lbm/rheology.rs relaxation_time_of_flux).
+fn relaxation_time_of_flux(rho: f32, q: f32, usq: f32, tau_prev: f32) -> f32 {
+    if (P.model.x == 4u || P.rheo2.y > 0.0) {
+        return relaxation_time(rho, 1.5 * q / (rho * tau_prev), usq);
+    }
+    let p = max(0.0, (rho - 1.0) / 3.0);
+    var eta0 = P.rheo0.x;
+    var s0 = 0.0;
+    if (P.model.x == 1u) {
+        s0 = P.rheo0.y;
+    } else if (P.model.x == 2u) {
+        s0 = p * P.rheo0.z;
+    } else if (P.model.x == 3u) {
+        eta0 = 0.0;
+        s0 = p * P.rheo0.z + rho * P.rheo0.w * usq;
+    }
+    var tau = P.rheo2.w;
+    if (s0 <= 0.0) {
+        tau = 0.5 + 3.0 * eta0 / rho;
+    } else if (q > 2.0 * s0) {
+        tau = q * (0.5 + 3.0 * eta0 / rho) / (q - 2.0 * s0);
+    }
+    return clamp(tau, P.rheo2.z, P.rheo2.w);
+}
+
+@compute @workgroup_size(64)
+fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = node_index(gid);
+    let N = P.dims.w;
+    if (n >= N) {
+        return;
+    }
+    let ty = flags_src[n] & TYPE_MASK;
+    if (ty == GAS || ty == SOLID) {
+        return;
+    }
+    let cl = cell[n];
+    self_n = n;
+    self_pos = coords(n);
+    self_type = ty;
+    self_fill = cl.y;
+    self_u = rho_u[n].xyz;
+    acc_dm = 0.0;
+    acc_ex = 0.0;
+    acc_force = vec3<f32>(0.0);
+    acc_links = 0u;
+
+    var f0 = f_src[n];
+    let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
+    let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0));
+    let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0));
+    let f4 = pull(4u, 3u, WF, vec3<i32>(0, -1, 0));
+    let f5 = pull(5u, 6u, WF, vec3<i32>(0, 0, 1));
+    let f6 = pull(6u, 5u, WF, vec3<i32>(0, 0, -1));
+    let f7 = pull(7u, 8u, WE, vec3<i32>(1, 1, 0));
+    let f8 = pull(8u, 7u, WE, vec3<i32>(-1, -1, 0));
+    let f9 = pull(9u, 10u, WE, vec3<i32>(1, -1, 0));
+    let f10 = pull(10u, 9u, WE, vec3<i32>(-1, 1, 0));
+    let f11 = pull(11u, 12u, WE, vec3<i32>(0, 1, 1));
+    let f12 = pull(12u, 11u, WE, vec3<i32>(0, -1, -1));
+    let f13 = pull(13u, 14u, WE, vec3<i32>(0, 1, -1));
+    let f14 = pull(14u, 13u, WE, vec3<i32>(0, -1, 1));
+    let f15 = pull(15u, 16u, WE, vec3<i32>(1, 0, 1));
+    let f16 = pull(16u, 15u, WE, vec3<i32>(-1, 0, -1));
+    let f17 = pull(17u, 18u, WE, vec3<i32>(1, 0, -1));
+    let f18 = pull(18u, 17u, WE, vec3<i32>(-1, 0, 1));
+
+    var mass = cl.x + acc_dm;
+    if (ty == LIQUID) {
+        f0 += acc_ex;
+    } else {
+        mass += acc_ex;
+    }
+    let drho = f0 + (f1 + f2) + (f3 + f4) + (f5 + f6) + (f7 + f8) + (f9 + f10) + (f11 + f12) + (f13 + f14) + (f15 + f16) + (f17 + f18);
+    let rho = 1.0 + drho;
+    let gscale = select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
+    let fr = P.gravity.xyz * rho * gscale;
+    let jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f15 - f16) + (f17 - f18);
+    let jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f11 - f12) + (f13 - f14);
+    let jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18);
+    let u = (vec3<f32>(jx, jy, jz) + 0.5 * fr) / rho;
+    let usq = dot(u, u);
+
+    var tau = P.misc.y;
+    if (P.model.y == 0u) {
+        // shear rate from the non-equilibrium populations with the previous step's tau
+        let n1 = neq(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u);
+        let n2 = neq(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u);
+        let n3 = neq(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u);
+        let n4 = neq(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u);
+        let n5 = neq(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u);
+        let n6 = neq(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u);
+        let n7 = neq(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u);
+        let n8 = neq(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u);
+        let n9 = neq(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u);
+        let n10 = neq(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u);
+        let n11 = neq(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u);
+        let n12 = neq(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u);
+        let n13 = neq(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u);
+        let n14 = neq(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u);
+        let n15 = neq(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u);
+        let n16 = neq(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u);
+        let n17 = neq(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u);
+        let n18 = neq(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u);
+        let edges_xy = n7 + n8 + n9 + n10;
+        let edges_yz = n11 + n12 + n13 + n14;
+        let edges_xz = n15 + n16 + n17 + n18;
+        let pxx = n1 + n2 + edges_xy + edges_xz;
+        let pyy = n3 + n4 + edges_xy + edges_yz;
+        let pzz = n5 + n6 + edges_yz + edges_xz;
+        let pxy = (n7 + n8) - (n9 + n10);
+        let pyz = (n11 + n12) - (n13 + n14);
+        let pxz = (n15 + n16) - (n17 + n18);
+        let ss = pxx * pxx + pyy * pyy + pzz * pzz + 2.0 * (pxy * pxy + pyz * pyz + pxz * pxz);
+        tau = relaxation_time_of_flux(rho, sqrt(2.0 * ss), usq, cl.w);
+    }
+    let it = 1.0 / tau;
+    f_dst[n] = collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr);
+    f_dst[N + n] = collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr);
+    f_dst[2u * N + n] = collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr);
+    f_dst[3u * N + n] = collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr);
+    f_dst[4u * N + n] = collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr);
+    f_dst[5u * N + n] = collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr);
+    f_dst[6u * N + n] = collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr);
+    f_dst[7u * N + n] = collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr);
+    f_dst[8u * N + n] = collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr);
+    f_dst[9u * N + n] = collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr);
+    f_dst[10u * N + n] = collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr);
+    f_dst[11u * N + n] = collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr);
+    f_dst[12u * N + n] = collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr);
+    f_dst[13u * N + n] = collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr);
+    f_dst[14u * N + n] = collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr);
+    f_dst[15u * N + n] = collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr);
+    f_dst[16u * N + n] = collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr);
+    f_dst[17u * N + n] = collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr);
+    f_dst[18u * N + n] = collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr);
+
+    cell[n].x = select(mass, rho, ty == LIQUID);
+    cell[n].w = tau;
+    rho_u[n] = vec4<f32>(u, drho);
+    if (acc_links > 0u) {
+        force[n] = vec4<f32>(acc_force, 0.0);
+        force[N + n] = force[N + n] + vec4<f32>(acc_force, 0.0);
+    }
+}

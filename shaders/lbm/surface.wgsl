@@ -1,0 +1,193 @@
+// Free surface (mass tracking, physics.md 2.4): surface_mark, surface_convert,
+// surface_finalize. CPU twins: src/lbm/cpu/surface_{mark,convert,finalize}.rs.
+// Neighbour loops run over the 18 moving directions; only cells at the surface do work.
+
+fn neighbour(p: vec3<i32>, i: u32) -> i32 {
+    return step_to(p, dir(i));
+}
+
+// Mark interface cells that fill or empty; tell the 18 neighbours (atomic OR).
+@compute @workgroup_size(64)
+fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = node_index(gid);
+    if (n >= P.dims.w) {
+        return;
+    }
+    if ((flags_src[n] & TYPE_MASK) != INTERFACE) {
+        return;
+    }
+    let pos = coords(n);
+    var has_gas = false;
+    var has_fluid = false;
+    for (var i = 1u; i < 19u; i++) {
+        let s = neighbour(pos, i);
+        if (s >= 0) {
+            let st = flags_src[u32(s)] & TYPE_MASK;
+            if (st == GAS) {
+                has_gas = true;
+            } else if ((st == INTERFACE || st == LIQUID) && u32(s) != n) {
+                has_fluid = true;
+            }
+        }
+    }
+    let mass = cell[n].x;
+    let rho = 1.0 + rho_u[n].w;
+    let k = P.misc.x;
+    var m = 0u;
+    if (has_fluid && (mass > (1.0 + k) * rho || !has_gas)) {
+        m = MARK_FILL;
+    } else if (has_fluid && mass < -k * rho) {
+        m = MARK_EMPTY;
+    } else {
+        return;
+    }
+    atomicOr(&mark[n], m);
+    let near = select(NEAR_EMPTY, NEAR_FILL, m == MARK_FILL);
+    for (var i = 1u; i < 19u; i++) {
+        let s = neighbour(pos, i);
+        if (s >= 0) {
+            atomicOr(&mark[u32(s)], near);
+        }
+    }
+}
+
+fn empties(word: u32) -> bool {
+    return (word & MARK_MASK) == MARK_EMPTY && (word & NEAR_FILL) == 0u;
+}
+
+// New cell types into flags_dst; gas cells that become interface get the equilibrium of
+// their liquid and interface neighbours' mean density and velocity, mass 0.
+@compute @workgroup_size(64)
+fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = node_index(gid);
+    let N = P.dims.w;
+    if (n >= N) {
+        return;
+    }
+    let flag = flags_src[n];
+    let ty = flag & TYPE_MASK;
+    let w = atomicLoad(&mark[n]);
+    var next = flag;
+    if (ty == INTERFACE) {
+        if ((w & MARK_MASK) == MARK_FILL) {
+            next = LIQUID;
+        } else if (empties(w)) {
+            next = GAS;
+        }
+    } else if (ty == LIQUID && (w & NEAR_EMPTY) != 0u) {
+        let pos = coords(n);
+        for (var i = 1u; i < 19u; i++) {
+            let s = neighbour(pos, i);
+            if (s >= 0 && empties(atomicLoad(&mark[u32(s)]))) {
+                next = INTERFACE;
+            }
+        }
+    } else if (ty == GAS && (w & NEAR_FILL) != 0u) {
+        next = INTERFACE;
+        let pos = coords(n);
+        var drho = 0.0;
+        var u = vec3<f32>(0.0);
+        var tau = 0.0;
+        var k = 0.0;
+        for (var i = 1u; i < 19u; i++) {
+            let s = neighbour(pos, i);
+            if (s >= 0) {
+                let su = u32(s);
+                let st = flags_src[su] & TYPE_MASK;
+                if (st == LIQUID || st == INTERFACE) {
+                    let ru = rho_u[su];
+                    drho += ru.w;
+                    u += ru.xyz;
+                    tau += cell[su].w;
+                    k += 1.0;
+                }
+            }
+        }
+        drho /= k;
+        u /= k;
+        tau /= k;
+        for (var i = 0u; i < 19u; i++) {
+            var wi = WE;
+            if (i == 0u) {
+                wi = W0;
+            } else if (i < 7u) {
+                wi = WF;
+            }
+            f_dst[i * N + n] = feq_dev(wi, vec3<f32>(dir(i)), drho, u);
+        }
+        rho_u[n] = vec4<f32>(u, drho);
+        cell[n].x = 0.0;
+        cell[n].w = tau;
+    }
+    flags_dst[n] = next;
+}
+
+fn receivers(pos: vec3<i32>) -> u32 {
+    var k = 0u;
+    for (var i = 1u; i < 19u; i++) {
+        let s = neighbour(pos, i);
+        if (s >= 0) {
+            let t = flags_dst[u32(s)] & TYPE_MASK;
+            if (t == LIQUID || t == INTERFACE) {
+                k += 1u;
+            }
+        }
+    }
+    return k;
+}
+
+// Masses of converted cells, excess mass split over the receiving neighbours, new fill;
+// clears the mark words for the next step.
+@compute @workgroup_size(64)
+fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = node_index(gid);
+    if (n >= P.dims.w) {
+        return;
+    }
+    if (atomicLoad(&mark[n]) != 0u) {
+        atomicStore(&mark[n], 0u);
+    }
+    let old = flags_src[n] & TYPE_MASK;
+    let next = flags_dst[n] & TYPE_MASK;
+    var c = cell[n];
+    if (old == GAS && next == GAS) {
+        if (c.z != 0.0 || c.y != 0.0) {
+            cell[n] = vec4<f32>(c.x, 0.0, 0.0, c.w);
+        }
+        return;
+    }
+    let rho = 1.0 + rho_u[n].w;
+    var excess = 0.0;
+    if (old == INTERFACE && next == LIQUID) {
+        excess = c.x - rho;
+        c.x = rho;
+    } else if (old == INTERFACE && next == GAS) {
+        excess = c.x;
+        c.x = 0.0;
+    } else if (next == INTERFACE) {
+        if (c.x > rho) {
+            excess = c.x - rho;
+            c.x = rho;
+        } else if (c.x < 0.0) {
+            excess = c.x;
+            c.x = 0.0;
+        }
+    }
+    c.z = 0.0;
+    if (excess != 0.0) {
+        let k = receivers(coords(n));
+        if (k > 0u) {
+            c.z = excess / f32(k);
+        } else {
+            c.x += excess;
+        }
+    }
+    if (next == LIQUID) {
+        c.y = 1.0;
+    } else if (next == INTERFACE) {
+        c.y = c.x / rho;
+    } else {
+        c.y = 0.0;
+    }
+    cell[n] = c;
+}

@@ -1,0 +1,142 @@
+//! CPU twin of `shaders/lbm/stream_collide.wgsl`: pull streaming with bounce-back, slip
+//! and gas reconstruction, interface mass exchange, excess-mass gathering, the per-node
+//! relaxation time, and the BGK collision with Guo forcing (physics.md 2.2-2.5).
+
+use rayon::prelude::*;
+
+use crate::lbm::lattice::{feq_dev, flux_norm, guo_source, moments, opp, C, Q};
+use crate::lbm::params::LbmParams;
+use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
+
+/// What one node needs to read from the previous step.
+pub struct StreamInput<'a> {
+    /// Post-collision deviations of the previous step.
+    pub f: &'a [[f64; Q]],
+    /// Cell types (final types of the previous step).
+    pub flags: &'a [u32],
+    /// Fill and excess mass of the previous step.
+    pub surface: &'a [Surface],
+}
+
+/// One step of streaming and collision for every liquid and interface node, writing the
+/// new post-collision populations, the node state and the obstacle link forces.
+///
+/// tau: from the non-equilibrium momentum flux of the streamed populations, solved exactly
+/// for the Bingham, frictional and Voellmy laws; mu(I) and Smagorinsky take the shear rate
+/// with the node's tau of the previous step ([`crate::lbm::rheology::Rheology::relaxation_time_of_flux`]).
+pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
+    f_out
+        .par_iter_mut()
+        .zip(cell.par_iter_mut())
+        .zip(force.par_iter_mut())
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(n, ((fo, c), fl))| stream_collide_node(p, topo, input, n, fo, c, fl));
+}
+
+/// The work of one node (shared by the CPU pass and the tests).
+pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, fo: &mut [f64; Q], c: &mut CellState, fl: &mut [f64; 6]) {
+    let ty = input.flags[n] & TYPE_MASK;
+    if ty == GAS || ty == SOLID {
+        return;
+    }
+    let pos = topo.coords(n);
+    let own = &input.f[n];
+    let fill_self = input.surface[n].fill;
+    let mut fd = [0.0; Q];
+    let mut dm = 0.0;
+    let mut excess = 0.0;
+    let mut fx = [0.0; 3];
+    let mut links = 0;
+    let u_old = c.u;
+    fd[0] = own[0];
+    for i in 1..Q {
+        let o = opp(i);
+        match topo.upstream(pos, i) {
+            Source::Node(s) => {
+                let st = input.flags[s] & TYPE_MASK;
+                excess += input.surface[s].massex;
+                match st {
+                    SOLID => {
+                        // half-way bounce-back on an obstacle node; momentum exchange
+                        // 2 f_opp(i) c_opp(i) (deviation: the gas pressure is subtracted)
+                        fd[i] = own[o];
+                        for a in 0..3 {
+                            fx[a] += 2.0 * own[o] * C[o][a] as f64;
+                        }
+                        links += 1;
+                    }
+                    GAS => {
+                        // rebuilt from the gas pressure rho_gas = 1 (physics.md 2.4)
+                        fd[i] = feq_dev(i, 1.0, u_old) + feq_dev(o, 1.0, u_old) - own[o];
+                    }
+                    _ => {
+                        fd[i] = input.f[s][i];
+                        if ty == INTERFACE {
+                            let share = if st == LIQUID { 1.0 } else { 0.5 * (fill_self + input.surface[s].fill) };
+                            dm += share * (input.f[s][i] - own[o]);
+                        }
+                    }
+                }
+            }
+            Source::Face { out, slip } => {
+                let bounce = own[o];
+                fd[i] = bounce;
+                if slip && p.slip_coefficient > 0.0 {
+                    // specular reflection: the mirrored population of the node beside
+                    let k = reflected(i, out);
+                    let mut d = [-C[i][0], -C[i][1], -C[i][2]];
+                    for a in 0..3 {
+                        if out[a] {
+                            d[a] = 0;
+                        }
+                    }
+                    if let Source::Node(s) = topo.step(pos, d) {
+                        let st = input.flags[s] & TYPE_MASK;
+                        if st == LIQUID || st == INTERFACE {
+                            let sc = p.slip_coefficient;
+                            fd[i] = (1.0 - sc) * bounce + sc * input.f[s][k];
+                            if ty == INTERFACE {
+                                let share = if st == LIQUID { 1.0 } else { 0.5 * (fill_self + input.surface[s].fill) };
+                                dm += share * sc * (input.f[s][k] - own[o]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // excess mass of converted neighbours: liquid takes it into its density (rest
+    // population), interface into its mass
+    let mut mass = c.mass + dm;
+    if ty == LIQUID {
+        fd[0] += excess;
+    } else {
+        mass += excess;
+    }
+    let gscale = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
+    let rho_est: f64 = 1.0 + fd.iter().sum::<f64>();
+    let force_density = [p.gravity[0] * rho_est * gscale, p.gravity[1] * rho_est * gscale, p.gravity[2] * rho_est * gscale];
+    let (rho, u) = moments(&fd, force_density);
+    let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    let r = &p.rheology;
+    let tau = if r.is_constant() {
+        r.newtonian_tau()
+    } else {
+        r.relaxation_time_of_flux(rho, flux_norm(&fd, rho, u), usq, c.tau)
+    };
+    for i in 0..Q {
+        let eq = feq_dev(i, rho, u);
+        fo[i] = fd[i] - (fd[i] - eq) / tau + guo_source(i, tau, u, force_density);
+    }
+    c.mass = if ty == LIQUID { rho } else { mass };
+    c.tau = tau;
+    c.rho = rho;
+    c.u = u;
+    if links > 0 {
+        for a in 0..3 {
+            fl[a] = fx[a];
+            fl[3 + a] += fx[a];
+        }
+    }
+}

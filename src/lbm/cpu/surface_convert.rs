@@ -1,0 +1,78 @@
+//! CPU twin of `surface_convert` in `shaders/lbm/surface.wgsl`: the new cell types after
+//! the marks, and the populations of gas cells that become interface (physics.md 2.4).
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use rayon::prelude::*;
+
+use crate::lbm::lattice::{feq_dev, C, Q};
+use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, MARK_MASK, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
+
+/// A cell marked to empty empties unless a neighbour fills (the filling wins: its gas
+/// neighbours become interface, and an emptying one would leave liquid next to gas).
+#[inline]
+pub fn empties(word: u32) -> bool {
+    word & MARK_MASK == MARK_EMPTY && word & NEAR_FILL == 0
+}
+
+/// The type of node `n` after the conversions:
+/// - interface marked to fill -> liquid; marked to empty (and not cancelled) -> gas;
+/// - liquid next to a cell that empties -> interface (its mass stays rho);
+/// - gas next to a cell that fills -> interface (mass 0, populations from its neighbours).
+pub fn converted_type(topo: &Topology, flag: u32, n: usize, mark: &[AtomicU32]) -> u32 {
+    let w = mark[n].load(Ordering::Relaxed);
+    match flag & TYPE_MASK {
+        INTERFACE if w & MARK_MASK == MARK_FILL => LIQUID,
+        INTERFACE if empties(w) => GAS,
+        LIQUID if w & NEAR_EMPTY != 0 => {
+            let pos = topo.coords(n);
+            let next_to_empty = (1..Q).any(|i| matches!(topo.step(pos, C[i]), Source::Node(s) if empties(mark[s].load(Ordering::Relaxed))));
+            if next_to_empty {
+                INTERFACE
+            } else {
+                LIQUID
+            }
+        }
+        GAS if w & NEAR_FILL != 0 => INTERFACE,
+        _ => flag,
+    }
+}
+
+/// Write the new types into `flags_next`; a gas cell that becomes interface gets the
+/// equilibrium of the mean density and velocity of its liquid and interface neighbours
+/// (as post-collision populations), mass 0 and their mean tau.
+pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) {
+    flags_next.par_iter_mut().enumerate().with_min_len(4096).for_each(|(n, fnext)| {
+        *fnext = converted_type(topo, flags[n], n, mark);
+    });
+    let new: Vec<(usize, CellState)> = (0..flags.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .filter(|&n| flags[n] & TYPE_MASK == GAS && flags_next[n] == INTERFACE)
+        .map(|n| {
+            let (mut rho, mut u, mut tau, mut k) = (0.0, [0.0; 3], 0.0, 0.0);
+            let pos = topo.coords(n);
+            for i in 1..Q {
+                if let Source::Node(s) = topo.step(pos, C[i]) {
+                    let t = flags[s] & TYPE_MASK;
+                    if t == LIQUID || t == INTERFACE {
+                        let c = &cell[s];
+                        rho += c.rho;
+                        tau += c.tau;
+                        for a in 0..3 {
+                            u[a] += c.u[a];
+                        }
+                        k += 1.0;
+                    }
+                }
+            }
+            (n, CellState { mass: 0.0, tau: tau / k, rho: rho / k, u: u.map(|v| v / k) })
+        })
+        .collect();
+    for (n, c) in new {
+        for i in 0..Q {
+            f[n][i] = feq_dev(i, c.rho, c.u);
+        }
+        cell[n] = c;
+    }
+}

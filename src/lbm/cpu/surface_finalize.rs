@@ -1,0 +1,73 @@
+//! CPU twin of `surface_finalize` in `shaders/lbm/surface.wgsl`: masses of converted
+//! cells, the excess mass handed to the neighbours, and the new fill (physics.md 2.4).
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use rayon::prelude::*;
+
+use crate::lbm::lattice::{C, Q};
+use crate::lbm::state::{CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, TYPE_MASK};
+
+/// Number of neighbours (over the 18 moving directions, with multiplicity across periodic
+/// faces) that receive excess mass from node `n`: those whose new type is liquid or
+/// interface. `stream_collide` gathers over the same 18 directions.
+pub fn receivers(topo: &Topology, flags_next: &[u32], n: usize) -> usize {
+    let pos = topo.coords(n);
+    (1..Q)
+        .filter(|&i| match topo.step(pos, C[i]) {
+            Source::Node(s) => matches!(flags_next[s] & TYPE_MASK, LIQUID | INTERFACE),
+            Source::Face { .. } => false,
+        })
+        .count()
+}
+
+/// For each node: a cell that became liquid keeps rho and hands on m - rho; one that became
+/// gas hands on all of m; an interface cell clamps m to [0, rho] and hands on the rest.
+/// The excess is split evenly over the receivers (kept in the cell when there are none,
+/// so that the total is conserved exactly). Fill = 1 liquid, m / rho interface, 0 gas.
+/// The mark words are cleared for the next step.
+pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark: &[AtomicU32], cell: &mut [CellState], surface: &mut [Surface]) {
+    cell.par_iter_mut().zip(surface.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(n, (c, s))| {
+        if mark[n].load(Ordering::Relaxed) != 0 {
+            mark[n].store(0, Ordering::Relaxed);
+        }
+        let old = flags[n] & TYPE_MASK;
+        let new = flags_next[n] & TYPE_MASK;
+        let mut excess = 0.0;
+        match (old, new) {
+            (INTERFACE, LIQUID) => {
+                excess = c.mass - c.rho;
+                c.mass = c.rho;
+            }
+            (INTERFACE, GAS) => {
+                excess = c.mass;
+                c.mass = 0.0;
+            }
+            (_, INTERFACE) => {
+                if c.mass > c.rho {
+                    excess = c.mass - c.rho;
+                    c.mass = c.rho;
+                } else if c.mass < 0.0 {
+                    excess = c.mass;
+                    c.mass = 0.0;
+                }
+            }
+            _ => {}
+        }
+        s.massex = 0.0;
+        if excess != 0.0 {
+            let k = receivers(topo, flags_next, n);
+            if k > 0 {
+                s.massex = excess / k as f64;
+            } else {
+                c.mass += excess;
+            }
+        }
+        s.fill = match new {
+            LIQUID => 1.0,
+            INTERFACE => c.mass / c.rho,
+            GAS => 0.0,
+            _ => 0.0,
+        };
+    });
+}

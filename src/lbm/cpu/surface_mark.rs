@@ -1,0 +1,52 @@
+//! CPU twin of `surface_mark` in `shaders/lbm/surface.wgsl`: which interface cells fill or
+//! empty after the mass exchange (physics.md 2.4), told to their neighbours.
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use rayon::prelude::*;
+
+use crate::lbm::lattice::{C, Q};
+use crate::lbm::params::LbmParams;
+use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
+
+/// Mark each interface cell in its mark word: `MARK_FILL` when m > (1 + k) rho, or when it
+/// has no gas neighbour left; `MARK_EMPTY` when m < -k rho. Only a cell with a liquid or
+/// interface neighbour converts (that neighbour takes its excess mass); a lone droplet
+/// cell is left as it is, so that no mass is lost. A marked cell sets `NEAR_FILL` or
+/// `NEAR_EMPTY` in the mark words of its 18 neighbours (atomic OR: the GPU does the same),
+/// so that the conversion pass reads only its own word.
+pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], mark: &[AtomicU32]) {
+    (0..flags.len()).into_par_iter().with_min_len(4096).for_each(|n| {
+        if flags[n] & TYPE_MASK != INTERFACE {
+            return;
+        }
+        let pos = topo.coords(n);
+        let mut has_gas = false;
+        let mut has_fluid = false;
+        for i in 1..Q {
+            if let Source::Node(s) = topo.step(pos, C[i]) {
+                match flags[s] & TYPE_MASK {
+                    GAS => has_gas = true,
+                    INTERFACE | LIQUID => has_fluid |= s != n,
+                    _ => {}
+                }
+            }
+        }
+        let c = &cell[n];
+        let k = p.mass_margin;
+        let m = if has_fluid && (c.mass > (1.0 + k) * c.rho || !has_gas) {
+            MARK_FILL
+        } else if has_fluid && c.mass < -k * c.rho {
+            MARK_EMPTY
+        } else {
+            return;
+        };
+        mark[n].fetch_or(m, Ordering::Relaxed);
+        let near = if m == MARK_FILL { NEAR_FILL } else { NEAR_EMPTY };
+        for i in 1..Q {
+            if let Source::Node(s) = topo.step(pos, C[i]) {
+                mark[s].fetch_or(near, Ordering::Relaxed);
+            }
+        }
+    });
+}

@@ -1,0 +1,366 @@
+//! GPU driver of the LBM: buffers, one explicit bind group layout for all passes, two bind
+//! groups for the ping-pong of populations and cell types, many steps per submission,
+//! readback only for output and measurements.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::config::{BoundaryKind, RheologyModel};
+use crate::error::{Error, Result};
+use crate::gpu::context::Needs;
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines, storage, BindKind};
+use crate::gpu::readback::read_buffer;
+use crate::gpu::shaders::lbm_source;
+use crate::gpu::GpuContext;
+
+use super::cpu::macroscopic::NodeFields;
+use super::lattice::Q;
+use super::params::LbmParams;
+use super::state::{CellState, Lattice, Surface};
+use super::step::LbmBackend;
+
+/// The uniform parameters of every LBM pass (`struct Params` in `shaders/lbm/common.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LbmParamsU {
+    /// nx, ny, nz, nodes.
+    pub dims: [u32; 4],
+    /// Faces -x, -y, -z (0 wall, 1 slip, 2 periodic).
+    pub bnd_lo: [u32; 4],
+    /// Faces +x, +y, +z.
+    pub bnd_hi: [u32; 4],
+    /// g [lattice], slip coefficient.
+    pub gravity: [f32; 4],
+    /// eta, yield stress, tan(phi), |g| / xi.
+    pub rheo0: [f32; 4],
+    /// mu_s, mu_2, I_0, grain diameter.
+    pub rheo1: [f32; 4],
+    /// grain density, Smagorinsky C, tau_min, tau_max.
+    pub rheo2: [f32; 4],
+    /// mass margin, constant tau, velocity to SI, stress to SI.
+    pub misc: [f32; 4],
+    /// viscosity to SI, mass to SI.
+    pub misc2: [f32; 4],
+    /// rheology model, constant-tau flag, free surface flag.
+    pub model: [u32; 4],
+    /// The 19 velocities c_i (xyz, 0).
+    pub dirs: [[i32; 4]; 19],
+    /// Direction index of velocity c at (cx + 1) + 3 (cy + 1) + 9 (cz + 1) (99: none).
+    pub dir_of: [[u32; 4]; 7],
+}
+
+fn face(b: BoundaryKind) -> u32 {
+    match b {
+        BoundaryKind::Wall => 0,
+        BoundaryKind::Slip => 1,
+        BoundaryKind::Periodic => 2,
+    }
+}
+
+impl LbmParamsU {
+    /// Pack the parameters.
+    pub fn new(p: &LbmParams) -> Self {
+        let r = &p.rheology;
+        let u = &p.units;
+        let b = p.boundaries;
+        Self {
+            dims: [p.dims[0] as u32, p.dims[1] as u32, p.dims[2] as u32, p.nodes() as u32],
+            bnd_lo: [face(b[0]), face(b[2]), face(b[4]), 0],
+            bnd_hi: [face(b[1]), face(b[3]), face(b[5]), 0],
+            gravity: [p.gravity[0] as f32, p.gravity[1] as f32, p.gravity[2] as f32, p.slip_coefficient as f32],
+            rheo0: [r.eta as f32, r.yield_stress as f32, r.tan_phi as f32, r.g_over_xi as f32],
+            rheo1: [r.mu_s as f32, r.mu_2 as f32, r.i_0 as f32, r.grain_diameter as f32],
+            rheo2: [r.grain_density as f32, r.smagorinsky as f32, r.tau_min as f32, r.tau_max as f32],
+            misc: [p.mass_margin as f32, r.newtonian_tau() as f32, u.velocity_to_si(1.0) as f32, u.stress_to_si(1.0) as f32],
+            misc2: [u.viscosity_to_si(1.0) as f32, u.mass_to_si(1.0) as f32, 0.0, 0.0],
+            model: [
+                match r.model {
+                    RheologyModel::Newtonian => 0,
+                    RheologyModel::Bingham => 1,
+                    RheologyModel::Frictional => 2,
+                    RheologyModel::Voellmy => 3,
+                    RheologyModel::MuI => 4,
+                },
+                u32::from(r.is_constant()),
+                u32::from(p.free_surface),
+                0,
+            ],
+            dirs: std::array::from_fn(|i| [super::lattice::C[i][0], super::lattice::C[i][1], super::lattice::C[i][2], 0]),
+            dir_of: {
+                let mut t = [[99u32; 4]; 7];
+                for (i, c) in super::lattice::C.iter().enumerate() {
+                    let k = ((c[0] + 1) + 3 * (c[1] + 1) + 9 * (c[2] + 1)) as usize;
+                    t[k / 4][k % 4] = i as u32;
+                }
+                t
+            },
+        }
+    }
+}
+
+/// Storage buffers the LBM bind group layout holds.
+pub const STORAGE_BUFFERS: u32 = 9;
+
+/// What the LBM needs of the device.
+pub fn needs(p: &LbmParams) -> Needs {
+    Needs { max_binding_bytes: (p.nodes() * Q * 4) as u64, storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
+}
+
+/// A pass of one LBM step, for running passes one at a time in tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LbmPass {
+    /// `stream_collide.wgsl`.
+    StreamCollide,
+    /// `surface_mark` of `surface.wgsl`.
+    SurfaceMark,
+    /// `surface_convert` of `surface.wgsl`.
+    SurfaceConvert,
+    /// `surface_finalize` of `surface.wgsl`.
+    SurfaceFinalize,
+}
+
+/// The LBM on the GPU (f32 deviations from the weights).
+pub struct GpuLbm {
+    ctx: Arc<GpuContext>,
+    params: LbmParams,
+    like: Lattice,
+    n: usize,
+    f: [wgpu::Buffer; 2],
+    flags: [wgpu::Buffer; 2],
+    cell: wgpu::Buffer,
+    rho_u: wgpu::Buffer,
+    mark: wgpu::Buffer,
+    force: wgpu::Buffer,
+    fields: wgpu::Buffer,
+    bind: [wgpu::BindGroup; 2],
+    p_stream: wgpu::ComputePipeline,
+    p_surface: Vec<wgpu::ComputePipeline>,
+    p_macro: wgpu::ComputePipeline,
+    /// 0: f[0], flags[0] are the current state.
+    parity: usize,
+    steps_per_submit: u64,
+    seconds: f64,
+}
+
+fn f_to_gpu(l: &Lattice) -> Vec<f32> {
+    let n = l.f.len();
+    let mut v = vec![0f32; Q * n];
+    for (node, f) in l.f.iter().enumerate() {
+        for i in 0..Q {
+            v[i * n + node] = f[i] as f32;
+        }
+    }
+    v
+}
+
+impl GpuLbm {
+    /// Upload a lattice and build the pipelines.
+    pub fn new(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Self> {
+        let d = &ctx.device;
+        let n = lattice.topo.len();
+        let pu = LbmParamsU::new(&params);
+        let buf_params = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lbm params"),
+            size: std::mem::size_of::<LbmParamsU>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(&buf_params, 0, bytemuck::bytes_of(&pu));
+        let fv = f_to_gpu(&lattice);
+        let f = [storage(d, "f0", bytemuck::cast_slice(&fv)), storage(d, "f1", bytemuck::cast_slice(&fv))];
+        let flags = [storage(d, "flags0", bytemuck::cast_slice(&lattice.flags)), storage(d, "flags1", bytemuck::cast_slice(&lattice.flags))];
+        let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
+        let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
+        let rho_u = storage(d, "rho_u", bytemuck::cast_slice(&rho_u_v));
+        let mark = storage(d, "mark", bytemuck::cast_slice(&vec![0u32; n]));
+        let mut fv4 = vec![[0f32; 4]; 2 * n];
+        for (k, fl) in lattice.force.iter().enumerate() {
+            fv4[k] = [fl[0] as f32, fl[1] as f32, fl[2] as f32, 0.0];
+            fv4[n + k] = [fl[3] as f32, fl[4] as f32, fl[5] as f32, 0.0];
+        }
+        let force = storage(d, "force", bytemuck::cast_slice(&fv4));
+        let fields = storage(d, "fields", bytemuck::cast_slice(&vec![[0f32; 4]; 2 * n]));
+        use BindKind::*;
+        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
+        let bind = [0, 1].map(|k| {
+            bind_group(d, &layout, &[&buf_params, &f[k], &f[1 - k], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields])
+        });
+        let p_stream = pipelines(d, &lbm_source, "stream_collide", &layout, &["stream_collide"]).remove(0);
+        let p_surface = pipelines(d, &lbm_source, "surface", &layout, &["surface_mark", "surface_convert", "surface_finalize"]);
+        let p_macro = pipelines(d, &lbm_source, "macroscopic", &layout, &["macroscopic"]).remove(0);
+        Ok(Self {
+            ctx,
+            params,
+            like: lattice,
+            n,
+            f,
+            flags,
+            cell,
+            rho_u,
+            mark,
+            force,
+            fields,
+            bind,
+            p_stream,
+            p_surface,
+            p_macro,
+            parity: 0,
+            steps_per_submit: steps_per_submit.max(1) as u64,
+            seconds: 0.0,
+        })
+    }
+
+    fn encode(&self, cp: &mut wgpu::ComputePass, pass: LbmPass, parity: usize) {
+        let (gx, gy) = groups(self.n);
+        cp.set_bind_group(0, &self.bind[parity], &[]);
+        let pl = match pass {
+            LbmPass::StreamCollide => &self.p_stream,
+            LbmPass::SurfaceMark => &self.p_surface[0],
+            LbmPass::SurfaceConvert => &self.p_surface[1],
+            LbmPass::SurfaceFinalize => &self.p_surface[2],
+        };
+        cp.set_pipeline(pl);
+        cp.dispatch_workgroups(gx, gy, 1);
+    }
+
+    /// The passes of one step.
+    pub fn step_passes(&self) -> Vec<LbmPass> {
+        if self.params.free_surface {
+            vec![LbmPass::StreamCollide, LbmPass::SurfaceMark, LbmPass::SurfaceConvert, LbmPass::SurfaceFinalize]
+        } else {
+            vec![LbmPass::StreamCollide]
+        }
+    }
+
+    fn submit_steps(&mut self, steps: u64) {
+        let passes = self.step_passes();
+        let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lbm") });
+        {
+            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lbm steps"), timestamp_writes: None });
+            for _ in 0..steps {
+                for &p in &passes {
+                    self.encode(&mut cp, p, self.parity);
+                }
+                self.parity = 1 - self.parity;
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Run the first `k` passes of one step without swapping the buffers, and return what
+    /// they wrote (for the per-pass comparison with the CPU twins).
+    pub fn partial_step(&mut self, k: usize) -> Result<super::step::StepProbe> {
+        let passes = self.step_passes();
+        let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lbm partial") });
+        {
+            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lbm partial"), timestamp_writes: None });
+            for &p in passes.iter().take(k) {
+                self.encode(&mut cp, p, self.parity);
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        self.wait()?;
+        let next = 1 - self.parity;
+        let fv: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[next])?;
+        let flags_next: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[next])?;
+        let mark: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.mark)?;
+        let (cell, surface) = self.read_cells()?;
+        Ok(super::step::StepProbe { f_next: f_from_gpu(&fv, self.n), flags_next, mark, cell, surface })
+    }
+
+    fn wait(&self) -> Result<()> {
+        self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| Error::Gpu(format!("device poll failed: {e}")))
+    }
+
+    fn read_cells(&self) -> Result<(Vec<CellState>, Vec<Surface>)> {
+        let c: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.cell)?;
+        let ru: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.rho_u)?;
+        let cells = c
+            .iter()
+            .zip(&ru)
+            .map(|(c, r)| CellState { mass: c[0] as f64, tau: c[3] as f64, rho: 1.0 + r[3] as f64, u: [r[0] as f64, r[1] as f64, r[2] as f64] })
+            .collect();
+        let surf = c.iter().map(|c| Surface { fill: c[1] as f64, massex: c[2] as f64 }).collect();
+        Ok((cells, surf))
+    }
+}
+
+fn f_from_gpu(v: &[f32], n: usize) -> Vec<[f64; Q]> {
+    (0..n).map(|node| std::array::from_fn(|i| v[i * n + node] as f64)).collect()
+}
+
+fn cells_to_gpu(l: &Lattice) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    let cell = l.cell.iter().zip(&l.surface).map(|(c, s)| [c.mass as f32, s.fill as f32, s.massex as f32, c.tau as f32]).collect();
+    let ru = l.cell.iter().map(|c| [c.u[0] as f32, c.u[1] as f32, c.u[2] as f32, (c.rho - 1.0) as f32]).collect();
+    (cell, ru)
+}
+
+impl LbmBackend for GpuLbm {
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        let t = Instant::now();
+        let mut left = steps;
+        while left > 0 {
+            let k = left.min(self.steps_per_submit);
+            self.submit_steps(k);
+            left -= k;
+            self.wait()?;
+        }
+        self.seconds += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+    fn lattice(&mut self) -> Result<Lattice> {
+        let fv: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[self.parity])?;
+        let flags_buf = if self.params.free_surface { &self.flags[self.parity] } else { &self.flags[0] };
+        let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, flags_buf)?;
+        let (cell, surface) = self.read_cells()?;
+        let fo: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.force)?;
+        let n = self.n;
+        let force = (0..n)
+            .map(|k| [fo[k][0], fo[k][1], fo[k][2], fo[n + k][0], fo[n + k][1], fo[n + k][2]].map(|v| v as f64))
+            .collect();
+        Ok(Lattice { topo: self.like.topo, f: f_from_gpu(&fv, n), flags, cell, surface, force })
+    }
+    fn fields(&mut self) -> Result<Vec<NodeFields>> {
+        let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("macroscopic") });
+        {
+            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("macroscopic"), timestamp_writes: None });
+            let (gx, gy) = groups(self.n);
+            let parity = if self.params.free_surface { self.parity } else { 0 };
+            cp.set_bind_group(0, &self.bind[parity], &[]);
+            cp.set_pipeline(&self.p_macro);
+            cp.dispatch_workgroups(gx, gy, 1);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let v: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.fields)?;
+        let n = self.n;
+        Ok((0..n)
+            .map(|k| {
+                let a = v[k];
+                let b = v[n + k];
+                NodeFields {
+                    velocity: [a[0] as f64, a[1] as f64, a[2] as f64],
+                    pressure: a[3] as f64,
+                    viscosity: b[0] as f64,
+                    fill: b[1] as f64,
+                    cell_type: b[2] as u32,
+                    mass: b[3] as f64,
+                }
+            })
+            .collect())
+    }
+    fn reset_force_sums(&mut self) -> Result<()> {
+        let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("force reset") });
+        enc.clear_buffer(&self.force, (self.n * 16) as u64, Some((self.n * 16) as u64));
+        self.ctx.queue.submit([enc.finish()]);
+        Ok(())
+    }
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn adapter(&self) -> String {
+        self.ctx.describe()
+    }
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        vec![("gpu step (all passes)", self.seconds)]
+    }
+}

@@ -1,0 +1,175 @@
+//! The D3Q19 lattice (physics.md 2.1): velocities, weights, equilibrium, Guo's forcing and
+//! the strain rate from the non-equilibrium populations. Populations are stored as
+//! deviations from the weights, `fd_i = f_i - w_i` (physics.md 2.2 on f32), so every
+//! function here takes and returns deviations; `rho - 1` is their sum.
+
+/// Number of directions.
+pub const Q: usize = 19;
+
+/// Velocities c_i, zero-based: rest, the 6 faces, the 12 edges (pairs i, i+1 opposite).
+pub const C: [[i32; 3]; Q] = [
+    [0, 0, 0],
+    [1, 0, 0],
+    [-1, 0, 0],
+    [0, 1, 0],
+    [0, -1, 0],
+    [0, 0, 1],
+    [0, 0, -1],
+    [1, 1, 0],
+    [-1, -1, 0],
+    [1, -1, 0],
+    [-1, 1, 0],
+    [0, 1, 1],
+    [0, -1, -1],
+    [0, 1, -1],
+    [0, -1, 1],
+    [1, 0, 1],
+    [-1, 0, -1],
+    [1, 0, -1],
+    [-1, 0, 1],
+];
+
+/// Weights w_i: 1/3 rest, 1/18 faces, 1/36 edges.
+pub const W: [f64; Q] = [
+    1.0 / 3.0,
+    1.0 / 18.0,
+    1.0 / 18.0,
+    1.0 / 18.0,
+    1.0 / 18.0,
+    1.0 / 18.0,
+    1.0 / 18.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+    1.0 / 36.0,
+];
+
+/// Index of the opposite direction: c_opp(i) = -c_i.
+pub const fn opp(i: usize) -> usize {
+    if i == 0 {
+        0
+    } else if i % 2 == 1 {
+        i + 1
+    } else {
+        i - 1
+    }
+}
+
+/// c_i . u
+#[inline]
+pub fn cu(i: usize, u: [f64; 3]) -> f64 {
+    C[i][0] as f64 * u[0] + C[i][1] as f64 * u[1] + C[i][2] as f64 * u[2]
+}
+
+/// Equilibrium deviation f_i^eq - w_i = w_i [(rho - 1) + rho (3 c.u + 9/2 (c.u)^2 - 3/2 u.u)].
+#[inline]
+pub fn feq_dev(i: usize, rho: f64, u: [f64; 3]) -> f64 {
+    let c = cu(i, u);
+    let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    W[i] * ((rho - 1.0) + rho * (3.0 * c + 4.5 * c * c - 1.5 * usq))
+}
+
+/// Guo's forcing term S_i = w_i (1 - 1/(2 tau)) [3 (c_i - u) + 9 (c_i.u) c_i] . F
+/// (physics.md 2.2, with the factor 9 of the corrected text).
+#[inline]
+pub fn guo_source(i: usize, tau: f64, u: [f64; 3], f: [f64; 3]) -> f64 {
+    let c = cu(i, u);
+    let mut s = 0.0;
+    for a in 0..3 {
+        let ca = C[i][a] as f64;
+        s += (3.0 * (ca - u[a]) + 9.0 * c * ca) * f[a];
+    }
+    W[i] * (1.0 - 0.5 / tau) * s
+}
+
+/// Density and velocity of deviations `fd` under a body force density `force`:
+/// rho = 1 + sum fd_i, rho u = sum fd_i c_i + F / 2.
+#[inline]
+pub fn moments(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3]) {
+    let mut rho = 1.0;
+    let mut j = [0.5 * force[0], 0.5 * force[1], 0.5 * force[2]];
+    for i in 0..Q {
+        rho += fd[i];
+        for a in 0..3 {
+            j[a] += fd[i] * C[i][a] as f64;
+        }
+    }
+    (rho, [j[0] / rho, j[1] / rho, j[2] / rho])
+}
+
+/// Norm q = sqrt(2 Pi:Pi) of the non-equilibrium momentum flux
+/// Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq); the shear rate is gamma_dot = 3 q / (2 rho tau)
+/// (physics.md 2.3, S_ab = -(3 / (2 rho tau)) Pi_ab, gamma_dot = sqrt(2 S:S)).
+pub fn flux_norm(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> f64 {
+    // the six independent components of sum_i c_ia c_ib fneq_i: xx yy zz xy yz xz
+    let mut p = [0.0; 6];
+    for i in 1..Q {
+        let n = fd[i] - feq_dev(i, rho, u);
+        let c = C[i];
+        p[0] += n * (c[0] * c[0]) as f64;
+        p[1] += n * (c[1] * c[1]) as f64;
+        p[2] += n * (c[2] * c[2]) as f64;
+        p[3] += n * (c[0] * c[1]) as f64;
+        p[4] += n * (c[1] * c[2]) as f64;
+        p[5] += n * (c[0] * c[2]) as f64;
+    }
+    let ss = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) + 2.0 * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
+    (2.0 * ss).sqrt()
+}
+
+/// Shear rate gamma_dot = sqrt(2 S:S) = 3 q / (2 rho tau) (lattice units).
+pub fn shear_rate(fd: &[f64; Q], rho: f64, u: [f64; 3], tau: f64) -> f64 {
+    1.5 * flux_norm(fd, rho, u) / (rho * tau)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lattice_tables() {
+        let ws: f64 = W.iter().sum();
+        assert!((ws - 1.0).abs() < 1e-15);
+        for i in 0..Q {
+            for a in 0..3 {
+                assert_eq!(C[opp(i)][a], -C[i][a]);
+            }
+        }
+        // second moment: sum w c_a c_b = delta_ab / 3
+        for a in 0..3 {
+            for b in 0..3 {
+                let m: f64 = (0..Q).map(|i| W[i] * (C[i][a] * C[i][b]) as f64).sum();
+                assert!((m - if a == b { 1.0 / 3.0 } else { 0.0 }).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn equilibrium_moments_and_guo_momentum() {
+        let u = [0.01, -0.02, 0.005];
+        let rho = 1.02;
+        let fd: [f64; Q] = std::array::from_fn(|i| feq_dev(i, rho, u));
+        let (r, v) = moments(&fd, [0.0; 3]);
+        assert!((r - rho).abs() < 1e-14);
+        for a in 0..3 {
+            assert!((v[a] - u[a]).abs() < 1e-14);
+        }
+        // Guo: sum S_i = 0, sum S_i c_i = (1 - 1/(2 tau)) F
+        let f = [1e-5, 2e-5, -3e-5];
+        let tau = 0.8;
+        let s0: f64 = (0..Q).map(|i| guo_source(i, tau, u, f)).sum();
+        assert!(s0.abs() < 1e-18);
+        for a in 0..3 {
+            let m: f64 = (0..Q).map(|i| guo_source(i, tau, u, f) * C[i][a] as f64).sum();
+            assert!((m - (1.0 - 0.5 / tau) * f[a]).abs() < 1e-18);
+        }
+    }
+}

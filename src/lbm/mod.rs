@@ -1,0 +1,22 @@
+//! The free-surface lattice Boltzmann method (D3Q19, BGK, Guo forcing) with a relaxation
+//! time per node from a rheology (physics.md section 2).
+//!
+//! - [`lattice`]: velocities, weights, equilibrium, forcing, strain rate;
+//! - [`rheology`]: Newtonian, Bingham, frictional, Voellmy, mu(I), Smagorinsky;
+//! - [`params`]: lattice-unit parameters and the config checks (tau, Mach);
+//! - [`state`]: cell types, topology, the f64 state;
+//! - [`cpu`]: the CPU reference, one function per GPU pass;
+//! - [`gpu`]: the WGSL driver;
+//! - [`step`]: a step as a list of passes, the backend interface;
+//! - [`measure`]: H, L, mass, energies from the fields;
+//! - [`run`]: the run loop of an LBM scene.
+
+pub mod cpu;
+pub mod gpu;
+pub mod lattice;
+pub mod measure;
+pub mod params;
+pub mod rheology;
+pub mod run;
+pub mod state;
+pub mod step;

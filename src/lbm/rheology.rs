@@ -1,0 +1,210 @@
+//! Rheologies: the apparent viscosity of each model and the relaxation time it sets per
+//! node (physics.md 2.3). All in lattice units; [`Rheology::from_config`] converts the SI
+//! parameters once.
+//!
+//! The pressure of the pressure-dependent laws is the lattice one,
+//! `p = max(0, (rho - rho_0) / 3)` with `rho_0 = 1` (the reference code's density form, not
+//! the depth-averaged `rho g h cos(theta)` of the original text): the initial state is
+//! hydrostatic, so `p` is the overburden of the material above a node.
+
+use crate::config::{RheologyConfig, RheologyModel};
+use crate::units::Units;
+
+/// Smallest shear rate used in `sigma / gamma_dot` (lattice units): below it the apparent
+/// viscosity is only limited by `tau_max`.
+pub const GAMMA_DOT_FLOOR: f64 = 1e-20;
+
+/// The rheology in lattice units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rheology {
+    /// Which law.
+    pub model: RheologyModel,
+    /// Newtonian eta, eta_0 (frictional, mu(I)) or eta_B (Bingham) [lattice].
+    pub eta: f64,
+    /// Bingham yield stress sigma_y [lattice].
+    pub yield_stress: f64,
+    /// tan(phi) (frictional, Voellmy).
+    pub tan_phi: f64,
+    /// Voellmy: |g| / xi (the turbulent stress is rho u^2 |g| / xi) [lattice 1/length].
+    pub g_over_xi: f64,
+    /// mu(I): mu_s.
+    pub mu_s: f64,
+    /// mu(I): mu_2.
+    pub mu_2: f64,
+    /// mu(I): I_0.
+    pub i_0: f64,
+    /// mu(I): grain diameter d [lattice].
+    pub grain_diameter: f64,
+    /// mu(I): grain density rho_p [lattice].
+    pub grain_density: f64,
+    /// Smagorinsky: nu_t = C gamma_dot with C = C_s^2 (0 = off).
+    pub smagorinsky: f64,
+    /// Lower clamp of tau.
+    pub tau_min: f64,
+    /// Upper clamp of tau.
+    pub tau_max: f64,
+}
+
+/// `p = max(0, (rho - 1) / 3)`: the lattice pressure above the rest state.
+#[inline]
+pub fn lattice_pressure(rho: f64) -> f64 {
+    ((rho - 1.0) / 3.0).max(0.0)
+}
+
+/// mu(I) = mu_s + (mu_2 - mu_s) / (I_0 / I + 1).
+#[inline]
+pub fn mu_of_inertial_number(mu_s: f64, mu_2: f64, i_0: f64, i: f64) -> f64 {
+    mu_s + (mu_2 - mu_s) * i / (i_0 + i)
+}
+
+impl Rheology {
+    /// Convert the SI parameters of a config.
+    pub fn from_config(r: &RheologyConfig, units: &Units, gravity_m_s2: f64, turbulence: bool, tau_min: f64, tau_max: f64) -> Self {
+        let eta = match r.model {
+            RheologyModel::Bingham => r.plastic_viscosity,
+            RheologyModel::Voellmy => 0.0,
+            _ => r.viscosity,
+        };
+        Self {
+            model: r.model,
+            eta: units.viscosity_to_lattice(eta),
+            yield_stress: units.stress_to_lattice(r.yield_stress),
+            tan_phi: r.friction_coefficient,
+            g_over_xi: if r.voellmy_constant > 0.0 {
+                units.acceleration_to_lattice(gravity_m_s2) / units.acceleration_to_lattice(r.voellmy_constant)
+            } else {
+                0.0
+            },
+            mu_s: r.mu_s,
+            mu_2: r.mu_2,
+            i_0: r.i_0,
+            grain_diameter: units.length_to_lattice(r.grain_diameter),
+            grain_density: units.density_to_lattice(r.grain_density),
+            smagorinsky: if turbulence { r.turbulence_constant } else { 0.0 },
+            tau_min,
+            tau_max,
+        }
+    }
+
+    /// True when tau is the same at every node and step (Newtonian without turbulence):
+    /// no rheology work runs then.
+    pub fn is_constant(&self) -> bool {
+        self.model == RheologyModel::Newtonian && self.smagorinsky == 0.0
+    }
+
+    /// The Newtonian relaxation time tau = 1/2 + 3 eta (clamped).
+    pub fn newtonian_tau(&self) -> f64 {
+        (0.5 + 3.0 * self.eta).clamp(self.tau_min, self.tau_max)
+    }
+
+    /// Apparent dynamic viscosity eta = sigma / gamma_dot of the law (lattice units), at
+    /// density `rho`, shear rate `gamma_dot` and speed squared `u_sq` (physics.md 2.3 table).
+    pub fn apparent_viscosity(&self, rho: f64, gamma_dot: f64, u_sq: f64) -> f64 {
+        let gd = gamma_dot.max(GAMMA_DOT_FLOOR);
+        let p = lattice_pressure(rho);
+        match self.model {
+            RheologyModel::Newtonian => self.eta,
+            RheologyModel::Bingham => self.eta + self.yield_stress / gd,
+            RheologyModel::Frictional => self.eta + p * self.tan_phi / gd,
+            RheologyModel::Voellmy => (p * self.tan_phi + rho * self.g_over_xi * u_sq) / gd,
+            RheologyModel::MuI => {
+                let i = if p > 0.0 { self.grain_diameter * gd / (p / self.grain_density).sqrt() } else { f64::INFINITY };
+                let mu = if i.is_finite() { mu_of_inertial_number(self.mu_s, self.mu_2, self.i_0, i) } else { self.mu_2 };
+                self.eta + p * mu / gd
+            }
+        }
+    }
+
+    /// The relaxation time of a node from the norm `q = sqrt(2 Pi:Pi)` of its
+    /// non-equilibrium momentum flux `Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq)`.
+    ///
+    /// In BGK the shear rate and the stress both follow from `q`: gamma_dot = 3 q / (2 rho
+    /// tau) and sigma = (1 - 1/(2 tau)) q / 2, so tau enters the shear rate. For the laws of
+    /// the form sigma = sigma_0 + eta_0 gamma_dot (Bingham, frictional, Voellmy; sigma_0 from
+    /// p and u, not from gamma_dot) the implicit relation is solved exactly:
+    ///
+    ///     tau = q (1/2 + 3 eta_0 / rho) / (q - 2 sigma_0)   if q > 2 sigma_0, else tau_max
+    ///
+    /// (no lag, and no oscillation of tau at the yield surface). For mu(I), whose sigma_0
+    /// depends on gamma_dot, and with Smagorinsky turbulence, gamma_dot is taken with the
+    /// node's tau of the previous step (`tau_prev`). The result is clamped to
+    /// [tau_min, tau_max].
+    pub fn relaxation_time_of_flux(&self, rho: f64, q: f64, u_sq: f64, tau_prev: f64) -> f64 {
+        let p = lattice_pressure(rho);
+        let (eta0, s0) = match self.model {
+            RheologyModel::Newtonian => (self.eta, 0.0),
+            RheologyModel::Bingham => (self.eta, self.yield_stress),
+            RheologyModel::Frictional => (self.eta, p * self.tan_phi),
+            RheologyModel::Voellmy => (0.0, p * self.tan_phi + rho * self.g_over_xi * u_sq),
+            RheologyModel::MuI => return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq),
+        };
+        if self.smagorinsky > 0.0 {
+            return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq);
+        }
+        let tau = if s0 <= 0.0 {
+            0.5 + 3.0 * eta0 / rho
+        } else if q > 2.0 * s0 {
+            q * (0.5 + 3.0 * eta0 / rho) / (q - 2.0 * s0)
+        } else {
+            self.tau_max
+        };
+        if tau.is_nan() {
+            return self.tau_max;
+        }
+        tau.clamp(self.tau_min, self.tau_max)
+    }
+
+    /// tau = 1/2 + 3 (eta / rho + C gamma_dot), clamped to [tau_min, tau_max].
+    pub fn relaxation_time(&self, rho: f64, gamma_dot: f64, u_sq: f64) -> f64 {
+        let nu = self.apparent_viscosity(rho, gamma_dot, u_sq) / rho + self.smagorinsky * gamma_dot;
+        let tau = 0.5 + 3.0 * nu;
+        if tau.is_nan() {
+            return self.tau_max;
+        }
+        tau.clamp(self.tau_min, self.tau_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base(model: RheologyModel) -> Rheology {
+        let c = RheologyConfig { model, ..Default::default() };
+        let u = Units { dx: 1.6e-3, dt: 2.0e-6, rho: 1713.0 };
+        Rheology::from_config(&c, &u, 9.81, false, 0.500001, 1.8)
+    }
+
+    #[test]
+    fn clamps_regularise_the_singular_laws() {
+        for m in [RheologyModel::Bingham, RheologyModel::Frictional, RheologyModel::Voellmy, RheologyModel::MuI] {
+            let r = base(m);
+            // at rest under pressure: the stress term diverges, tau sits at tau_max
+            assert_eq!(r.relaxation_time(1.001, 0.0, 0.0), 1.8, "{m:?}");
+            // huge shear: tau falls to tau_min (plus eta_0)
+            let t = r.relaxation_time(1.001, 1e3, 0.0);
+            assert!(t < 0.5001, "{m:?}: {t}");
+        }
+    }
+
+    /// The exact tau reproduces the law: sigma = (1 - 1/(2 tau)) q / 2 equals
+    /// sigma_y + eta_B gamma_dot with gamma_dot = 3 q / (2 rho tau).
+    #[test]
+    fn implicit_bingham_tau_satisfies_the_law() {
+        let mut r = base(RheologyModel::Bingham);
+        r.tau_max = 1e9;
+        let (rho, q) = (1.0, 10.0 * r.yield_stress);
+        let tau = r.relaxation_time_of_flux(rho, q, 0.0, 0.6);
+        let gd = 1.5 * q / (rho * tau);
+        let sigma = (1.0 - 0.5 / tau) * q / 2.0;
+        assert!((sigma - (r.yield_stress + r.eta * gd)).abs() < 1e-9 * sigma, "{sigma} vs {}", r.yield_stress + r.eta * gd);
+        assert_eq!(r.relaxation_time_of_flux(rho, 1.9 * r.yield_stress, 0.0, 0.6), 1e9);
+    }
+
+    #[test]
+    fn mu_of_i_limits() {
+        assert_eq!(mu_of_inertial_number(0.38, 0.64, 0.279, 0.0), 0.38);
+        assert!((mu_of_inertial_number(0.38, 0.64, 0.279, 1e9) - 0.64).abs() < 1e-6);
+        assert!((mu_of_inertial_number(0.38, 0.64, 0.279, 0.279) - 0.51).abs() < 1e-12);
+    }
+}

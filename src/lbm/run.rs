@@ -1,0 +1,484 @@
+//! The run loop of an LBM scene: build the lattice, advance many steps per call, measure,
+//! write fields, series and the summary; stop with the cause when the run diverges
+//! (non-finite values, Mach limit), keeping the last good output.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::cpu::macroscopic::NodeFields;
+use super::gpu::GpuLbm;
+use super::measure::{measure, surface_slope_deg, topography, LbmMeasures};
+use super::params::{expected_mach, expected_speed, LbmParams};
+use super::state::{obstacle_of, Lattice, Source, Topology, SOLID, TYPE_MASK};
+use super::step::{passes, CpuLbm, LbmBackend};
+use crate::config::LoadedConfig;
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::output::csv::CsvSeries;
+use crate::output::summary;
+use crate::output::vti::write_fluid_vti;
+use crate::output::vtk::PvdCollection;
+use crate::run::{prepare_out_dir, Backend, RunOptions};
+use crate::units::CS2;
+
+/// Bytes of GPU memory per node: two population copies (2 x 19 f32), two flag words, the
+/// mark word, cell (vec4), rho_u (vec4), force (2 x vec4), output fields (2 x vec4).
+pub const GPU_BYTES_PER_NODE: u64 = 2 * 19 * 4 + 3 * 4 + 16 + 16 + 32 + 32;
+
+/// What `check` prints for an LBM scene.
+#[derive(Debug, Clone)]
+pub struct LbmDerived {
+    /// Lattice parameters.
+    pub params: LbmParams,
+    /// Steps of the run.
+    pub steps: u64,
+    /// Expected speed [m/s] and Mach number.
+    pub expected_speed: f64,
+    /// Expected Mach number u dt / dx / c_s.
+    pub expected_mach: f64,
+    /// Estimated GPU memory [bytes].
+    pub gpu_bytes: u64,
+}
+
+/// Derive the lattice quantities of a validated LBM config.
+pub fn derive(l: &LoadedConfig) -> LbmDerived {
+    let c = &l.config;
+    let params = LbmParams::new(c);
+    let mut steps = if c.run.max_time > 0.0 { (c.run.max_time / c.lbm.unit_time).round() as u64 } else { u64::MAX };
+    if c.run.max_steps > 0 {
+        steps = steps.min(c.run.max_steps);
+    }
+    let gpu_bytes = params.nodes() as u64 * GPU_BYTES_PER_NODE;
+    LbmDerived { steps, expected_speed: expected_speed(c), expected_mach: expected_mach(c), gpu_bytes, params }
+}
+
+/// The lines `granflow-gpu check` prints for an LBM scene.
+pub fn check_report(l: &LoadedConfig) -> Vec<String> {
+    let d = derive(l);
+    let p = &d.params;
+    let r = &p.rheology;
+    let (eta_min, eta_max) = p.viscosity_range();
+    let u = &p.units;
+    let mut v = vec![
+        format!("solver: LBM D3Q19, rheology {:?}{}", r.model, if r.smagorinsky > 0.0 { " + Smagorinsky" } else { "" }),
+        format!("lattice: {:?} = {} nodes, dx = {} m, dt = {} s", p.dims, p.nodes(), u.dx, u.dt),
+        format!(
+            "domain as lattice: {:.4} x {:.4} x {:.4} m",
+            p.dims[0] as f64 * u.dx,
+            p.dims[1] as f64 * u.dx,
+            p.dims[2] as f64 * u.dx
+        ),
+        format!("tau range [{}, {}]  ->  eta_min = {:.5} Pa s, eta_max = {:.1} Pa s", r.tau_min, r.tau_max, eta_min, eta_max),
+        format!(
+            "tau of the {} viscosity {} Pa s: {:.7}",
+            if r.model == crate::config::RheologyModel::Newtonian { "Newtonian" } else { "minimum (eta_0)" },
+            u.viscosity_to_si(r.eta),
+            0.5 + 3.0 * r.eta
+        ),
+        format!("g in lattice units: {:?}", p.gravity),
+        format!("expected speed {:.3} m/s -> Mach {:.4} (limit {})", d.expected_speed, d.expected_mach, p.mach_limit),
+        format!("steps: {} (run.max_time = {} s)", d.steps, l.config.run.max_time),
+        format!("estimated GPU memory: {:.1} MiB", d.gpu_bytes as f64 / 1048576.0),
+        format!("passes per step: {}", passes(p).join(", ")),
+        format!("boundaries (-x +x -y +y -z +z): {:?}", p.boundaries.map(String::from)),
+    ];
+    if r.is_constant() {
+        v.push("rheology: constant tau (no per-node evaluation)".into());
+    }
+    v
+}
+
+/// First contact and peak force on one obstacle.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct LbmObstaclePeak {
+    /// Obstacle name.
+    pub name: String,
+    /// First sample with a non-zero force [s].
+    pub first_contact_s: Option<f64>,
+    /// Largest F_x of the interval means [N], and its time [s].
+    pub peak_fx_n: f64,
+    /// Time of `peak_fx_n` [s].
+    pub peak_t_s: f64,
+    /// Largest F_x of the moving average over `lbm.force_window` [N].
+    pub peak_fx_window_n: f64,
+    /// Time of `peak_fx_window_n` [s].
+    pub peak_window_t_s: f64,
+    /// Largest single-step F_x sampled [N].
+    pub peak_fx_raw_n: f64,
+}
+
+/// `summary.json` of an LBM run (scenes.md section 5).
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct LbmSummary {
+    /// "lbm".
+    pub solver: String,
+    /// "gpu" or "cpu".
+    pub backend: String,
+    /// Adapter or CPU description.
+    pub adapter: String,
+    /// Rheology model.
+    pub rheology: String,
+    /// Lattice nodes along x, y, z.
+    pub dims: [usize; 3],
+    /// Nodes.
+    pub nodes: usize,
+    /// dx [m].
+    pub unit_length: f64,
+    /// dt [s].
+    pub unit_time: f64,
+    /// Initial height [m].
+    #[serde(rename = "H_i")]
+    pub h_i: f64,
+    /// Initial front [m].
+    #[serde(rename = "L_i")]
+    pub l_i: f64,
+    /// Final height [m].
+    #[serde(rename = "H_f")]
+    pub h_f: f64,
+    /// Final front [m].
+    #[serde(rename = "L_f")]
+    pub l_f: f64,
+    /// atan(H_f / L_f) [deg].
+    pub angle_deg: f64,
+    /// Slope of the free surface between 25% and 75% of L_f [deg].
+    pub slope_beta_deg: Option<f64>,
+    /// Time the flow came to rest [s], or null.
+    pub t_stop: Option<f64>,
+    /// Simulated time [s].
+    pub t_end: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Wall-clock time of the stepping [s].
+    pub wall_s: f64,
+    /// Million lattice-node updates per second (all nodes).
+    pub mlups: f64,
+    /// Million fluid (liquid + interface) node updates per second, at the mean fluid count.
+    pub mlups_fluid: f64,
+    /// Fluid mass at the start [kg].
+    pub mass_initial_kg: f64,
+    /// Fluid mass at the end [kg].
+    pub mass_final_kg: f64,
+    /// (final - initial) / initial.
+    pub mass_relative_change: f64,
+    /// Largest Mach number u / c_s seen.
+    pub max_mach: f64,
+    /// Obstacle force summary.
+    pub obstacle_peaks: Vec<LbmObstaclePeak>,
+    /// Wall seconds per pass.
+    pub stage_seconds: Vec<(String, f64)>,
+    /// Why the run stopped early, if it did.
+    pub stopped: Option<String>,
+}
+
+fn make_backend(opts: &RunOptions, params: &LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Box<dyn LbmBackend>> {
+    Ok(match opts.backend {
+        Backend::Cpu => Box::new(CpuLbm::new(params.clone(), lattice)),
+        Backend::Gpu => {
+            let ctx = Arc::new(GpuContext::new(opts.adapter.as_deref(), super::gpu::needs(params))?);
+            Box::new(GpuLbm::new(ctx, params.clone(), lattice, steps_per_submit)?)
+        }
+    })
+}
+
+/// For each node with links to an obstacle, the obstacle (the first solid neighbour's).
+fn link_obstacles(topo: &Topology, flags: &[u32]) -> Vec<Option<usize>> {
+    (0..topo.len())
+        .map(|n| {
+            if flags[n] & TYPE_MASK == SOLID {
+                return None;
+            }
+            let pos = topo.coords(n);
+            (1..19).find_map(|i| match topo.upstream(pos, i) {
+                Source::Node(s) => obstacle_of(flags[s]),
+                _ => None,
+            })
+        })
+        .collect()
+}
+
+/// Run an LBM scene; writes the output folder and returns the summary. A run that diverges
+/// writes its summary with the cause, keeps its last good output and returns the error.
+pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
+    let c = &l.config;
+    let d = derive(l);
+    let p = d.params.clone();
+    let (lattice, names) = crate::scene::fluid::build(l, &p)?;
+    let topo = lattice.topo;
+    let links = link_obstacles(&topo, &lattice.flags);
+    let mut b = make_backend(opts, &p, lattice, c.run.steps_per_submit)?;
+    prepare_out_dir(&opts.out)?;
+    let out = &opts.out;
+    std::fs::write(out.join("config.toml"), &l.effective_toml).map_err(|e| Error::Io("writing config.toml".into(), e))?;
+    let dx = p.units.dx;
+    let dt = p.units.dt;
+    let g = c.run.gravity;
+    let gmag = if c.solvers.body_forces { (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() } else { 0.0 };
+
+    let fields0 = b.fields()?;
+    let m0 = measure(&topo, &fields0, dx, gmag);
+    let (h_i, l_i) = (m0.height, m0.front);
+    let mut series = CsvSeries::create(
+        &out.join("series.csv"),
+        &["t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "mass_kg", "mass_relative_change", "max_speed_m_s", "max_mach", "E_kin_J", "E_pot_J", "fluid_nodes"],
+    )?;
+    let n_obst = names.len();
+    let mut obstacle_csv = if n_obst > 0 {
+        let mut h = vec!["t_s".to_string()];
+        for name in &names {
+            for comp in ["Fx_N", "Fy_N", "Fz_N", "Fx_raw_N", "Fx_window_N"] {
+                h.push(format!("{name}_{comp}"));
+            }
+        }
+        let hr: Vec<&str> = h.iter().map(|s| s.as_str()).collect();
+        Some(CsvSeries::create(&out.join("obstacle_force.csv"), &hr)?)
+    } else {
+        None
+    };
+    let mut pvd = PvdCollection::new(out.join("fluid.pvd"));
+    let write_frame = |pvd: &mut PvdCollection, step: u64, t: f64, f: &[NodeFields]| -> Result<()> {
+        let name = format!("fluid_{step:010}.vti");
+        write_fluid_vti(&out.join("vtk").join(&name), topo.dims, dx, f)?;
+        pvd.add(t, &format!("vtk/{name}"))
+    };
+    write_frame(&mut pvd, 0, 0.0, &fields0)?;
+    let fluid_count = |f: &[NodeFields]| f.iter().filter(|x| x.cell_type == 1 || x.cell_type == 2).count();
+    let record = |series: &mut CsvSeries, t: f64, m: &LbmMeasures, nf: usize| -> Result<()> {
+        series.row(&[
+            t,
+            m.height,
+            m.front,
+            m.height / h_i,
+            m.front / l_i,
+            m.mass,
+            (m.mass - m0.mass) / m0.mass,
+            m.max_speed,
+            p.units.velocity_to_lattice(m.max_speed) / CS2.sqrt(),
+            m.kinetic,
+            m.potential,
+            nf as f64,
+        ])
+    };
+    record(&mut series, 0.0, &m0, fluid_count(&fields0))?;
+
+    let total = d.steps;
+    let sample_dt = if c.run.object_interval > 0.0 && n_obst > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
+    let sample_steps = ((sample_dt / dt).round() as u64).max(1);
+    let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
+    let vtk_steps = every(c.run.fluid_output_interval);
+    let topo_steps = every(c.run.fluid_2d_interval);
+    let window_samples = ((c.lbm.force_window / (sample_steps as f64 * dt)).round() as usize).max(1);
+    let mut windows: Vec<std::collections::VecDeque<f64>> = vec![Default::default(); n_obst];
+    let mut summary = LbmSummary {
+        solver: "lbm".into(),
+        backend: b.backend().into(),
+        adapter: b.adapter(),
+        rheology: format!("{:?}", p.rheology.model),
+        dims: topo.dims,
+        nodes: topo.len(),
+        unit_length: dx,
+        unit_time: dt,
+        h_i,
+        l_i,
+        mass_initial_kg: m0.mass,
+        obstacle_peaks: names.iter().map(|n| LbmObstaclePeak { name: n.clone(), ..Default::default() }).collect(),
+        ..Default::default()
+    };
+    let bar = if opts.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let pb = indicatif::ProgressBar::new(total);
+        pb.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg}  elapsed {elapsed_precise}  ETA {eta_precise}").unwrap());
+        pb
+    };
+    let plain_lines = !opts.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()) && c.run.screen_interval > 0.0;
+    let mut next_line = c.run.screen_interval;
+    let pe0 = m0.potential.max(f64::MIN_POSITIVE);
+    let rest_limit = c.run.rest_energy_ratio * pe0;
+    let mut moving_seen = false;
+    let mut last_good = fields0;
+    let mut last_m = m0;
+    let mut fluid_sum = 0.0;
+    let mut samples = 0.0;
+    let mut stop: Option<Error> = None;
+    let t_start = Instant::now();
+    let mut step = 0u64;
+    b.reset_force_sums()?;
+    while step < total {
+        let k = sample_steps.min(total - step);
+        if let Err(e) = b.advance(k) {
+            stop = Some(e);
+            break;
+        }
+        step += k;
+        let t = step as f64 * dt;
+        let fields = b.fields()?;
+        let m = measure(&topo, &fields, dx, gmag);
+        if m.non_finite {
+            stop = Some(Error::Diverged(format!("non-finite density or velocity at t = {t:.6} s (step {step})")));
+            break;
+        }
+        let mach = p.units.velocity_to_lattice(m.max_speed) / CS2.sqrt();
+        summary.max_mach = summary.max_mach.max(mach);
+        if mach > p.mach_limit {
+            stop = Some(Error::Diverged(format!(
+                "Mach number {mach:.3} (speed {:.3} m/s) above lbm.mach_limit = {} at t = {t:.6} s: lower lbm.unit_time",
+                m.max_speed, p.mach_limit
+            )));
+            break;
+        }
+        let nf = fluid_count(&fields);
+        fluid_sum += nf as f64;
+        samples += 1.0;
+        record(&mut series, t, &m, nf)?;
+        if let Some(csv) = obstacle_csv.as_mut() {
+            let lat = b.lattice()?;
+            let mut mean = vec![[0.0f64; 3]; n_obst];
+            let mut raw = vec![0.0f64; n_obst];
+            for (node, ob) in links.iter().enumerate() {
+                if let Some(o) = ob {
+                    let ty = lat.flags[node] & TYPE_MASK;
+                    let fl = &lat.force[node];
+                    for a in 0..3 {
+                        mean[*o][a] += fl[3 + a];
+                    }
+                    if ty == 1 || ty == 2 {
+                        raw[*o] += fl[0];
+                    }
+                }
+            }
+            b.reset_force_sums()?;
+            let mut row = vec![t];
+            for o in 0..n_obst {
+                let f = mean[o].map(|v| p.units.force_to_si(v) / k as f64);
+                let fr = p.units.force_to_si(raw[o]);
+                let w = &mut windows[o];
+                w.push_back(f[0]);
+                if w.len() > window_samples {
+                    w.pop_front();
+                }
+                let fw = w.iter().sum::<f64>() / w.len() as f64;
+                row.extend_from_slice(&[f[0], f[1], f[2], fr, fw]);
+                let pk = &mut summary.obstacle_peaks[o];
+                if pk.first_contact_s.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
+                    pk.first_contact_s = Some(t);
+                }
+                if f[0] > pk.peak_fx_n {
+                    pk.peak_fx_n = f[0];
+                    pk.peak_t_s = t;
+                }
+                if fw > pk.peak_fx_window_n {
+                    pk.peak_fx_window_n = fw;
+                    pk.peak_window_t_s = t;
+                }
+                pk.peak_fx_raw_n = pk.peak_fx_raw_n.max(fr);
+            }
+            csv.row(&row)?;
+        }
+        if m.kinetic > rest_limit {
+            moving_seen = true;
+            summary.t_stop = None;
+        } else if moving_seen && summary.t_stop.is_none() {
+            summary.t_stop = Some(t);
+        }
+        if step / vtk_steps != (step - k) / vtk_steps {
+            write_frame(&mut pvd, step, t, &fields)?;
+        }
+        if step / topo_steps != (step - k) / topo_steps {
+            write_topography(&out.join(format!("topography_{step:010}.csv")), &topo, &fields, dx)?;
+        }
+        bar.set_position(step);
+        bar.set_message(format!("{t:.4} s"));
+        if plain_lines && t >= next_line {
+            next_line = (t / c.run.screen_interval).floor() * c.run.screen_interval + c.run.screen_interval;
+            let el = t_start.elapsed().as_secs_f64();
+            let done = step as f64 / total as f64;
+            eprintln!(
+                "t = {t:.3} s  step {step}/{total}  H = {:.4} m  L = {:.4} m  mass change {:.2e}  Mach {mach:.4}  elapsed {el:.0} s  ETA {:.0} s",
+                m.height,
+                m.front,
+                (m.mass - m0.mass) / m0.mass,
+                el * (1.0 - done) / done.max(1e-9)
+            );
+        }
+        last_good = fields;
+        last_m = m;
+        if c.run.stop_at_rest && summary.t_stop.is_some() {
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    summary.wall_s = t_start.elapsed().as_secs_f64();
+    summary.steps = step;
+    summary.t_end = step as f64 * dt;
+    summary.mlups = topo.len() as f64 * step as f64 / summary.wall_s.max(1e-9) / 1e6;
+    summary.mlups_fluid = if samples > 0.0 { fluid_sum / samples * step as f64 / summary.wall_s.max(1e-9) / 1e6 } else { 0.0 };
+    summary.h_f = last_m.height;
+    summary.l_f = last_m.front;
+    summary.angle_deg = (last_m.height / last_m.front).atan().to_degrees();
+    let topo_h = topography(&topo, &last_good, dx);
+    summary.slope_beta_deg = surface_slope_deg(&topo, &topo_h, dx, last_m.front);
+    summary.mass_final_kg = last_m.mass;
+    summary.mass_relative_change = (last_m.mass - m0.mass) / m0.mass;
+    summary.stage_seconds = b.stage_seconds().into_iter().map(|(a, s)| (a.to_string(), s)).collect();
+    write_frame(&mut pvd, step, summary.t_end, &last_good)?;
+    write_topography(&out.join("topography_final.csv"), &topo, &last_good, dx)?;
+    if let Some(e) = stop {
+        summary.stopped = Some(e.to_string());
+        summary::write(&out.join("summary.json"), &summary)?;
+        return Err(e);
+    }
+    summary::write(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// `topography_*.csv`: x, y and the height of the material over each column [m].
+fn write_topography(path: &std::path::Path, topo: &Topology, fields: &[NodeFields], dx: f64) -> Result<()> {
+    let h = topography(topo, fields, dx);
+    let mut csv = CsvSeries::create(path, &["x_m", "y_m", "height_m"])?;
+    let [nx, ny, _] = topo.dims;
+    for j in 0..ny {
+        for i in 0..nx {
+            csv.row(&[(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx, h[i + nx * j]])?;
+        }
+    }
+    Ok(())
+}
+
+/// Result of `bench` for an LBM scene.
+#[derive(Debug, Clone)]
+pub struct LbmBench {
+    /// "cpu" or "gpu".
+    pub backend: &'static str,
+    /// Device.
+    pub adapter: String,
+    /// Nodes.
+    pub nodes: usize,
+    /// Fluid nodes at the start.
+    pub fluid_nodes: usize,
+    /// Steps timed.
+    pub steps: u64,
+    /// Wall seconds.
+    pub wall_s: f64,
+    /// MLUPS over all nodes.
+    pub mlups: f64,
+}
+
+/// Time `steps` steps of the scene's initial state after 10 warm-up steps.
+pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<LbmBench> {
+    let d = derive(l);
+    let (lattice, _) = crate::scene::fluid::build(l, &d.params)?;
+    let fluid_nodes = lattice.flags.iter().filter(|f| matches!(**f & TYPE_MASK, 1 | 2)).count();
+    let opts = RunOptions { backend, out: PathBuf::new(), adapter: None, quiet: true };
+    let nodes = lattice.topo.len();
+    let mut b = make_backend(&opts, &d.params, lattice, l.config.run.steps_per_submit)?;
+    b.advance(10)?;
+    b.fields()?;
+    let t = Instant::now();
+    b.advance(steps)?;
+    b.fields()?;
+    let wall_s = t.elapsed().as_secs_f64();
+    Ok(LbmBench { backend: b.backend(), adapter: b.adapter(), nodes, fluid_nodes, steps, wall_s, mlups: nodes as f64 * steps as f64 / wall_s / 1e6 })
+}

@@ -1,0 +1,211 @@
+//! The lattice state of the CPU reference (f64) and the node topology shared by both paths:
+//! cell types, neighbours across periodic, wall and slip faces.
+
+use crate::config::BoundaryKind;
+
+use super::lattice::{C, Q};
+
+/// Cell type: gas (empty, no populations).
+pub const GAS: u32 = 0;
+/// Cell type: interface (partly filled, has a mass `m` and fill `m / rho`).
+pub const INTERFACE: u32 = 1;
+/// Cell type: liquid (full of material).
+pub const LIQUID: u32 = 2;
+/// Cell type: solid obstacle node (its obstacle index + 1 in bits 8..).
+pub const SOLID: u32 = 3;
+/// Bits of the type in a flag word.
+pub const TYPE_MASK: u32 = 3;
+
+/// Free-surface mark of an interface cell after a step: none.
+pub const MARK_NONE: u32 = 0;
+/// Mark: the cell fills (m > (1 + k) rho, or no gas neighbour) and becomes liquid.
+pub const MARK_FILL: u32 = 1;
+/// Mark: the cell empties (m < -k rho) and becomes gas.
+pub const MARK_EMPTY: u32 = 2;
+/// Bits of a cell's own mark in its mark word.
+pub const MARK_MASK: u32 = 3;
+/// Mark-word bit set by a neighbour that fills (gas becomes interface; an emptying cell
+/// next to it is cancelled).
+pub const NEAR_FILL: u32 = 4;
+/// Mark-word bit set by a neighbour that empties (liquid may become interface).
+pub const NEAR_EMPTY: u32 = 8;
+
+/// Flag word of a solid node of obstacle `k`.
+pub fn solid_flag(obstacle: usize) -> u32 {
+    SOLID | ((obstacle as u32 + 1) << 8)
+}
+
+/// Obstacle index of a solid flag word (None for non-solid nodes).
+pub fn obstacle_of(flag: u32) -> Option<usize> {
+    if flag & TYPE_MASK == SOLID && flag >> 8 > 0 {
+        Some((flag >> 8) as usize - 1)
+    } else {
+        None
+    }
+}
+
+/// Per-node scalar state written by `stream_collide` (the GPU keeps the same numbers in
+/// `cell` = (mass, fill, massex, tau) and `rho_u` = (u, rho - 1)).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CellState {
+    /// Fluid mass of the node [lattice]: rho for liquid, m for interface, 0 for gas.
+    pub mass: f64,
+    /// Relaxation time of the last collision.
+    pub tau: f64,
+    /// Density of the last collision.
+    pub rho: f64,
+    /// Velocity of the last collision (with the half force).
+    pub u: [f64; 3],
+}
+
+/// Fill and excess mass, written by `surface_finalize`, read by the next `stream_collide`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Surface {
+    /// Fill eps = m / rho (1 liquid, 0 gas).
+    pub fill: f64,
+    /// Excess mass handed to each receiving neighbour.
+    pub massex: f64,
+}
+
+/// Where the population arriving from direction `-d` comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// A node of the lattice.
+    Node(usize),
+    /// Outside the domain through a wall or slip face: per axis, whether it left the
+    /// domain there (x, y, z), and whether every face crossed is a slip face.
+    Face {
+        /// Axes along which the step leaves the domain.
+        out: [bool; 3],
+        /// Every face crossed is a slip face.
+        slip: bool,
+    },
+}
+
+/// Node topology: dims and face types.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Topology {
+    /// Nodes along x, y, z.
+    pub dims: [usize; 3],
+    /// Faces -x, +x, -y, +y, -z, +z.
+    pub boundaries: [BoundaryKind; 6],
+}
+
+impl Topology {
+    /// Node index of (x, y, z): x + nx (y + ny z).
+    #[inline]
+    pub fn index(&self, p: [usize; 3]) -> usize {
+        p[0] + self.dims[0] * (p[1] + self.dims[1] * p[2])
+    }
+    /// Coordinates of node `n`.
+    #[inline]
+    pub fn coords(&self, n: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.dims;
+        [n % nx, (n / nx) % ny, n / (nx * ny)]
+    }
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.dims.iter().product()
+    }
+    /// Always false (a lattice has at least one node).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// The node at `p + d`, wrapping across periodic faces, or the face it leaves through.
+    #[inline]
+    pub fn step(&self, p: [usize; 3], d: [i32; 3]) -> Source {
+        let mut q = [0usize; 3];
+        let mut out = [false; 3];
+        let mut any = false;
+        let mut slip = true;
+        for a in 0..3 {
+            let n = self.dims[a] as i64;
+            let mut v = p[a] as i64 + d[a] as i64;
+            if v < 0 || v >= n {
+                let face = self.boundaries[2 * a + usize::from(v >= n)];
+                if face == BoundaryKind::Periodic {
+                    v = v.rem_euclid(n);
+                } else {
+                    out[a] = true;
+                    any = true;
+                    slip &= face == BoundaryKind::Slip;
+                    v = v.clamp(0, n - 1);
+                }
+            }
+            q[a] = v as usize;
+        }
+        if any {
+            Source::Face { out, slip }
+        } else {
+            Source::Node(self.index(q))
+        }
+    }
+    /// Where the population of direction `i` arriving at `p` was streamed from: `p - c_i`.
+    #[inline]
+    pub fn upstream(&self, p: [usize; 3], i: usize) -> Source {
+        self.step(p, [-C[i][0], -C[i][1], -C[i][2]])
+    }
+    /// The node `p + c_i` (downstream neighbour), if it is a node.
+    #[inline]
+    pub fn downstream(&self, p: [usize; 3], i: usize) -> Option<usize> {
+        match self.step(p, C[i]) {
+            Source::Node(n) => Some(n),
+            Source::Face { .. } => None,
+        }
+    }
+}
+
+/// The direction whose velocity is `c_i` with the components on the `out` axes negated
+/// (specular reflection at a slip face).
+pub fn reflected(i: usize, out: [bool; 3]) -> usize {
+    let mut c = C[i];
+    for a in 0..3 {
+        if out[a] {
+            c[a] = -c[a];
+        }
+    }
+    (0..Q).find(|&k| C[k] == c).expect("D3Q19 is closed under reflection")
+}
+
+/// The lattice state of the CPU reference, f64.
+#[derive(Debug, Clone)]
+pub struct Lattice {
+    /// Nodes and faces.
+    pub topo: Topology,
+    /// Post-collision population deviations f_i - w_i, per node.
+    pub f: Vec<[f64; Q]>,
+    /// Cell type words.
+    pub flags: Vec<u32>,
+    /// Mass, tau, rho, u per node.
+    pub cell: Vec<CellState>,
+    /// Fill and excess mass per node.
+    pub surface: Vec<Surface>,
+    /// Momentum-exchange force on obstacles from the links of each node: last step (xyz)
+    /// and the sum since the last reset (xyz) [lattice].
+    pub force: Vec<[f64; 6]>,
+}
+
+impl Lattice {
+    /// Total fluid mass [lattice]: rho of liquid cells, m of interface (and of gas cells that
+    /// hold stranded mass), plus the excess mass handed on and not yet taken up.
+    pub fn total_mass(&self) -> f64 {
+        (0..self.flags.len()).map(|n| node_mass(&self.topo, &self.flags, &self.cell, &self.surface, n)).sum()
+    }
+}
+
+/// The fluid mass a node accounts for [lattice]: rho (liquid) or m (interface, gas), plus the
+/// excess it hands on that its receivers take up in the next `stream_collide`.
+pub fn node_mass(topo: &Topology, flags: &[u32], cell: &[CellState], surface: &[Surface], n: usize) -> f64 {
+    let ty = flags[n] & TYPE_MASK;
+    if ty == SOLID {
+        return 0.0;
+    }
+    let own = if ty == LIQUID { cell[n].rho } else { cell[n].mass };
+    let ex = surface[n].massex;
+    if ex == 0.0 {
+        return own;
+    }
+    let pos = topo.coords(n);
+    let k = (1..Q).filter(|&i| matches!(topo.step(pos, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count();
+    own + ex * k as f64
+}

@@ -1,0 +1,162 @@
+//! One LBM step as a list of named passes (rapier's stages), and the backend interface the
+//! run loop drives: the CPU reference here, the GPU driver in [`super::gpu`].
+
+use std::time::Instant;
+
+use super::cpu::macroscopic::{macroscopic, NodeFields};
+use super::cpu::stream_collide::{stream_collide, StreamInput};
+use super::cpu::surface_convert::surface_convert;
+use super::cpu::surface_finalize::surface_finalize;
+use super::cpu::surface_mark::surface_mark;
+use super::lattice::Q;
+use super::params::LbmParams;
+use super::state::Lattice;
+use crate::error::Result;
+
+/// The passes of one step, in order. Without a free surface only `stream_collide` runs.
+pub const STAGES: [&str; 4] = ["stream_collide", "surface_mark", "surface_convert", "surface_finalize"];
+
+/// The passes a scene runs per step.
+pub fn passes(p: &LbmParams) -> Vec<&'static str> {
+    if p.free_surface {
+        STAGES.to_vec()
+    } else {
+        vec![STAGES[0]]
+    }
+}
+
+/// What the first passes of a step wrote (per-pass comparison of the two paths).
+#[derive(Debug, Clone)]
+pub struct StepProbe {
+    /// New post-collision populations.
+    pub f_next: Vec<[f64; Q]>,
+    /// New cell types (after `surface_convert`).
+    pub flags_next: Vec<u32>,
+    /// Mark words (after `surface_mark`; cleared by `surface_finalize`).
+    pub mark: Vec<u32>,
+    /// Node state.
+    pub cell: Vec<super::state::CellState>,
+    /// Fill and excess mass.
+    pub surface: Vec<super::state::Surface>,
+}
+
+/// What the run loop needs of a solver path.
+pub trait LbmBackend {
+    /// Advance `steps` steps.
+    fn advance(&mut self, steps: u64) -> Result<()>;
+    /// The whole state as f64 (for tests, measurements and output).
+    fn lattice(&mut self) -> Result<Lattice>;
+    /// Output fields in SI units (the `macroscopic` pass).
+    fn fields(&mut self) -> Result<Vec<NodeFields>>;
+    /// Zero the summed obstacle link forces (start of a new averaging interval).
+    fn reset_force_sums(&mut self) -> Result<()>;
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &'static str;
+    /// Device description.
+    fn adapter(&self) -> String;
+    /// Seconds spent per pass so far.
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)>;
+}
+
+/// The f64 CPU reference path.
+pub struct CpuLbm {
+    /// Parameters.
+    pub params: LbmParams,
+    /// Current state (post-collision populations of the last step).
+    pub state: Lattice,
+    f_next: Vec<[f64; Q]>,
+    flags_next: Vec<u32>,
+    mark: Vec<std::sync::atomic::AtomicU32>,
+    seconds: [f64; 4],
+}
+
+impl CpuLbm {
+    /// A solver starting from `state`.
+    pub fn new(params: LbmParams, state: Lattice) -> Self {
+        let f_next = state.f.clone();
+        let flags_next = state.flags.clone();
+        let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
+        Self { params, state, f_next, flags_next, mark, seconds: [0.0; 4] }
+    }
+
+    /// Run the first `k` passes of one step without swapping the buffers, and return what
+    /// they wrote (the GPU driver has the same function).
+    pub fn partial_step(&mut self, k: usize) -> StepProbe {
+        let p = &self.params;
+        let s = &mut self.state;
+        let topo = s.topo;
+        if k >= 1 {
+            stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force);
+        }
+        if p.free_surface {
+            if k >= 2 {
+                surface_mark(p, &topo, &s.flags, &s.cell, &self.mark);
+            }
+            let mark = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
+            if k >= 3 {
+                surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell);
+            }
+            if k >= 4 {
+                surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface);
+            }
+            return StepProbe { f_next: self.f_next.clone(), flags_next: self.flags_next.clone(), mark, cell: s.cell.clone(), surface: s.surface.clone() };
+        }
+        StepProbe { f_next: self.f_next.clone(), flags_next: s.flags.clone(), mark: vec![0; s.flags.len()], cell: s.cell.clone(), surface: s.surface.clone() }
+    }
+
+    /// One step: the passes of [`STAGES`] in order.
+    pub fn step(&mut self) {
+        let p = &self.params;
+        let s = &mut self.state;
+        let topo = s.topo;
+        let t = Instant::now();
+        stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force);
+        self.seconds[0] += t.elapsed().as_secs_f64();
+        if p.free_surface {
+            let t = Instant::now();
+            surface_mark(p, &topo, &s.flags, &s.cell, &self.mark);
+            self.seconds[1] += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell);
+            self.seconds[2] += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface);
+            self.seconds[3] += t.elapsed().as_secs_f64();
+            std::mem::swap(&mut s.flags, &mut self.flags_next);
+        }
+        std::mem::swap(&mut s.f, &mut self.f_next);
+    }
+}
+
+impl LbmBackend for CpuLbm {
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step();
+        }
+        Ok(())
+    }
+    fn lattice(&mut self) -> Result<Lattice> {
+        Ok(self.state.clone())
+    }
+    fn fields(&mut self) -> Result<Vec<NodeFields>> {
+        Ok(macroscopic(&self.params, &self.state.topo, &self.state.flags, &self.state.cell, &self.state.surface))
+    }
+    fn reset_force_sums(&mut self) -> Result<()> {
+        for f in &mut self.state.force {
+            f[3] = 0.0;
+            f[4] = 0.0;
+            f[5] = 0.0;
+        }
+        Ok(())
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn adapter(&self) -> String {
+        format!("CPU reference, f64, {} threads", rayon::current_num_threads())
+    }
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        let n = if self.params.free_surface { 4 } else { 1 };
+        STAGES.iter().copied().zip(self.seconds).take(n).collect()
+    }
+}
