@@ -458,6 +458,10 @@ pub struct LbmConfig {
     pub slip_coefficient: f64,
     /// `initVelocityX/Y/Z`: initial velocity of the fluid [m/s].
     pub initial_velocity: [f64; 3],
+    /// Collision operator: `bgk` (physics.md 2.2), or `regularized` BGK (Latt & Chopard
+    /// 2006: the non-equilibrium part is rebuilt from its momentum flux before relaxing,
+    /// which removes the ghost modes that make BGK blow up near tau = 1/2).
+    pub collision: CollisionKind,
     /// Fill / empty margin k of the free surface: an interface cell fills above
     /// (1 + k) rho and empties below -k rho.
     pub mass_margin: f64,
@@ -489,6 +493,7 @@ impl Default for LbmConfig {
             boundaries: [BoundaryKind::Wall, BoundaryKind::Wall, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Wall, BoundaryKind::Wall],
             slip_coefficient: 0.0,
             initial_velocity: [0.0; 3],
+            collision: CollisionKind::Bgk,
             mass_margin: 1e-3,
             mach_limit: 0.3,
             force_window: 0.005,
@@ -498,6 +503,16 @@ impl Default for LbmConfig {
             rotation_center: [0.0; 3],
         }
     }
+}
+
+/// LBM collision operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionKind {
+    /// Single-relaxation-time BGK.
+    Bgk,
+    /// Regularised BGK: f = f_eq + (1 - 1/tau) f_neq(Pi) + S.
+    Regularized,
 }
 
 /// Rheology model (`rheologyModel`), physics.md 2.3.

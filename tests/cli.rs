@@ -156,3 +156,56 @@ fn a_bad_config_writes_nothing_and_names_the_key() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(std::fs::read_to_string(out_dir.join("summary.json")).unwrap(), "keep");
 }
+
+/// The LBM column on a coarse lattice (dx = 8 mm), 0.05 s, with the 2.5 cm obstacle.
+fn small_lbm_sets() -> Vec<String> {
+    ["lbm.unit_length=8e-3", "lbm.unit_time=1e-5", "run.max_time=0.05", "run.fluid_output_interval=0.02", "run.series_interval=0.005"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+#[test]
+fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backends() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/obstacle_lbm.toml").to_string();
+    let out = run(&with_sets(vec!["check".into(), cfg.clone()], &small_lbm_sets()));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for part in ["eta_min", "eta_max", "g in lattice units", "Mach", "nodes", "steps: 5000", "GPU memory", "passes per step: stream_collide, surface_mark"] {
+        assert!(text.contains(part), "check output lacks {part}: {text}");
+    }
+    let mut backends = vec!["cpu"];
+    if common::gpu().is_some() {
+        backends.push("gpu");
+    }
+    for b in backends {
+        let out_dir = dir.path().join(format!("lbm_{b}"));
+        let args = with_sets(vec!["run".into(), cfg.clone(), "--backend".into(), b.into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &small_lbm_sets());
+        let out = run(&args);
+        assert!(out.status.success(), "{b}: {}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+        for k in ["H_f", "L_f", "angle_deg", "t_stop", "steps", "wall_s", "backend", "adapter", "mlups", "mass_initial_kg", "mass_final_kg"] {
+            assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
+        }
+        assert_eq!(s["steps"], 5000);
+        assert!(s["mass_relative_change"].as_f64().unwrap().abs() < 1e-4, "{s}");
+        let force = std::fs::read_to_string(out_dir.join("obstacle_force.csv")).unwrap();
+        assert!(force.lines().next().unwrap().contains("obstacle_Fx_N,obstacle_Fy_N,obstacle_Fz_N,obstacle_Fx_raw_N,obstacle_Fx_window_N"));
+        let pvd = std::fs::read_to_string(out_dir.join("fluid.pvd")).unwrap();
+        let files: Vec<&str> = pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|r| r.trim_end_matches("\"/>")).collect();
+        assert!(files.len() >= 3, "{pvd}");
+        for f in files {
+            let vtk = vtkio::Vtk::import(out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+            match vtk.data {
+                vtkio::model::DataSet::ImageData { pieces, .. } => {
+                    let piece = pieces[0].load_piece_data(None).unwrap();
+                    let names: Vec<String> = piece.data.cell.iter().map(|a| a.name().to_string()).collect();
+                    for n in ["velocity", "pressure", "viscosity", "fill", "cell_type"] {
+                        assert!(names.iter().any(|x| x == n), "{f} lacks {n}: {names:?}");
+                    }
+                }
+                other => panic!("{f}: not image data: {other:?}"),
+            }
+        }
+    }
+}

@@ -75,6 +75,7 @@ fn overrides_reach_nested_keys_and_bad_overrides_fail() {
 }
 
 #[test]
-fn solvers_not_in_this_build_are_rejected() {
-    has(&err(&["solvers.lbm=true"]), &["solvers.lbm", "not part of this build"]);
+fn coupling_and_rotating_frames_are_rejected() {
+    has(&err(&["solvers.lbm=true"]), &["solvers.lbm", "coupling is not implemented"]);
+    has(&err(&["solvers.coriolis=true"]), &["solvers.coriolis", "not implemented"]);
 }

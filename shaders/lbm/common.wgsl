@@ -12,7 +12,7 @@ struct Params {
     rheo2: vec4<f32>,     // grain_density, smagorinsky, tau_min, tau_max
     misc: vec4<f32>,      // mass_margin, constant tau, velocity_to_si, stress_to_si
     misc2: vec4<f32>,     // viscosity_to_si, mass_to_si, 0, 0
-    model: vec4<u32>,     // rheology (0 newtonian 1 bingham 2 frictional 3 voellmy 4 mu_i), constant tau, free surface, 0
+    model: vec4<u32>,     // rheology (0 newtonian 1 bingham 2 frictional 3 voellmy 4 mu_i), constant tau, free surface, regularised collision
     // the 19 velocities c_i (xyz) as a uniform table: loops over directions index it
     // without copying a constant array into private memory
     dirs: array<vec4<i32>, 19>,

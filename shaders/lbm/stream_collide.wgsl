@@ -73,12 +73,22 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
     return own_o;
 }
 
-// One collided population: fd - (fd - feq) / tau + Guo's S_i.
+var<private> pi_d: vec3<f32>;
+var<private> pi_o: vec3<f32>;
+var<private> regularized: bool;
+
+// One collided population: feq + (1 - 1/tau) fneq + Guo's S_i, with fneq = fd - feq (BGK)
+// or rebuilt from Pi (regularised: 9/2 w (c_a c_b - delta_ab / 3) Pi_ab).
 fn collide(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>, inv_tau: f32, fr: vec3<f32>) -> f32 {
     let cu = dot(c, u);
     let eq = w * (drho + (1.0 + drho) * (3.0 * cu + 4.5 * cu * cu - 1.5 * dot(u, u)));
     let s = w * (1.0 - 0.5 * inv_tau) * (3.0 * dot(c - u, fr) + 9.0 * cu * dot(c, fr));
-    return fd - (fd - eq) * inv_tau + s;
+    var neq = fd - eq;
+    if (regularized) {
+        let qpi = dot(c * c, pi_d) + 2.0 * (c.x * c.y * pi_o.x + c.y * c.z * pi_o.y + c.x * c.z * pi_o.z);
+        neq = 4.5 * w * (qpi - (pi_d.x + pi_d.y + pi_d.z) / 3.0);
+    }
+    return eq + (1.0 - inv_tau) * neq + s;
 }
 
 fn neq(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>) -> f32 {
@@ -193,7 +203,8 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let usq = dot(u, u);
 
     var tau = P.misc.y;
-    if (P.model.y == 0u) {
+    regularized = P.model.w != 0u;
+    if (P.model.y == 0u || regularized) {
         // shear rate from the non-equilibrium populations with the previous step's tau
         let n1 = neq(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u);
         let n2 = neq(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u);
@@ -223,7 +234,11 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
         let pyz = (n11 + n12) - (n13 + n14);
         let pxz = (n15 + n16) - (n17 + n18);
         let ss = pxx * pxx + pyy * pyy + pzz * pzz + 2.0 * (pxy * pxy + pyz * pyz + pxz * pxz);
-        tau = relaxation_time_of_flux(rho, sqrt(2.0 * ss), usq, cl.w);
+        pi_d = vec3<f32>(pxx, pyy, pzz);
+        pi_o = vec3<f32>(pxy, pyz, pxz);
+        if (P.model.y == 0u) {
+            tau = relaxation_time_of_flux(rho, sqrt(2.0 * ss), usq, cl.w);
+        }
     }
     let it = 1.0 / tau;
     f_dst[n] = collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr);

@@ -36,7 +36,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     var m = 0u;
     if (has_fluid && (mass > (1.0 + k) * rho || !has_gas)) {
         m = MARK_FILL;
-    } else if (has_fluid && mass < -k * rho) {
+    } else if (!has_fluid || mass < -k * rho) {
         m = MARK_EMPTY;
     } else {
         return;
@@ -116,7 +116,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
             f_dst[i * N + n] = feq_dev(wi, vec3<f32>(dir(i)), drho, u);
         }
         rho_u[n] = vec4<f32>(u, drho);
-        cell[n].x = 0.0;
+        // cell[n].x keeps the mass a lone droplet may have left in this gas cell
         cell[n].w = tau;
     }
     flags_dst[n] = next;

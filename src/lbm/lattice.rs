@@ -105,11 +105,9 @@ pub fn moments(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3]) {
     (rho, [j[0] / rho, j[1] / rho, j[2] / rho])
 }
 
-/// Norm q = sqrt(2 Pi:Pi) of the non-equilibrium momentum flux
-/// Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq); the shear rate is gamma_dot = 3 q / (2 rho tau)
-/// (physics.md 2.3, S_ab = -(3 / (2 rho tau)) Pi_ab, gamma_dot = sqrt(2 S:S)).
-pub fn flux_norm(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> f64 {
-    // the six independent components of sum_i c_ia c_ib fneq_i: xx yy zz xy yz xz
+/// The non-equilibrium momentum flux Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq), as
+/// (xx, yy, zz, xy, yz, xz).
+pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
     let mut p = [0.0; 6];
     for i in 1..Q {
         let n = fd[i] - feq_dev(i, rho, u);
@@ -121,6 +119,27 @@ pub fn flux_norm(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> f64 {
         p[4] += n * (c[1] * c[2]) as f64;
         p[5] += n * (c[0] * c[2]) as f64;
     }
+    p
+}
+
+/// The regularised non-equilibrium population of direction i rebuilt from Pi:
+/// f_i^neq = 9/2 w_i (c_ia c_ib - delta_ab / 3) Pi_ab.
+#[inline]
+pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
+    let c = C[i].map(|v| v as f64);
+    let qpi = c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5]);
+    4.5 * W[i] * (qpi - (pi[0] + pi[1] + pi[2]) / 3.0)
+}
+
+/// Norm q = sqrt(2 Pi:Pi) of the non-equilibrium momentum flux
+/// Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq); the shear rate is gamma_dot = 3 q / (2 rho tau)
+/// (physics.md 2.3, S_ab = -(3 / (2 rho tau)) Pi_ab, gamma_dot = sqrt(2 S:S)).
+pub fn flux_norm(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> f64 {
+    norm_of_flux(&neq_flux(fd, rho, u))
+}
+
+/// q = sqrt(2 Pi:Pi) of a flux (xx, yy, zz, xy, yz, xz).
+pub fn norm_of_flux(p: &[f64; 6]) -> f64 {
     let ss = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) + 2.0 * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
     (2.0 * ss).sqrt()
 }

@@ -23,6 +23,8 @@ pub struct LbmParams {
     pub rheology: Rheology,
     /// Mass-tracking free surface on.
     pub free_surface: bool,
+    /// Regularised collision (else plain BGK).
+    pub regularized: bool,
     /// Fill / empty margin k.
     pub mass_margin: f64,
     /// Initial velocity [lattice].
@@ -47,6 +49,7 @@ impl LbmParams {
             gravity: g.map(|a| units.acceleration_to_lattice(a)),
             rheology: Rheology::from_config(&c.rheology, &units, gmag, c.solvers.turbulence, l.tau_min, l.tau_max),
             free_surface: c.solvers.free_surface,
+            regularized: l.collision == crate::config::CollisionKind::Regularized,
             mass_margin: l.mass_margin,
             initial_velocity: l.initial_velocity.map(|u| units.velocity_to_lattice(u)),
             mach_limit: l.mach_limit,

@@ -123,7 +123,9 @@ impl Rheology {
     /// the form sigma = sigma_0 + eta_0 gamma_dot (Bingham, frictional, Voellmy; sigma_0 from
     /// p and u, not from gamma_dot) the implicit relation is solved exactly:
     ///
-    ///     tau = q (1/2 + 3 eta_0 / rho) / (q - 2 sigma_0)   if q > 2 sigma_0, else tau_max
+    /// ```text
+    /// tau = q (1/2 + 3 eta_0 / rho) / (q - 2 sigma_0)   if q > 2 sigma_0, else tau_max
+    /// ```
     ///
     /// (no lag, and no oscillation of tau at the yield surface). For mu(I), whose sigma_0
     /// depends on gamma_dot, and with Smagorinsky turbulence, gamma_dot is taken with the

@@ -20,8 +20,12 @@ pub fn obstacle_nodes(l: &LoadedConfig, p: &LbmParams, topo: &Topology, flags: &
         names.push(o.name().to_string());
         let inside: Box<dyn Fn([f64; 3]) -> bool> = match o {
             ObstacleConfig::Box { min, max, .. } => {
-                let (min, max) = (*min, *max);
-                Box::new(move |x: [f64; 3]| (0..3).all(|a| x[a] >= min[a] && x[a] < max[a]))
+                // a box that reaches a face of the domain reaches the face of the lattice
+                // (the lattice rounds the domain to whole spacings)
+                let size = l.config.domain.size;
+                let lo: [f64; 3] = std::array::from_fn(|a| if min[a] <= 0.0 { f64::NEG_INFINITY } else { min[a] });
+                let hi: [f64; 3] = std::array::from_fn(|a| if max[a] >= size[a] - 1e-12 { f64::INFINITY } else { max[a] });
+                Box::new(move |x: [f64; 3]| (0..3).all(|a| x[a] >= lo[a] && x[a] < hi[a]))
             }
             ObstacleConfig::Spheres { file, .. } => {
                 let spheres = crate::scene::obstacle::read_spheres(&l.resolve(file))?;
@@ -62,7 +66,12 @@ pub fn build(l: &LoadedConfig, p: &LbmParams) -> Result<(Lattice, Vec<String>)> 
     let s = &l.config.scene;
     let dx = p.units.dx;
     let (lo, hi) = if p.free_surface {
-        (s.block_min.map(|v| v / dx), s.block_max.map(|v| v / dx))
+        // a block that reaches a face of the domain reaches the face of the lattice (the
+        // lattice rounds the domain to whole spacings)
+        let size = l.config.domain.size;
+        let lo: [f64; 3] = std::array::from_fn(|a| if s.block_min[a] <= 0.0 { 0.0 } else { s.block_min[a] / dx });
+        let hi: [f64; 3] = std::array::from_fn(|a| if s.block_max[a] >= size[a] - 1e-12 { p.dims[a] as f64 } else { s.block_max[a] / dx });
+        (lo, hi)
     } else {
         ([0.0; 3], p.dims.map(|d| d as f64))
     };

@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use crate::lbm::lattice::{feq_dev, flux_norm, guo_source, moments, opp, C, Q};
+use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
@@ -120,14 +120,12 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let (rho, u) = moments(&fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
-    let tau = if r.is_constant() {
-        r.newtonian_tau()
-    } else {
-        r.relaxation_time_of_flux(rho, flux_norm(&fd, rho, u), usq, c.tau)
-    };
+    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux(&fd, rho, u) };
+    let tau = if r.is_constant() { r.newtonian_tau() } else { r.relaxation_time_of_flux(rho, norm_of_flux(&pi), usq, c.tau) };
     for i in 0..Q {
         let eq = feq_dev(i, rho, u);
-        fo[i] = fd[i] - (fd[i] - eq) / tau + guo_source(i, tau, u, force_density);
+        let neq = if p.regularized { regularized_neq(i, &pi) } else { fd[i] - eq };
+        fo[i] = eq + (1.0 - 1.0 / tau) * neq + guo_source(i, tau, u, force_density);
     }
     c.mass = if ty == LIQUID { rho } else { mass };
     c.tau = tau;

@@ -40,7 +40,8 @@ pub fn converted_type(topo: &Topology, flag: u32, n: usize, mark: &[AtomicU32]) 
 
 /// Write the new types into `flags_next`; a gas cell that becomes interface gets the
 /// equilibrium of the mean density and velocity of its liquid and interface neighbours
-/// (as post-collision populations), mass 0 and their mean tau.
+/// (as post-collision populations), their mean tau, and the mass the gas cell holds
+/// (0, or what a lone droplet left there).
 pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) {
     flags_next.par_iter_mut().enumerate().with_min_len(4096).for_each(|(n, fnext)| {
         *fnext = converted_type(topo, flags[n], n, mark);
@@ -66,7 +67,7 @@ pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], flags
                     }
                 }
             }
-            (n, CellState { mass: 0.0, tau: tau / k, rho: rho / k, u: u.map(|v| v / k) })
+            (n, CellState { mass: cell[n].mass, tau: tau / k, rho: rho / k, u: u.map(|v| v / k) })
         })
         .collect();
     for (n, c) in new {

@@ -10,9 +10,11 @@ use crate::lbm::params::LbmParams;
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
 /// Mark each interface cell in its mark word: `MARK_FILL` when m > (1 + k) rho, or when it
-/// has no gas neighbour left; `MARK_EMPTY` when m < -k rho. Only a cell with a liquid or
-/// interface neighbour converts (that neighbour takes its excess mass); a lone droplet
-/// cell is left as it is, so that no mass is lost. A marked cell sets `NEAR_FILL` or
+/// has no gas neighbour left (and a liquid or interface neighbour to take the excess);
+/// `MARK_EMPTY` when m < -k rho, or when it has no liquid or interface neighbour at all: a
+/// lone droplet cell cannot exchange mass, and left alone it would only gain speed under
+/// gravity. Its mass stays in the gas cell (counted, and taken up again when the material
+/// returns there: `surface_convert`). A marked cell sets `NEAR_FILL` or
 /// `NEAR_EMPTY` in the mark words of its 18 neighbours (atomic OR: the GPU does the same),
 /// so that the conversion pass reads only its own word.
 pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], mark: &[AtomicU32]) {
@@ -36,7 +38,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let k = p.mass_margin;
         let m = if has_fluid && (c.mass > (1.0 + k) * c.rho || !has_gas) {
             MARK_FILL
-        } else if has_fluid && c.mass < -k * c.rho {
+        } else if !has_fluid || c.mass < -k * c.rho {
             MARK_EMPTY
         } else {
             return;

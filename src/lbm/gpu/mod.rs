@@ -41,7 +41,7 @@ pub struct LbmParamsU {
     pub misc: [f32; 4],
     /// viscosity to SI, mass to SI.
     pub misc2: [f32; 4],
-    /// rheology model, constant-tau flag, free surface flag.
+    /// rheology model, constant-tau flag, free surface flag, regularised collision flag.
     pub model: [u32; 4],
     /// The 19 velocities c_i (xyz, 0).
     pub dirs: [[i32; 4]; 19],
@@ -83,7 +83,7 @@ impl LbmParamsU {
                 },
                 u32::from(r.is_constant()),
                 u32::from(p.free_surface),
-                0,
+                u32::from(p.regularized),
             ],
             dirs: std::array::from_fn(|i| [super::lattice::C[i][0], super::lattice::C[i][1], super::lattice::C[i][2], 0]),
             dir_of: {

@@ -1,0 +1,100 @@
+//! GPU (f32) against the f64 CPU reference, pass by pass and over a few hundred steps of a
+//! small free-surface collapse (lavapipe in CI).
+
+mod common;
+mod lbm_common;
+use granflow::lbm::gpu::GpuLbm;
+use granflow::lbm::step::{CpuLbm, LbmBackend};
+use lbm_common::*;
+
+const PASSES: [&str; 4] = ["stream_collide", "surface_mark", "surface_convert", "surface_finalize"];
+
+/// A collapse that has run until its next step converts cells (fills and empties).
+fn evolved(rheology: &str) -> (CpuLbm, granflow::config::LoadedConfig) {
+    // "regularized:" before the rheology selects the regularised collision
+    let (text, rheology) = match rheology.strip_prefix("regularized:") {
+        Some(r) => (collapse(40, 30, 10, 20, r).replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\n"), r),
+        None => (collapse(40, 30, 10, 20, rheology), rheology),
+    };
+    let _ = rheology;
+    let l = config(&text);
+    let mut s = cpu(&l);
+    s.advance(100).unwrap();
+    for _ in 0..2000 {
+        let mut probe = CpuLbm::new(s.params.clone(), s.state.clone());
+        let m = probe.partial_step(2).mark;
+        if m.iter().any(|w| w & 3 == 1) && m.iter().any(|w| w & 3 == 2) {
+            return (s, l);
+        }
+        s.advance(1).unwrap();
+    }
+    panic!("no step with both filling and emptying cells");
+}
+
+#[test]
+fn each_pass_matches_its_cpu_twin() {
+    let Some(ctx) = common::gpu() else { return };
+    for rheology in [
+        "model = \"newtonian\"\nviscosity = 0.05",
+        "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
+        "regularized:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
+    ] {
+        let (base, _) = evolved(rheology);
+        for k in 1..=4 {
+            let mut c = CpuLbm::new(base.params.clone(), base.state.clone());
+            let mut g = GpuLbm::new(ctx.clone(), base.params.clone(), base.state.clone(), 1).unwrap();
+            let pc = c.partial_step(k);
+            let pg = g.partial_step(k).unwrap();
+            let pass = PASSES[k - 1];
+            let n = pc.cell.len();
+            let fluid: Vec<usize> = (0..n).filter(|&i| matches!(base.state.flags[i] & 3, 1 | 2)).collect();
+            // populations (deviations ~1e-2): f32 round-off
+            let fmax = fluid.iter().flat_map(|&i| (0..19).map(move |q| (i, q))).map(|(i, q)| (pc.f_next[i][q] - pg.f_next[i][q]).abs()).fold(0.0, f64::max);
+            assert!(fmax < 2e-6, "{pass}: populations differ by {fmax}");
+            let mmax = fluid.iter().map(|&i| (pc.cell[i].mass - pg.cell[i].mass).abs()).fold(0.0, f64::max);
+            assert!(mmax < 2e-6, "{pass}: masses differ by {mmax}");
+            let tmax = fluid.iter().map(|&i| (pc.cell[i].tau - pg.cell[i].tau).abs() / pc.cell[i].tau).fold(0.0, f64::max);
+            assert!(tmax < 1e-3, "{pass}: tau differs by {tmax} (relative)");
+            if k == 2 || k == 3 {
+                // (surface_finalize clears the mark words for the next step)
+                assert_eq!(pc.mark, pg.mark, "{pass}: marks differ");
+                assert!(pc.mark.iter().any(|m| *m & 3 != 0), "{pass}: no cell converts in this state: a weak test");
+            }
+            if k >= 3 {
+                assert_eq!(pc.flags_next, pg.flags_next, "{pass}: new cell types differ");
+            }
+            if k >= 4 {
+                let emax = (0..n).map(|i| (pc.surface[i].massex - pg.surface[i].massex).abs() + (pc.surface[i].fill - pg.surface[i].fill).abs()).fold(0.0, f64::max);
+                assert!(emax < 2e-6, "{pass}: fill / excess mass differ by {emax}");
+            }
+        }
+    }
+}
+
+#[test]
+fn three_hundred_steps_of_a_collapse_agree() {
+    let Some(ctx) = common::gpu() else { return };
+    let l = config(&collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"));
+    let (p, lat) = scene(&l);
+    let mut c = CpuLbm::new(p.clone(), lat.clone());
+    let mut g = GpuLbm::new(ctx, p, lat, 100).unwrap();
+    let m0 = c.state.total_mass();
+    c.advance(300).unwrap();
+    g.advance(300).unwrap();
+    let fc = c.fields().unwrap();
+    let fg = g.fields().unwrap();
+    let gl = g.lattice().unwrap();
+    let differ = (0..fc.len()).filter(|&i| fc[i].cell_type != fg[i].cell_type).count();
+    let ntypes = fc.iter().filter(|f| f.cell_type == 1 || f.cell_type == 2).count();
+    // f32 round-off may flip a conversion at the margin: a few cells at most
+    assert!(differ * 100 <= ntypes, "{differ} of {ntypes} cells have another type");
+    let umax = fc.iter().map(|f| f.velocity[0].abs().max(f.velocity[2].abs())).fold(0.0, f64::max);
+    let du = (0..fc.len())
+        .filter(|&i| fc[i].cell_type == 2 && fg[i].cell_type == 2)
+        .map(|i| (fc[i].velocity[0] - fg[i].velocity[0]).abs().max((fc[i].velocity[2] - fg[i].velocity[2]).abs()))
+        .fold(0.0, f64::max);
+    eprintln!("300 steps: {differ} of {ntypes} cell types differ; max velocity difference in liquid {du:.3e} of max speed {umax:.3e}");
+    assert!(du < 0.01 * umax, "velocities differ by {du} (max speed {umax})");
+    let mg = gl.total_mass();
+    assert!(((mg - m0) / m0).abs() < 1e-5, "GPU mass changed by {}", (mg - m0) / m0);
+}
