@@ -2,6 +2,10 @@
 // surface_finalize. CPU twins: src/lbm/cpu/surface_{mark,convert,finalize}.rs.
 // Neighbour loops run over the 18 moving directions; only cells at the surface do work.
 
+// Fill below which an interface cell without a liquid neighbour empties
+// (src/lbm/cpu/surface_mark.rs STRAY_FILL).
+const STRAY_FILL: f32 = 0.1;
+
 fn neighbour(p: vec3<i32>, i: u32) -> i32 {
     return step_to(p, dir(i));
 }
@@ -19,13 +23,17 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pos = coords(n);
     var has_gas = false;
     var has_fluid = false;
+    var has_liquid = false;
     for (var i = 1u; i < 19u; i++) {
         let s = neighbour(pos, i);
         if (s >= 0) {
             let st = flags_src[u32(s)] & TYPE_MASK;
             if (st == GAS) {
                 has_gas = true;
-            } else if ((st == INTERFACE || st == LIQUID) && u32(s) != n) {
+            } else if (st == LIQUID) {
+                has_fluid = true;
+                has_liquid = true;
+            } else if (st == INTERFACE && u32(s) != n) {
                 has_fluid = true;
             }
         }
@@ -36,7 +44,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     var m = 0u;
     if (has_fluid && (mass > (1.0 + k) * rho || !has_gas)) {
         m = MARK_FILL;
-    } else if (!has_fluid || mass < -k * rho) {
+    } else if (!has_fluid || mass < -k * rho || (!has_liquid && mass < STRAY_FILL * rho)) {
         m = MARK_EMPTY;
     } else {
         return;

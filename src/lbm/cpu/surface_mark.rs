@@ -9,9 +9,15 @@ use crate::lbm::lattice::{C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
+/// Fill below which an interface cell without a liquid neighbour empties.
+pub const STRAY_FILL: f64 = 0.1;
+
 /// Mark each interface cell in its mark word: `MARK_FILL` when m > (1 + k) rho, or when it
 /// has no gas neighbour left (and a liquid or interface neighbour to take the excess);
-/// `MARK_EMPTY` when m < -k rho, or when it has no liquid or interface neighbour at all: a
+/// `MARK_EMPTY` when m < -k rho; when it holds less than [`STRAY_FILL`] and has no liquid
+/// neighbour (a stray, nearly empty surface cell: nothing but its reconstructed populations
+/// acts on it, at p = 0 its tau is tau_min, and its velocity grows without bound); or when
+/// it has no liquid or interface neighbour at all: a
 /// lone droplet cell cannot exchange mass, and left alone it would only gain speed under
 /// gravity. Its mass stays in the gas cell (counted, and taken up again when the material
 /// returns there: `surface_convert`). A marked cell sets `NEAR_FILL` or
@@ -25,11 +31,16 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let pos = topo.coords(n);
         let mut has_gas = false;
         let mut has_fluid = false;
+        let mut has_liquid = false;
         for i in 1..Q {
             if let Source::Node(s) = topo.step(pos, C[i]) {
                 match flags[s] & TYPE_MASK {
                     GAS => has_gas = true,
-                    INTERFACE | LIQUID => has_fluid |= s != n,
+                    INTERFACE => has_fluid |= s != n,
+                    LIQUID => {
+                        has_fluid = true;
+                        has_liquid = true;
+                    }
                     _ => {}
                 }
             }
@@ -38,7 +49,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let k = p.mass_margin;
         let m = if has_fluid && (c.mass > (1.0 + k) * c.rho || !has_gas) {
             MARK_FILL
-        } else if !has_fluid || c.mass < -k * c.rho {
+        } else if !has_fluid || c.mass < -k * c.rho || (!has_liquid && c.mass < STRAY_FILL * c.rho) {
             MARK_EMPTY
         } else {
             return;
