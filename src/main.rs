@@ -93,6 +93,10 @@ fn main() -> ExitCode {
                         s.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
                     );
                     println!(
+                        "main deposit: H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg; detached mass {:.3e} kg",
+                        s.h_f_main, s.l_f_main, s.angle_main_deg, s.detached_mass_kg
+                    );
+                    println!(
                         "{} steps in {:.1} s on {} ({}): {:.2} MLUPS ({:.2} fluid MLUPS); mass change {:.2e}",
                         s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
                     );

@@ -61,3 +61,29 @@ fn thin_film_and_detaching_droplet_run_without_nan() {
     assert!(fell, "the droplet never reached the floor");
     assert!(((s.state.total_mass() - m0) / m0).abs() < 1e-9);
 }
+
+/// The a = 4 column on a coarse lattice at the reference tau_min = 0.500001: stray, nearly
+/// empty surface cells used to sit at tau_min with nothing acting on them and blow the run
+/// up (Mach 9000 at t = 0.35 s at dx = 3.2 mm); now the speed stays bounded.
+#[test]
+fn the_column_at_tau_min_stays_below_the_free_fall_speed() {
+    let text = include_str!("../configs/column_lbm.toml");
+    let sets: Vec<String> = ["lbm.unit_length=6.4e-3", "lbm.unit_time=1.6e-5"].iter().map(|s| s.to_string()).collect();
+    let l = granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap();
+    let mut s = cpu(&l);
+    let m0 = s.state.total_mass();
+    let u_fall = s.params.units.velocity_to_lattice((2.0 * 9.81 * 0.14_f64).sqrt());
+    let mut umax_seen: f64 = 0.0;
+    for _ in 0..50 {
+        s.advance(750).unwrap(); // 0.6 s in all
+        let st = &s.state;
+        let umax = (0..st.flags.len())
+            .filter(|&n| matches!(st.flags[n] & 3, 1 | 2))
+            .map(|n| st.cell[n].u.iter().map(|v| v * v).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        umax_seen = umax_seen.max(umax);
+        assert!(umax < 1.5 * u_fall, "speed {umax} above 1.5 x the free-fall speed {u_fall}");
+    }
+    eprintln!("coarse column, 0.6 s: largest speed {:.2} of the free-fall speed", umax_seen / u_fall);
+    assert!(((s.state.total_mass() - m0) / m0).abs() < 1e-10);
+}

@@ -20,6 +20,13 @@ pub struct LbmMeasures {
     pub potential: f64,
     /// Non-finite values found (a diverged state).
     pub non_finite: bool,
+    /// H of the main deposit: the cells with fill >= 0.5 connected (through the 18
+    /// neighbours) to the deposit's cell at the back wall on the floor [m].
+    pub height_main: f64,
+    /// L of the main deposit (its furthest cell in the lowest layer) [m].
+    pub front_main: f64,
+    /// Mass of the material outside the main deposit [kg] (jets, droplets, stranded mass).
+    pub detached_mass: f64,
 }
 
 /// Measure the fields. `g` is |g| [m/s^2], `dx` the spacing [m].
@@ -53,7 +60,52 @@ pub fn measure(topo: &Topology, fields: &[NodeFields], dx: f64, g: f64) -> LbmMe
             m.front = m.front.max((c[0] + 1) as f64 * dx);
         }
     }
+    main_deposit(topo, fields, dx, lowest_layer, &mut m);
     m
+}
+
+/// Flood-fill the cells with fill >= 0.5 from the one nearest the back wall in the lowest
+/// layer; measure H and L of that connected deposit and the mass outside it.
+fn main_deposit(topo: &Topology, fields: &[NodeFields], dx: f64, lowest_layer: usize, m: &mut LbmMeasures) {
+    let full = |n: usize| fields[n].cell_type != SOLID && fields[n].cell_type != GAS && fields[n].fill >= 0.5;
+    let seed = (0..fields.len()).filter(|&n| full(n) && topo.coords(n)[2] == lowest_layer).min_by_key(|&n| topo.coords(n)[0]);
+    let Some(seed) = seed else {
+        m.detached_mass = m.mass;
+        return;
+    };
+    let mut in_main = vec![false; fields.len()];
+    let mut stack = vec![seed];
+    in_main[seed] = true;
+    while let Some(n) = stack.pop() {
+        let pos = topo.coords(n);
+        for i in 1..19 {
+            if let super::state::Source::Node(s) = topo.step(pos, super::lattice::C[i]) {
+                if !in_main[s] && full(s) {
+                    in_main[s] = true;
+                    stack.push(s);
+                }
+            }
+        }
+    }
+    // the partly filled surface cells next to the deposit belong to it
+    let mut main_mass = 0.0;
+    for (n, f) in fields.iter().enumerate() {
+        let pos = topo.coords(n);
+        let attached = in_main[n]
+            || (f.cell_type != SOLID
+                && f.cell_type != GAS
+                && (1..19).any(|i| matches!(topo.step(pos, super::lattice::C[i]), super::state::Source::Node(s) if in_main[s])));
+        if attached {
+            main_mass += f.mass;
+        }
+        if in_main[n] {
+            m.height_main = m.height_main.max((pos[2] + 1) as f64 * dx);
+            if pos[2] == lowest_layer {
+                m.front_main = m.front_main.max((pos[0] + 1) as f64 * dx);
+            }
+        }
+    }
+    m.detached_mass = (m.mass - main_mass).max(0.0);
 }
 
 /// Height of the material over each (x, y) column: the top face of the highest cell with
@@ -91,4 +143,32 @@ pub fn surface_slope_deg(topo: &Topology, topo_h: &[f64], dx: f64, l_f: f64) -> 
     let (mx, my) = (sx / n, sy / n);
     let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + (p.0 - mx) * (p.1 - my), a.1 + (p.0 - mx) * (p.0 - mx)));
     Some((-(sxy / sxx)).atan().to_degrees())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::BoundaryKind;
+
+    #[test]
+    fn main_deposit_excludes_a_detached_blob() {
+        let topo = Topology { dims: [10, 1, 4], boundaries: [BoundaryKind::Wall, BoundaryKind::Wall, BoundaryKind::Periodic, BoundaryKind::Periodic, BoundaryKind::Wall, BoundaryKind::Wall] };
+        let mut f = vec![NodeFields::default(); topo.len()];
+        let mut set = |x: usize, z: usize| {
+            let n = topo.index([x, 0, z]);
+            f[n] = NodeFields { fill: 1.0, cell_type: 2, mass: 1.0, ..Default::default() };
+        };
+        // a deposit 3 cells long, 3 high at the back; a blob of 2 cells at x = 7, 8
+        for (x, h) in [(0, 3), (1, 2), (2, 1)] {
+            for z in 0..h {
+                set(x, z);
+            }
+        }
+        set(7, 0);
+        set(8, 0);
+        let m = measure(&topo, &f, 0.01, 9.81);
+        assert!((m.front - 0.09).abs() < 1e-12 && (m.front_main - 0.03).abs() < 1e-12, "{m:?}");
+        assert!((m.height_main - 0.03).abs() < 1e-12);
+        assert!((m.detached_mass - 2.0).abs() < 1e-12);
+    }
 }

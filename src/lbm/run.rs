@@ -143,6 +143,16 @@ pub struct LbmSummary {
     pub l_f: f64,
     /// atan(H_f / L_f) [deg].
     pub angle_deg: f64,
+    /// H_f of the main (connected) deposit [m] (`measure::main_deposit`).
+    #[serde(rename = "H_f_main")]
+    pub h_f_main: f64,
+    /// L_f of the main (connected) deposit [m].
+    #[serde(rename = "L_f_main")]
+    pub l_f_main: f64,
+    /// atan(H_f_main / L_f_main) [deg].
+    pub angle_main_deg: f64,
+    /// Mass outside the main deposit at the end [kg].
+    pub detached_mass_kg: f64,
     /// Slope of the free surface between 25% and 75% of L_f [deg].
     pub slope_beta_deg: Option<f64>,
     /// Time the flow came to rest [s], or null.
@@ -222,7 +232,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
     let (h_i, l_i) = (m0.height, m0.front);
     let mut series = CsvSeries::create(
         &out.join("series.csv"),
-        &["t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "mass_kg", "mass_relative_change", "max_speed_m_s", "max_mach", "E_kin_J", "E_pot_J", "fluid_nodes"],
+        &["t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "mass_kg", "mass_relative_change", "max_speed_m_s", "max_mach", "E_kin_J", "E_pot_J", "fluid_nodes", "H_main_m", "L_main_m", "detached_mass_kg"],
     )?;
     let n_obst = names.len();
     let mut obstacle_csv = if n_obst > 0 {
@@ -259,6 +269,9 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
             m.kinetic,
             m.potential,
             nf as f64,
+            m.height_main,
+            m.front_main,
+            m.detached_mass,
         ])
     };
     record(&mut series, 0.0, &m0, fluid_count(&fields0))?;
@@ -418,6 +431,10 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
     summary.h_f = last_m.height;
     summary.l_f = last_m.front;
     summary.angle_deg = (last_m.height / last_m.front).atan().to_degrees();
+    summary.h_f_main = last_m.height_main;
+    summary.l_f_main = last_m.front_main;
+    summary.angle_main_deg = (last_m.height_main / last_m.front_main).atan().to_degrees();
+    summary.detached_mass_kg = last_m.detached_mass;
     let topo_h = topography(&topo, &last_good, dx);
     summary.slope_beta_deg = surface_slope_deg(&topo, &topo_h, dx, last_m.front);
     summary.mass_final_kg = last_m.mass;
