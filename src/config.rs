@@ -462,6 +462,11 @@ pub struct LbmConfig {
     /// 2006: the non-equilibrium part is rebuilt from its momentum flux before relaxing,
     /// which removes the ghost modes that make BGK blow up near tau = 1/2).
     pub collision: CollisionKind,
+    /// Relaxation time of the trace of the non-equilibrium flux (bulk viscosity
+    /// nu_b = 2/3 (tau_b - 1/2) / 3), with the regularised collision only; absent: the node's
+    /// tau (as BGK). A tau_b near 1 damps the acoustic waves of a low-Mach run without
+    /// touching the shear viscosity the rheology sets.
+    pub bulk_relaxation_time: Option<f64>,
     /// Fill / empty margin k of the free surface: an interface cell fills above
     /// (1 + k) rho and empties below -k rho.
     pub mass_margin: f64,
@@ -494,6 +499,7 @@ impl Default for LbmConfig {
             slip_coefficient: 0.0,
             initial_velocity: [0.0; 3],
             collision: CollisionKind::Bgk,
+            bulk_relaxation_time: None,
             mass_margin: 1e-3,
             mach_limit: 0.3,
             force_window: 0.005,
@@ -559,6 +565,20 @@ pub struct RheologyConfig {
     pub grain_density: f64,
     /// `turbConst`: Smagorinsky constant C = C_s^2 (with `solvers.turbulence`).
     pub turbulence_constant: f64,
+    /// How tau enters the shear rate (physics.md 2.3): `exact` solves the implicit relation
+    /// for the Bingham, frictional and Voellmy laws; `previous` takes the shear rate with
+    /// the node's tau of the previous step for every law.
+    pub tau_scheme: TauScheme,
+}
+
+/// How the relaxation time of a node is found from its non-equilibrium flux.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TauScheme {
+    /// Solve tau = q (1/2 + 3 eta_0 / rho) / (q - 2 sigma_0) where the law allows it.
+    Exact,
+    /// gamma_dot = 3 q / (2 rho tau_previous), then tau of the law.
+    Previous,
 }
 
 impl Default for RheologyConfig {
@@ -576,6 +596,7 @@ impl Default for RheologyConfig {
             grain_diameter: 2.0e-3,
             grain_density: 3750.0,
             turbulence_constant: 0.0256,
+            tau_scheme: TauScheme::Exact,
         }
     }
 }

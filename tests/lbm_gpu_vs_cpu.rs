@@ -38,6 +38,7 @@ fn each_pass_matches_its_cpu_twin() {
         "model = \"newtonian\"\nviscosity = 0.05",
         "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
         "regularized:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
+        "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"",
     ] {
         let (base, _) = evolved(rheology);
         for k in 1..=4 {

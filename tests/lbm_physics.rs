@@ -200,3 +200,49 @@ fn front(s: &granflow::lbm::step::CpuLbm) -> usize {
     let st = &s.state;
     (0..st.topo.dims[0]).filter(|&i| st.surface[st.topo.index([i, 0, 0])].fill >= 0.5).max().unwrap_or(0)
 }
+
+#[test]
+fn regularized_collision_with_bulk_time_keeps_poiseuille_and_damps_sound() {
+    // shear flow: unchanged by the bulk relaxation time
+    let h = 16usize;
+    let nu = 0.1;
+    let g = 0.01 * 8.0 * nu / (h * h) as f64;
+    let u = profile(
+        &channel(h, "model = \"newtonian\"\nviscosity = 0.1", g * 1e3, 2.0, "collision = \"regularized\"\nbulk_relaxation_time = 1.0"),
+        (12.0 * (h * h) as f64 / nu) as u64,
+    );
+    let umax = g * (h * h) as f64 / (8.0 * nu);
+    let err = u.iter().enumerate().map(|(k, v)| (v - g * (k as f64 + 0.5) * (h as f64 - k as f64 - 0.5) / (2.0 * nu)).abs() / umax).fold(0.0, f64::max);
+    eprintln!("regularised + tau_b = 1 Poiseuille h = 16: max error / u_max {err:.3e}");
+    assert!(err < 0.01);
+    // a standing sound wave in a periodic box at nearly zero viscosity: the bulk time damps it
+    let amplitude = |bulk: &str| {
+        let text = channel(64, "model = \"newtonian\"\nviscosity = 0.0001", 0.0, 2.0, &format!("collision = \"regularized\"\n{bulk}"))
+            .replace("\"wall\", \"wall\"]", "\"periodic\", \"periodic\"]")
+            .replace("tau_min = 0.5001", "tau_min = 0.50001");
+        let l = config(&text);
+        let (p, mut lat) = scene(&l);
+        let nz = lat.topo.dims[2];
+        for z in 0..nz {
+            let rho = 1.0 + 1e-3 * (2.0 * std::f64::consts::PI * z as f64 / nz as f64).cos();
+            for i in 0..19 {
+                lat.f[z][i] = granflow::lbm::lattice::feq_dev(i, rho, [0.0; 3]);
+            }
+            lat.cell[z].rho = rho;
+        }
+        let mut s = granflow::lbm::step::CpuLbm::new(p, lat);
+        s.advance(2000).unwrap();
+        s.state.f.iter().map(|f| f.iter().sum::<f64>().abs()).fold(0.0, f64::max)
+    };
+    let (undamped, damped) = (amplitude(""), amplitude("bulk_relaxation_time = 1.0"));
+    eprintln!("sound wave after 2000 steps: density amplitude {undamped:.3e} (tau_b = tau), {damped:.3e} (tau_b = 1)");
+    // standing wave: amplitude 1e-3 cos(omega t) exp(-Gamma t), omega = c_s k,
+    // Gamma = k^2 (4/3 nu + nu_b) / 2 with nu_b = 2/9 (tau_b - 1/2)
+    let k = 2.0 * std::f64::consts::PI / 64.0;
+    let phase = (k * (1.0f64 / 3.0).sqrt() * 2000.0).cos().abs();
+    let gamma = k * k * (2.0 / 9.0 * 0.5) / 2.0;
+    let expected = 1e-3 * phase * (-gamma * 2000.0).exp();
+    eprintln!("expected with tau_b = 1: {expected:.3e}");
+    assert!((damped / expected - 1.0).abs() < 0.1, "bulk damping {damped} vs {expected}");
+    assert!(undamped > 0.9e-3 * phase, "the wave decays without bulk relaxation: {undamped}");
+}

@@ -11,7 +11,7 @@ struct Params {
     rheo1: vec4<f32>,     // mu_s, mu_2, i_0, grain_diameter
     rheo2: vec4<f32>,     // grain_density, smagorinsky, tau_min, tau_max
     misc: vec4<f32>,      // mass_margin, constant tau, velocity_to_si, stress_to_si
-    misc2: vec4<f32>,     // viscosity_to_si, mass_to_si, 0, 0
+    misc2: vec4<f32>,     // viscosity_to_si, mass_to_si, previous-tau scheme (1), bulk tau (0: tau)
     model: vec4<u32>,     // rheology (0 newtonian 1 bingham 2 frictional 3 voellmy 4 mu_i), constant tau, free surface, regularised collision
     // the 19 velocities c_i (xyz) as a uniform table: loops over directions index it
     // without copying a constant array into private memory

@@ -76,6 +76,7 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
 var<private> pi_d: vec3<f32>;
 var<private> pi_o: vec3<f32>;
 var<private> regularized: bool;
+var<private> inv_tau_b: f32;
 
 // One collided population: feq + (1 - 1/tau) fneq + Guo's S_i, with fneq = fd - feq (BGK)
 // or rebuilt from Pi (regularised: 9/2 w (c_a c_b - delta_ab / 3) Pi_ab).
@@ -83,12 +84,16 @@ fn collide(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>, inv_tau: f32,
     let cu = dot(c, u);
     let eq = w * (drho + (1.0 + drho) * (3.0 * cu + 4.5 * cu * cu - 1.5 * dot(u, u)));
     let s = w * (1.0 - 0.5 * inv_tau) * (3.0 * dot(c - u, fr) + 9.0 * cu * dot(c, fr));
-    var neq = fd - eq;
+    var neq_post = (1.0 - inv_tau) * (fd - eq);
     if (regularized) {
+        // deviatoric part relaxed with tau, trace with the bulk time (src/lbm/lattice.rs)
         let qpi = dot(c * c, pi_d) + 2.0 * (c.x * c.y * pi_o.x + c.y * c.z * pi_o.y + c.x * c.z * pi_o.z);
-        neq = 4.5 * w * (qpi - (pi_d.x + pi_d.y + pi_d.z) / 3.0);
+        let t = (pi_d.x + pi_d.y + pi_d.z) / 3.0;
+        let c2 = dot(c, c);
+        // plus the first moment of the non-equilibrium part, j_neq = -F/2
+        neq_post = 4.5 * w * ((1.0 - inv_tau) * (qpi - c2 * t) + (1.0 - inv_tau_b) * (c2 - 1.0) * t) - (1.0 - inv_tau) * 1.5 * w * dot(c, fr);
     }
-    return eq + (1.0 - inv_tau) * neq + s;
+    return eq + neq_post + s;
 }
 
 fn neq(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>) -> f32 {
@@ -121,7 +126,7 @@ fn relaxation_time(rho: f32, gd_in: f32, usq: f32) -> f32 {
 // tau from the flux norm q = sqrt(2 Pi:Pi): exact for sigma = sigma_0 + eta_0 gamma_dot,
 // previous tau for mu(I) and Smagorinsky (src/lbm/rheology.rs relaxation_time_of_flux).
 fn relaxation_time_of_flux(rho: f32, q: f32, usq: f32, tau_prev: f32) -> f32 {
-    if (P.model.x == 4u || P.rheo2.y > 0.0) {
+    if (P.model.x == 4u || P.rheo2.y > 0.0 || P.misc2.z > 0.0) {
         return relaxation_time(rho, 1.5 * q / (rho * tau_prev), usq);
     }
     let p = max(0.0, (rho - 1.0) / 3.0);
@@ -241,6 +246,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     let it = 1.0 / tau;
+    inv_tau_b = select(it, 1.0 / P.misc2.w, P.misc2.w > 0.0);
     f_dst[n] = collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr);
     f_dst[N + n] = collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr);
     f_dst[2u * N + n] = collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr);

@@ -131,6 +131,23 @@ pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
     4.5 * W[i] * (qpi - (pi[0] + pi[1] + pi[2]) / 3.0)
 }
 
+/// The post-collision regularised non-equilibrium population: the deviatoric part of Pi
+/// relaxed with tau, its trace with the bulk relaxation time tau_b:
+/// 9/2 w_i [(1 - 1/tau) (c_i c_i : Pi - |c_i|^2 T) + (1 - 1/tau_b) (|c_i|^2 - 1) T],
+/// T = tr(Pi) / 3, plus the first-moment part (1 - 1/tau) 3 w_i c_i . j_neq: under a body
+/// force the non-equilibrium momentum is j_neq = sum (f - f_eq) c = -F/2, and dropping it
+/// (as the second-order projection alone does) changes the force by (tau - 1) / (2 tau).
+/// With tau_b = tau and j_neq = 0 this is (1 - 1/tau) [`regularized_neq`].
+#[inline]
+pub fn regularized_neq_post(i: usize, pi: &[f64; 6], j_neq: [f64; 3], tau: f64, tau_b: f64) -> f64 {
+    let c = C[i].map(|v| v as f64);
+    let qpi = c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5]);
+    let t = (pi[0] + pi[1] + pi[2]) / 3.0;
+    let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let cj = c[0] * j_neq[0] + c[1] * j_neq[1] + c[2] * j_neq[2];
+    4.5 * W[i] * ((1.0 - 1.0 / tau) * (qpi - c2 * t) + (1.0 - 1.0 / tau_b) * (c2 - 1.0) * t) + (1.0 - 1.0 / tau) * 3.0 * W[i] * cj
+}
+
 /// Norm q = sqrt(2 Pi:Pi) of the non-equilibrium momentum flux
 /// Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq); the shear rate is gamma_dot = 3 q / (2 rho tau)
 /// (physics.md 2.3, S_ab = -(3 / (2 rho tau)) Pi_ab, gamma_dot = sqrt(2 S:S)).
@@ -168,6 +185,16 @@ mod tests {
                 let m: f64 = (0..Q).map(|i| W[i] * (C[i][a] * C[i][b]) as f64).sum();
                 assert!((m - if a == b { 1.0 / 3.0 } else { 0.0 }).abs() < 1e-15);
             }
+        }
+    }
+
+    #[test]
+    fn regularized_post_with_equal_times_is_the_plain_one() {
+        let pi = [1e-4, -2e-4, 3e-5, 4e-5, -1e-5, 2e-5];
+        for i in 0..Q {
+            let a = regularized_neq_post(i, &pi, [0.0; 3], 0.7, 0.7);
+            let b = (1.0 - 1.0 / 0.7) * regularized_neq(i, &pi);
+            assert!((a - b).abs() < 1e-18, "{i}: {a} {b}");
         }
     }
 

@@ -25,6 +25,8 @@ pub struct LbmParams {
     pub free_surface: bool,
     /// Regularised collision (else plain BGK).
     pub regularized: bool,
+    /// Bulk relaxation time tau_b (regularised collision), None = tau of the node.
+    pub bulk_tau: Option<f64>,
     /// Fill / empty margin k.
     pub mass_margin: f64,
     /// Initial velocity [lattice].
@@ -50,6 +52,7 @@ impl LbmParams {
             rheology: Rheology::from_config(&c.rheology, &units, gmag, c.solvers.turbulence, l.tau_min, l.tau_max),
             free_surface: c.solvers.free_surface,
             regularized: l.collision == crate::config::CollisionKind::Regularized,
+            bulk_tau: l.bulk_relaxation_time,
             mass_margin: l.mass_margin,
             initial_velocity: l.initial_velocity.map(|u| units.velocity_to_lattice(u)),
             mach_limit: l.mach_limit,
@@ -108,6 +111,15 @@ pub fn validate(c: &Config) -> Result<(), String> {
     check(l.tau_min > 0.5 && l.tau_min.is_finite(), "lbm.tau_min", l.tau_min, "must be above 0.5: tau = 0.5 is zero viscosity and BGK is unstable below it")?;
     check(l.tau_max > l.tau_min && l.tau_max.is_finite(), "lbm.tau_max", l.tau_max, &format!("must be above lbm.tau_min = {}", l.tau_min))?;
     check((0.0..=1.0).contains(&l.slip_coefficient), "lbm.slip_coefficient", l.slip_coefficient, "must lie in [0, 1]")?;
+    if let Some(tb) = l.bulk_relaxation_time {
+        check(tb > 0.5 && tb.is_finite(), "lbm.bulk_relaxation_time", tb, "must be above 0.5")?;
+        check(
+            l.collision == crate::config::CollisionKind::Regularized,
+            "lbm.bulk_relaxation_time",
+            tb,
+            "needs lbm.collision = \"regularized\" (BGK relaxes every moment with tau)",
+        )?;
+    }
     check(l.mass_margin >= 0.0 && l.mass_margin < 0.5, "lbm.mass_margin", l.mass_margin, "must lie in [0, 0.5)")?;
     check(l.mach_limit > 0.0 && l.mach_limit < 1.0, "lbm.mach_limit", l.mach_limit, "must lie in (0, 1): the lattice speed of sound bounds the flow")?;
     check(l.force_window >= 0.0, "lbm.force_window", l.force_window, "must be >= 0 [s]")?;

@@ -39,6 +39,8 @@ pub struct Rheology {
     pub grain_density: f64,
     /// Smagorinsky: nu_t = C gamma_dot with C = C_s^2 (0 = off).
     pub smagorinsky: f64,
+    /// Shear rate always from the previous step's tau (`rheology.tau_scheme = "previous"`).
+    pub previous_tau: bool,
     /// Lower clamp of tau.
     pub tau_min: f64,
     /// Upper clamp of tau.
@@ -81,6 +83,7 @@ impl Rheology {
             grain_diameter: units.length_to_lattice(r.grain_diameter),
             grain_density: units.density_to_lattice(r.grain_density),
             smagorinsky: if turbulence { r.turbulence_constant } else { 0.0 },
+            previous_tau: r.tau_scheme == crate::config::TauScheme::Previous,
             tau_min,
             tau_max,
         }
@@ -140,7 +143,7 @@ impl Rheology {
             RheologyModel::Voellmy => (0.0, p * self.tan_phi + rho * self.g_over_xi * u_sq),
             RheologyModel::MuI => return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq),
         };
-        if self.smagorinsky > 0.0 {
+        if self.smagorinsky > 0.0 || self.previous_tau {
             return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq);
         }
         let tau = if s0 <= 0.0 {

@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq, C, Q};
+use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
@@ -122,10 +122,12 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let r = &p.rheology;
     let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux(&fd, rho, u) };
     let tau = if r.is_constant() { r.newtonian_tau() } else { r.relaxation_time_of_flux(rho, norm_of_flux(&pi), usq, c.tau) };
+    let tau_b = p.bulk_tau.unwrap_or(tau);
+    let j_neq = force_density.map(|f| -0.5 * f);
     for i in 0..Q {
         let eq = feq_dev(i, rho, u);
-        let neq = if p.regularized { regularized_neq(i, &pi) } else { fd[i] - eq };
-        fo[i] = eq + (1.0 - 1.0 / tau) * neq + guo_source(i, tau, u, force_density);
+        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { (1.0 - 1.0 / tau) * (fd[i] - eq) };
+        fo[i] = eq + neq_post + guo_source(i, tau, u, force_density);
     }
     c.mass = if ty == LIQUID { rho } else { mass };
     c.tau = tau;

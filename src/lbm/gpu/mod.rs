@@ -39,7 +39,7 @@ pub struct LbmParamsU {
     pub rheo2: [f32; 4],
     /// mass margin, constant tau, velocity to SI, stress to SI.
     pub misc: [f32; 4],
-    /// viscosity to SI, mass to SI.
+    /// viscosity to SI, mass to SI, previous-tau scheme flag, bulk tau (0: the node's tau).
     pub misc2: [f32; 4],
     /// rheology model, constant-tau flag, free surface flag, regularised collision flag.
     pub model: [u32; 4],
@@ -72,7 +72,7 @@ impl LbmParamsU {
             rheo1: [r.mu_s as f32, r.mu_2 as f32, r.i_0 as f32, r.grain_diameter as f32],
             rheo2: [r.grain_density as f32, r.smagorinsky as f32, r.tau_min as f32, r.tau_max as f32],
             misc: [p.mass_margin as f32, r.newtonian_tau() as f32, u.velocity_to_si(1.0) as f32, u.stress_to_si(1.0) as f32],
-            misc2: [u.viscosity_to_si(1.0) as f32, u.mass_to_si(1.0) as f32, 0.0, 0.0],
+            misc2: [u.viscosity_to_si(1.0) as f32, u.mass_to_si(1.0) as f32, if r.previous_tau { 1.0 } else { 0.0 }, p.bulk_tau.unwrap_or(0.0) as f32],
             model: [
                 match r.model {
                     RheologyModel::Newtonian => 0,
