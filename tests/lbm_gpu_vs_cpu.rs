@@ -12,9 +12,13 @@ const PASSES: [&str; 4] = ["stream_collide", "surface_mark", "surface_convert", 
 /// A collapse that has run until its next step converts cells (fills and empties).
 fn evolved(rheology: &str) -> (CpuLbm, granflow::config::LoadedConfig) {
     // "regularized:" before the rheology selects the regularised collision
-    let (text, rheology) = match rheology.strip_prefix("regularized:") {
-        Some(r) => (collapse(40, 30, 10, 20, r).replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\n"), r),
-        None => (collapse(40, 30, 10, 20, rheology), rheology),
+    // ("regularized_bulk:" adds a bulk relaxation time of 1)
+    let (text, rheology) = if let Some(r) = rheology.strip_prefix("regularized_bulk:") {
+        (collapse(40, 30, 10, 20, r).replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\nbulk_relaxation_time = 1.0\n"), r)
+    } else if let Some(r) = rheology.strip_prefix("regularized:") {
+        (collapse(40, 30, 10, 20, r).replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\n"), r)
+    } else {
+        (collapse(40, 30, 10, 20, rheology), rheology)
     };
     let _ = rheology;
     let l = config(&text);
@@ -38,6 +42,7 @@ fn each_pass_matches_its_cpu_twin() {
         "model = \"newtonian\"\nviscosity = 0.05",
         "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
         "regularized:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
+        "regularized_bulk:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
         "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"",
     ] {
         let (base, _) = evolved(rheology);

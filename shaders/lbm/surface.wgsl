@@ -5,6 +5,8 @@
 // Fill below which an interface cell without a liquid neighbour empties
 // (src/lbm/cpu/surface_mark.rs STRAY_FILL).
 const STRAY_FILL: f32 = 0.1;
+// Fill an enclosed interface cell needs to turn liquid (ENCLOSED_FILL).
+const ENCLOSED_FILL: f32 = 0.9;
 
 fn neighbour(p: vec3<i32>, i: u32) -> i32 {
     return step_to(p, dir(i));
@@ -42,7 +44,9 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     let rho = 1.0 + rho_u[n].w;
     let k = P.misc.x;
     var m = 0u;
-    if (has_fluid && (mass > (1.0 + k) * rho || !has_gas)) {
+    // full, enclosed, or a full cell of a fragment (src/lbm/cpu/surface_mark.rs)
+    let full_fragment = !has_liquid && mass >= (1.0 - k) * rho;
+    if (has_fluid && (mass > (1.0 + k) * rho || (!has_gas && mass >= ENCLOSED_FILL * rho) || full_fragment)) {
         m = MARK_FILL;
     } else if (!has_fluid || mass < -k * rho || (!has_liquid && mass < STRAY_FILL * rho)) {
         m = MARK_EMPTY;
