@@ -246,3 +246,24 @@ fn regularized_collision_with_bulk_time_keeps_poiseuille_and_damps_sound() {
     assert!((damped / expected - 1.0).abs() < 0.1, "bulk damping {damped} vs {expected}");
     assert!(undamped > 0.9e-3 * phase, "the wave decays without bulk relaxation: {undamped}");
 }
+
+#[test]
+fn momentum_exchange_on_a_submerged_obstacle_is_its_buoyancy() {
+    // the full box at rest with a 4 x 1 x 4 mm block in the middle: F = rho g V upward
+    let text = rest_box(false) + "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.004, 0.0, 0.008]\nmax = [0.008, 0.001, 0.012]\n";
+    let l = config(&text);
+    let mut s = cpu(&l);
+    s.advance(3000).unwrap();
+    let st = &s.state;
+    let solid = st.flags.iter().filter(|f| **f & 3 == 3).count();
+    let f: [f64; 3] = std::array::from_fn(|a| st.force.iter().map(|x| x[a]).sum::<f64>());
+    let u = s.params.units;
+    let fz = u.force_to_si(f[2]);
+    // rho g V with the density of the fluid beside the block (lattice rho is 1.007 there)
+    let rho_side: f64 = (8..12).map(|k| st.cell[st.topo.index([1, 0, k])].rho).sum::<f64>() / 4.0;
+    let buoyancy = 1000.0 * rho_side * 9.81 * solid as f64 * 1e-9;
+    eprintln!("submerged block of {solid} nodes: F = ({:.3e}, {:.3e}, {fz:.4e}) N, rho g V = {buoyancy:.4e} N", u.force_to_si(f[0]), u.force_to_si(f[1]));
+    assert_eq!(solid, 16);
+    assert!((fz / buoyancy - 1.0).abs() < 0.015, "buoyancy {fz} vs {buoyancy}");
+    assert!(u.force_to_si(f[0]).abs() < 1e-3 * buoyancy);
+}

@@ -271,7 +271,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     cell[n].w = tau;
     rho_u[n] = vec4<f32>(u, drho);
     if (acc_links > 0u) {
-        force[n] = vec4<f32>(acc_force, 0.0);
-        force[N + n] = force[N + n] + vec4<f32>(acc_force, 0.0);
+        // links of an interface cell carry the fraction `fill` of the momentum exchange
+        let fw = acc_force * select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
+        force[n] = vec4<f32>(fw, 0.0);
+        force[N + n] = force[N + n] + vec4<f32>(fw, 0.0);
     }
 }

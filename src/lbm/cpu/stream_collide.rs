@@ -134,9 +134,12 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     c.rho = rho;
     c.u = u;
     if links > 0 {
+        // an interface cell holds the fraction `fill` of the material its populations stand
+        // for: its links carry that fraction of the momentum exchange
+        let w = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
         for a in 0..3 {
-            fl[a] = fx[a];
-            fl[3 + a] += fx[a];
+            fl[a] = w * fx[a];
+            fl[3 + a] += w * fx[a];
         }
     }
 }
