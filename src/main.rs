@@ -73,6 +73,14 @@ fn default_out(config: &std::path::Path) -> PathBuf {
     (2..).map(|k| PathBuf::from("runs").join(format!("{stem}-{k}"))).find(|p| !p.exists()).unwrap()
 }
 
+/// The final deposit as printed after a run.
+fn deposit_line(h_i: f64, h_f: f64, l_f: f64, angle_deg: f64, t_stop: Option<f64>) -> String {
+    format!(
+        "H_i = {h_i:.4} m  H_f = {h_f:.4} m  L_f = {l_f:.4} m  angle = {angle_deg:.2} deg  t_stop = {}",
+        t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
+    )
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
@@ -84,14 +92,7 @@ fn main() -> ExitCode {
                 run::RunSummary::Dem(s) => s,
                 run::RunSummary::Lbm(s) => {
                     println!("output: {}", out.display());
-                    println!(
-                        "H_i = {:.4} m  H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg  t_stop = {}",
-                        s.h_i,
-                        s.h_f,
-                        s.l_f,
-                        s.angle_deg,
-                        s.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
-                    );
+                    println!("{}", deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop));
                     println!(
                         "main deposit: H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg; detached mass {:.3e} kg",
                         s.h_f_main, s.l_f_main, s.angle_main_deg, s.detached_mass_kg
@@ -104,14 +105,7 @@ fn main() -> ExitCode {
                 }
             };
             println!("output: {}", out.display());
-            println!(
-                "H_i = {:.4} m  H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg  t_stop = {}",
-                s.h_i,
-                s.h_f,
-                s.l_f,
-                s.angle_deg,
-                s.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
-            );
+            println!("{}", deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop));
             println!(
                 "{} steps in {:.1} s on {} ({}): {:.3e} particle-steps/s",
                 s.steps, s.wall_s, s.backend, s.adapter, s.particle_steps_per_s

@@ -277,16 +277,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
     write_frame(&mut pvd, 0, 0.0, &first)?;
     record(&mut series, 0.0, &m0, h_i, l_i)?;
 
-    let bar = if opts.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let pb = indicatif::ProgressBar::new(total_steps);
-        pb.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg}  elapsed {elapsed_precise}  ETA {eta_precise}")
-                .unwrap(),
-        );
-        pb
-    };
+    let bar = crate::output::progress::steps_bar(total_steps, opts.quiet);
     // without a terminal (a log file, a batch job) a plain line every screen_interval instead
     let plain_lines = !opts.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()) && c.run.screen_interval > 0.0;
     let mut next_line = c.run.screen_interval;

@@ -299,13 +299,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
         obstacle_peaks: names.iter().map(|n| LbmObstaclePeak { name: n.clone(), ..Default::default() }).collect(),
         ..Default::default()
     };
-    let bar = if opts.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let pb = indicatif::ProgressBar::new(total);
-        pb.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg}  elapsed {elapsed_precise}  ETA {eta_precise}").unwrap());
-        pb
-    };
+    let bar = crate::output::progress::steps_bar(total, opts.quiet);
     let plain_lines = !opts.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()) && c.run.screen_interval > 0.0;
     let mut next_line = c.run.screen_interval;
     let pe0 = m0.potential.max(f64::MIN_POSITIVE);

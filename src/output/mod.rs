@@ -2,6 +2,7 @@
 //! collections, CSV time series, summary.
 
 pub mod csv;
+pub mod progress;
 pub mod summary;
 pub mod vti;
 pub mod vtk;
