@@ -1,22 +1,14 @@
 //! Bad configs are rejected with the file, the key, the value and the reason.
 
+mod common;
+use common::has;
 use granflow::config::load_str;
 use std::path::Path;
 
 const BASE: &str = include_str!("../configs/column.toml");
 
 fn err(overrides: &[&str]) -> String {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    match load_str(BASE, Path::new("configs/column.toml"), &o) {
-        Ok(_) => panic!("config with {overrides:?} was accepted"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn has(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "message `{msg}` lacks `{p}`");
-    }
+    common::config_error(BASE, "configs/column.toml", overrides)
 }
 
 #[test]

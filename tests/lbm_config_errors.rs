@@ -1,23 +1,15 @@
 //! Bad LBM configs are rejected with the key, the value and the reason (physics.md 2.2:
 //! tau above 1/2, Mach number below the limit), before anything runs.
 
+mod common;
+use common::has;
 use granflow::config::load_str;
 use std::path::Path;
 
 const BASE: &str = include_str!("../configs/column_lbm.toml");
 
 fn err(overrides: &[&str]) -> String {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    match load_str(BASE, Path::new("configs/column_lbm.toml"), &o) {
-        Ok(_) => panic!("config with {overrides:?} was accepted"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn has(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "message `{msg}` lacks `{p}`");
-    }
+    common::config_error(BASE, "configs/column_lbm.toml", overrides)
 }
 
 #[test]

@@ -53,3 +53,20 @@ pub fn gpu() -> Option<Arc<GpuContext>> {
         }
     }
 }
+
+/// The error message of loading config text `base` (reported as `path`) with `overrides`;
+/// panics when the config is accepted.
+pub fn config_error(base: &str, path: &str, overrides: &[&str]) -> String {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    match granflow::config::load_str(base, std::path::Path::new(path), &o) {
+        Ok(_) => panic!("config with {overrides:?} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Assert that `msg` contains every one of `parts`.
+pub fn has(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message `{msg}` lacks `{p}`");
+    }
+}
