@@ -14,6 +14,12 @@ var<private> self_u: vec3<f32>;
 var<private> self_n: u32;
 var<private> self_pos: vec3<i32>;
 
+// Weight of an interface cell's mass exchange with a neighbour of type st: 1 for liquid,
+// the mean fill for interface (src/lbm/cpu/stream_collide.rs exchange_share).
+fn exchange_share(st: u32, fill_neighbour: f32) -> f32 {
+    return select(0.5 * (self_fill + fill_neighbour), 1.0, st == LIQUID);
+}
+
 // The population of direction i (velocity c, weight w, opposite o) arriving at this node.
 fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
     let N = P.dims.w;
@@ -35,8 +41,7 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
         }
         let fin = f_src[i * N + su];
         if (self_type == INTERFACE) {
-            let share = select(0.5 * (self_fill + nb.y), 1.0, st == LIQUID);
-            acc_dm += share * (fin - own_o);
+            acc_dm += exchange_share(st, nb.y) * (fin - own_o);
         }
         return fin;
     }
@@ -64,8 +69,7 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
             let k = P.dir_of[code27 / 4u][code27 % 4u];
             let fk = f_src[k * N + su];
             if (self_type == INTERFACE) {
-                let share = select(0.5 * (self_fill + cell[su].y), 1.0, st == LIQUID);
-                acc_dm += share * sc * (fk - own_o);
+                acc_dm += exchange_share(st, cell[su].y) * sc * (fk - own_o);
             }
             return (1.0 - sc) * own_o + sc * fk;
         }

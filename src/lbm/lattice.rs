@@ -122,13 +122,18 @@ pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
     p
 }
 
+/// c_i c_i : Pi for a flux (xx, yy, zz, xy, yz, xz).
+#[inline]
+fn cc_contract(i: usize, pi: &[f64; 6]) -> f64 {
+    let c = C[i].map(|v| v as f64);
+    c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5])
+}
+
 /// The regularised non-equilibrium population of direction i rebuilt from Pi:
 /// f_i^neq = 9/2 w_i (c_ia c_ib - delta_ab / 3) Pi_ab.
 #[inline]
 pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
-    let c = C[i].map(|v| v as f64);
-    let qpi = c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5]);
-    4.5 * W[i] * (qpi - (pi[0] + pi[1] + pi[2]) / 3.0)
+    4.5 * W[i] * (cc_contract(i, pi) - (pi[0] + pi[1] + pi[2]) / 3.0)
 }
 
 /// The post-collision regularised non-equilibrium population: the deviatoric part of Pi
@@ -141,29 +146,19 @@ pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
 #[inline]
 pub fn regularized_neq_post(i: usize, pi: &[f64; 6], j_neq: [f64; 3], tau: f64, tau_b: f64) -> f64 {
     let c = C[i].map(|v| v as f64);
-    let qpi = c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5]);
+    let qpi = cc_contract(i, pi);
     let t = (pi[0] + pi[1] + pi[2]) / 3.0;
     let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
     let cj = c[0] * j_neq[0] + c[1] * j_neq[1] + c[2] * j_neq[2];
     4.5 * W[i] * ((1.0 - 1.0 / tau) * (qpi - c2 * t) + (1.0 - 1.0 / tau_b) * (c2 - 1.0) * t) + (1.0 - 1.0 / tau) * 3.0 * W[i] * cj
 }
 
-/// Norm q = sqrt(2 Pi:Pi) of the non-equilibrium momentum flux
-/// Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq); the shear rate is gamma_dot = 3 q / (2 rho tau)
-/// (physics.md 2.3, S_ab = -(3 / (2 rho tau)) Pi_ab, gamma_dot = sqrt(2 S:S)).
-pub fn flux_norm(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> f64 {
-    norm_of_flux(&neq_flux(fd, rho, u))
-}
-
-/// q = sqrt(2 Pi:Pi) of a flux (xx, yy, zz, xy, yz, xz).
+/// q = sqrt(2 Pi:Pi) of a flux (xx, yy, zz, xy, yz, xz) ([`neq_flux`]); the shear rate
+/// is gamma_dot = 3 q / (2 rho tau) (physics.md 2.3: S_ab = -(3 / (2 rho tau)) Pi_ab,
+/// gamma_dot = sqrt(2 S:S)).
 pub fn norm_of_flux(p: &[f64; 6]) -> f64 {
     let ss = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) + 2.0 * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
     (2.0 * ss).sqrt()
-}
-
-/// Shear rate gamma_dot = sqrt(2 S:S) = 3 q / (2 rho tau) (lattice units).
-pub fn shear_rate(fd: &[f64; Q], rho: f64, u: [f64; 3], tau: f64) -> f64 {
-    1.5 * flux_norm(fd, rho, u) / (rho * tau)
 }
 
 #[cfg(test)]

@@ -341,13 +341,13 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
         samples += 1.0;
         record(&mut series, t, &m, nf)?;
         if let Some(csv) = obstacle_csv.as_mut() {
-            let lat = b.lattice()?;
+            let link_force = b.link_forces()?;
             let mut mean = vec![[0.0f64; 3]; n_obst];
             let mut raw = vec![0.0f64; n_obst];
             for (node, ob) in links.iter().enumerate() {
                 if let Some(o) = ob {
-                    let ty = lat.flags[node] & TYPE_MASK;
-                    let fl = &lat.force[node];
+                    let ty = fields[node].cell_type;
+                    let fl = &link_force[node];
                     for a in 0..3 {
                         mean[*o][a] += fl[3 + a];
                     }

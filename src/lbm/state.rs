@@ -205,7 +205,14 @@ pub fn node_mass(topo: &Topology, flags: &[u32], cell: &[CellState], surface: &[
     if ex == 0.0 {
         return own;
     }
+    own + ex * receivers(topo, flags, n) as f64
+}
+
+/// Number of neighbours of node `n` (over the 18 moving directions, with multiplicity
+/// across periodic faces) that take up the excess mass it hands on: those whose type in
+/// `flags` is liquid or interface. `surface_finalize` splits the excess over them (with the
+/// new types) and `stream_collide` gathers over the same 18 directions.
+pub fn receivers(topo: &Topology, flags: &[u32], n: usize) -> usize {
     let pos = topo.coords(n);
-    let k = (1..Q).filter(|&i| matches!(topo.step(pos, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count();
-    own + ex * k as f64
+    (1..Q).filter(|&i| matches!(topo.step(pos, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count()
 }

@@ -48,6 +48,9 @@ pub trait LbmBackend {
     fn lattice(&mut self) -> Result<Lattice>;
     /// Output fields in SI units (the `macroscopic` pass).
     fn fields(&mut self) -> Result<Vec<NodeFields>>;
+    /// The obstacle link forces of each node: last step (xyz) and the sum since the last
+    /// reset (xyz) [lattice] (only this buffer is read back, not the whole state).
+    fn link_forces(&mut self) -> Result<Vec<[f64; 6]>>;
     /// Zero the summed obstacle link forces (start of a new averaging interval).
     fn reset_force_sums(&mut self) -> Result<()>;
     /// "cpu" or "gpu".
@@ -79,52 +82,60 @@ impl CpuLbm {
         Self { params, state, f_next, flags_next, mark, seconds: [0.0; 4] }
     }
 
+    /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
+    /// without swapping the buffers. Returns the mark words as `surface_mark` left them
+    /// (before `surface_finalize` clears them) when `keep_marks`, else an empty vector.
+    fn run_stages(&mut self, k: usize, keep_marks: bool) -> Vec<u32> {
+        let p = &self.params;
+        let s = &mut self.state;
+        let topo = s.topo;
+        let mut marks = Vec::new();
+        let mut timed = |i: usize, f: &mut dyn FnMut()| {
+            let t = Instant::now();
+            f();
+            self.seconds[i] += t.elapsed().as_secs_f64();
+        };
+        if k >= 1 {
+            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force));
+        }
+        if !p.free_surface {
+            return marks;
+        }
+        if k >= 2 {
+            timed(1, &mut || surface_mark(p, &topo, &s.flags, &s.cell, &self.mark));
+        }
+        if keep_marks {
+            marks = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
+        }
+        if k >= 3 {
+            timed(2, &mut || surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell));
+        }
+        if k >= 4 {
+            timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface));
+        }
+        marks
+    }
+
     /// Run the first `k` passes of one step without swapping the buffers, and return what
     /// they wrote (the GPU driver has the same function).
     pub fn partial_step(&mut self, k: usize) -> StepProbe {
-        let p = &self.params;
-        let s = &mut self.state;
-        let topo = s.topo;
-        if k >= 1 {
-            stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force);
-        }
-        if p.free_surface {
-            if k >= 2 {
-                surface_mark(p, &topo, &s.flags, &s.cell, &self.mark);
-            }
-            let mark = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
-            if k >= 3 {
-                surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell);
-            }
-            if k >= 4 {
-                surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface);
-            }
-            return StepProbe { f_next: self.f_next.clone(), flags_next: self.flags_next.clone(), mark, cell: s.cell.clone(), surface: s.surface.clone() };
-        }
-        StepProbe { f_next: self.f_next.clone(), flags_next: s.flags.clone(), mark: vec![0; s.flags.len()], cell: s.cell.clone(), surface: s.surface.clone() }
+        let marks = self.run_stages(k, true);
+        let s = &self.state;
+        let (flags_next, mark) = if self.params.free_surface {
+            (self.flags_next.clone(), marks)
+        } else {
+            (s.flags.clone(), vec![0; s.flags.len()])
+        };
+        StepProbe { f_next: self.f_next.clone(), flags_next, mark, cell: s.cell.clone(), surface: s.surface.clone() }
     }
 
-    /// One step: the passes of [`STAGES`] in order.
+    /// One step: the passes of [`STAGES`] in order, then the new state becomes current.
     pub fn step(&mut self) {
-        let p = &self.params;
-        let s = &mut self.state;
-        let topo = s.topo;
-        let t = Instant::now();
-        stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force);
-        self.seconds[0] += t.elapsed().as_secs_f64();
-        if p.free_surface {
-            let t = Instant::now();
-            surface_mark(p, &topo, &s.flags, &s.cell, &self.mark);
-            self.seconds[1] += t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell);
-            self.seconds[2] += t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface);
-            self.seconds[3] += t.elapsed().as_secs_f64();
-            std::mem::swap(&mut s.flags, &mut self.flags_next);
+        self.run_stages(STAGES.len(), false);
+        if self.params.free_surface {
+            std::mem::swap(&mut self.state.flags, &mut self.flags_next);
         }
-        std::mem::swap(&mut s.f, &mut self.f_next);
+        std::mem::swap(&mut self.state.f, &mut self.f_next);
     }
 }
 
@@ -140,6 +151,9 @@ impl LbmBackend for CpuLbm {
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         Ok(macroscopic(&self.params, &self.state.topo, &self.state.flags, &self.state.cell, &self.state.surface))
+    }
+    fn link_forces(&mut self) -> Result<Vec<[f64; 6]>> {
+        Ok(self.state.force.clone())
     }
     fn reset_force_sums(&mut self) -> Result<()> {
         for f in &mut self.state.force {

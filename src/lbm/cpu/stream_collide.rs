@@ -34,6 +34,18 @@ pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, f_out
         .for_each(|(n, ((fo, c), fl))| stream_collide_node(p, topo, input, n, fo, c, fl));
 }
 
+/// Weight of the mass exchange of an interface cell with a neighbour of type `st`
+/// (physics.md 2.4): 1 for liquid, the mean fill (eps_self + eps_neighbour) / 2 for
+/// interface.
+#[inline]
+fn exchange_share(st: u32, fill_self: f64, fill_neighbour: f64) -> f64 {
+    if st == LIQUID {
+        1.0
+    } else {
+        0.5 * (fill_self + fill_neighbour)
+    }
+}
+
 /// The work of one node (shared by the CPU pass and the tests).
 pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, fo: &mut [f64; Q], c: &mut CellState, fl: &mut [f64; 6]) {
     let ty = input.flags[n] & TYPE_MASK;
@@ -73,8 +85,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
                     _ => {
                         fd[i] = input.f[s][i];
                         if ty == INTERFACE {
-                            let share = if st == LIQUID { 1.0 } else { 0.5 * (fill_self + input.surface[s].fill) };
-                            dm += share * (input.f[s][i] - own[o]);
+                            dm += exchange_share(st, fill_self, input.surface[s].fill) * (input.f[s][i] - own[o]);
                         }
                     }
                 }
@@ -97,8 +108,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
                             let sc = p.slip_coefficient;
                             fd[i] = (1.0 - sc) * bounce + sc * input.f[s][k];
                             if ty == INTERFACE {
-                                let share = if st == LIQUID { 1.0 } else { 0.5 * (fill_self + input.surface[s].fill) };
-                                dm += share * sc * (input.f[s][k] - own[o]);
+                                dm += exchange_share(st, fill_self, input.surface[s].fill) * sc * (input.f[s][k] - own[o]);
                             }
                         }
                     }

@@ -5,21 +5,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
-use crate::lbm::lattice::{C, Q};
-use crate::lbm::state::{CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, TYPE_MASK};
-
-/// Number of neighbours (over the 18 moving directions, with multiplicity across periodic
-/// faces) that receive excess mass from node `n`: those whose new type is liquid or
-/// interface. `stream_collide` gathers over the same 18 directions.
-pub fn receivers(topo: &Topology, flags_next: &[u32], n: usize) -> usize {
-    let pos = topo.coords(n);
-    (1..Q)
-        .filter(|&i| match topo.step(pos, C[i]) {
-            Source::Node(s) => matches!(flags_next[s] & TYPE_MASK, LIQUID | INTERFACE),
-            Source::Face { .. } => false,
-        })
-        .count()
-}
+use crate::lbm::state::{receivers, CellState, Surface, Topology, GAS, INTERFACE, LIQUID, TYPE_MASK};
 
 /// For each node: a cell that became liquid keeps rho and hands on m - rho; one that became
 /// gas hands on all of m; an interface cell clamps m to [0, rho] and hands on the rest.

@@ -313,12 +313,8 @@ impl LbmBackend for GpuLbm {
         let flags_buf = if self.params.free_surface { &self.flags[self.parity] } else { &self.flags[0] };
         let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, flags_buf)?;
         let (cell, surface) = self.read_cells()?;
-        let fo: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.force)?;
-        let n = self.n;
-        let force = (0..n)
-            .map(|k| [fo[k][0], fo[k][1], fo[k][2], fo[n + k][0], fo[n + k][1], fo[n + k][2]].map(|v| v as f64))
-            .collect();
-        Ok(Lattice { topo: self.like.topo, f: f_from_gpu(&fv, n), flags, cell, surface, force })
+        let force = self.link_forces()?;
+        Ok(Lattice { topo: self.like.topo, f: f_from_gpu(&fv, self.n), flags, cell, surface, force })
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("macroscopic") });
@@ -347,6 +343,11 @@ impl LbmBackend for GpuLbm {
                 }
             })
             .collect())
+    }
+    fn link_forces(&mut self) -> Result<Vec<[f64; 6]>> {
+        let fo: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.force)?;
+        let n = self.n;
+        Ok((0..n).map(|k| [fo[k][0], fo[k][1], fo[k][2], fo[n + k][0], fo[n + k][1], fo[n + k][2]].map(|v| v as f64)).collect())
     }
     fn reset_force_sums(&mut self) -> Result<()> {
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("force reset") });
