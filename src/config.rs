@@ -196,6 +196,10 @@ pub struct DemConfig {
     pub multi_step: u32,
     /// Capacity of the per-grain contact table (Cundall-Strack springs).
     pub max_contacts: u32,
+    /// Corrector iterations per step, P(EC)^k (physics.md 1.6): 1 is the usual single
+    /// correction; each further one re-evaluates the forces from the corrected state and
+    /// corrects again. 2 widens Gear's stability limits about 5x (`src/dem/gear.rs`).
+    pub corrector_iterations: u32,
 }
 
 impl Default for DemConfig {
@@ -219,6 +223,7 @@ impl Default for DemConfig {
             numerical_viscosity: 0.0,
             multi_step: 0,
             max_contacts: 16,
+            corrector_iterations: 1,
         }
     }
 }
@@ -752,6 +757,12 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     check(d.critical_ratio <= 0.5, "dem.critical_ratio", d.critical_ratio, "must be <= 0.5: a contact must last several steps")?;
     check(d.numerical_viscosity >= 0.0, "dem.numerical_viscosity", d.numerical_viscosity, "must be >= 0")?;
     check((4..=64).contains(&d.max_contacts), "dem.max_contacts", d.max_contacts, "must lie in 4..=64")?;
+    check(
+        (1..=8).contains(&d.corrector_iterations),
+        "dem.corrector_iterations",
+        d.corrector_iterations,
+        "must lie in 1..=8 (force evaluations per step)",
+    )?;
     check(c.run.max_time >= 0.0 && finite(c.run.max_time), "run.max_time", c.run.max_time, "must be >= 0")?;
     check(c.run.max_time > 0.0 || c.run.max_steps > 0, "run.max_time", c.run.max_time, "with run.max_steps = 0 the run would never end")?;
     check(c.run.series_interval > 0.0, "run.series_interval", c.run.series_interval, "must be positive")?;

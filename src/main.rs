@@ -133,6 +133,10 @@ fn main() -> ExitCode {
             println!("estimated GPU memory: {:.2} MiB", d.gpu_bytes as f64 / 1048576.0);
             println!("passes per step: {}", d.passes.join(", "));
             println!(
+                "corrector: P(EC)^{k}, {k} force evaluation(s) per step (dem.corrector_iterations)",
+                k = p.corrector_iterations
+            );
+            println!(
                 "friction: {}",
                 if p.static_friction { "Cundall-Strack springs (contact table on)" } else { "viscous (no contact table)" }
             );

@@ -88,11 +88,14 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     }
     let n = sc.grains.len();
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
-    let mut passes = vec!["gear_predict", "bin", "contacts"];
-    if params.rolling_on() {
-        passes.push("rolling");
+    let mut passes = vec!["gear_predict"];
+    for _ in 0..params.corrector_iterations.max(1) {
+        passes.extend(["bin", "contacts"]);
+        if params.rolling_on() {
+            passes.push("rolling");
+        }
+        passes.push("gear_correct");
     }
-    passes.push("gear_correct");
     let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes };
     Ok((sc, d))
 }
@@ -263,6 +266,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
         dt,
         t_coll: params.t_coll,
         critical_ratio: params.critical_ratio,
+        corrector_iterations: params.corrector_iterations,
         settle_wall_s: settle_wall,
         potential_initial_j: m0.potential,
         obstacle_peaks: geom.obstacle_names.iter().map(|nm| ObstaclePeak { name: nm.clone(), ..Default::default() }).collect(),

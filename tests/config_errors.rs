@@ -34,6 +34,12 @@ fn critical_ratio_must_be_positive() {
 }
 
 #[test]
+fn corrector_iterations_must_lie_in_1_to_8() {
+    has(&err(&["dem.corrector_iterations=0"]), &["dem.corrector_iterations", "= 0", "1..=8"]);
+    has(&err(&["dem.corrector_iterations=9"]), &["dem.corrector_iterations", "9", "force evaluations"]);
+}
+
+#[test]
 fn grains_outside_the_domain_are_rejected() {
     has(&err(&["scene.rows=200"]), &["scene.rows", "200", "above the domain"]);
     has(&err(&["scene.columns=20"]), &["scene.columns", "20", "through the gate"]);

@@ -5,6 +5,11 @@ use granflow::dem::gear::{correct_first, correct_second, predict, GEAR_C0};
 /// Integrate x'' = -w^2 x - 2 zeta w x' from x = 1, x' = 0 to t_end with one force
 /// evaluation per step from the predicted state; returns the error in x at t_end.
 fn oscillator_error(c0: f64, zeta: f64, dt: f64, t_end: f64) -> f64 {
+    oscillator_error_iterated(c0, zeta, dt, t_end, 1)
+}
+
+/// [`oscillator_error`] with `iters` corrector iterations per step.
+fn oscillator_error_iterated(c0: f64, zeta: f64, dt: f64, t_end: f64, iters: usize) -> f64 {
     let w = 2.0 * std::f64::consts::PI;
     let accel = |x: f64, v: f64| -w * w * x - 2.0 * zeta * w * v;
     let mut s = [0.0f64; 6];
@@ -26,8 +31,10 @@ fn oscillator_error(c0: f64, zeta: f64, dt: f64, t_end: f64) -> f64 {
     let steps = (t_end / dt).round() as usize;
     for _ in 0..steps {
         predict(&mut s);
-        let a = accel(s[0], s[1] / dt);
-        correct_second(&mut s, a, dt, c0);
+        for _ in 0..iters {
+            let a = accel(s[0], s[1] / dt);
+            correct_second(&mut s, a, dt, c0);
+        }
     }
     (s[0] - exact(steps as f64 * dt)).abs()
 }
@@ -77,8 +84,11 @@ fn gear_first_order_set_converges() {
     assert!(p > 3.5, "order {p}");
 }
 
-/// Whether x'' = -w^2 x - 2 zeta w x' stays bounded (|x| < 2) for 200 periods from x = 1 at rest.
-fn bounded(c0: f64, zeta: f64, wdt: f64) -> bool {
+/// Whether x'' = -w^2 x - 2 zeta w x' stays bounded (|x| < 2) for 200 periods from x = 1 at
+/// rest, with `iters` corrector iterations per step, P(EC)^iters: each further evaluation
+/// reads the corrected state and applies the corrector again to it, as `CpuDem::step` does
+/// with `dem.corrector_iterations`.
+fn bounded_iterated(c0: f64, zeta: f64, wdt: f64, iters: usize) -> bool {
     let w = 1.0;
     let dt = wdt / w;
     let mut s = [0.0f64; 6];
@@ -87,8 +97,10 @@ fn bounded(c0: f64, zeta: f64, wdt: f64) -> bool {
     let steps = (200.0 * 2.0 * std::f64::consts::PI / wdt) as usize;
     for _ in 0..steps {
         predict(&mut s);
-        let a = -w * w * s[0] - 2.0 * zeta * w * s[1] / dt;
-        correct_second(&mut s, a, dt, c0);
+        for _ in 0..iters {
+            let a = -w * w * s[0] - 2.0 * zeta * w * s[1] / dt;
+            correct_second(&mut s, a, dt, c0);
+        }
         if !(s[0].abs() < 2.0) {
             return false;
         }
@@ -98,7 +110,12 @@ fn bounded(c0: f64, zeta: f64, wdt: f64) -> bool {
 
 /// Largest w dt (scanned in steps of 0.01) for which the oscillator stays bounded.
 fn stability_limit(c0: f64, zeta: f64) -> f64 {
-    (1..200).map(|k| 0.01 * k as f64).take_while(|&wdt| bounded(c0, zeta, wdt)).last().unwrap_or(0.0)
+    stability_limit_iterated(c0, zeta, 1)
+}
+
+/// [`stability_limit`] with `iters` corrector iterations per step.
+fn stability_limit_iterated(c0: f64, zeta: f64, iters: usize) -> f64 {
+    (1..250).map(|k| 0.01 * k as f64).take_while(|&wdt| bounded_iterated(c0, zeta, wdt, iters)).last().unwrap_or(0.0)
 }
 
 /// Stability of both candidates on undamped, damped and overdamped oscillators (the
@@ -132,5 +149,50 @@ fn gear_first_order_stability_limit() {
     }
     for ldt in [0.09, 0.15, 0.3] {
         assert!(!decays(ldt), "lambda dt = {ldt} was expected unstable");
+    }
+}
+
+/// A second corrector iteration (`dem.corrector_iterations = 2`) widens the stability limits
+/// of both sets about fivefold: the reason the column configs use it. Measured here:
+/// second-order set w dt = 0.51 -> 1.52 (zeta 0), 0.13 -> 0.67 (0.59), 0.08 -> 0.44 (1),
+/// 0.04 -> 0.25 (1.9); first-order set lambda dt < 0.09 -> < 0.7.
+#[test]
+fn gear_iterated_corrector_widens_stability() {
+    for zeta in [0.0, 0.59, 1.0, 1.9] {
+        let one = stability_limit_iterated(GEAR_C0, zeta, 1);
+        let two = stability_limit_iterated(GEAR_C0, zeta, 2);
+        eprintln!("zeta {zeta}: bounded up to w dt = {one:.2} (1 correction), {two:.2} (2)");
+        assert!(two >= 2.9 * one, "zeta {zeta}: {two} with 2 iterations against {one} with 1");
+    }
+    let decays = |ldt: f64, iters: usize| {
+        let mut w = [0.0f64; 6];
+        w[0] = 1.0;
+        for _ in 0..2000 {
+            predict(&mut w);
+            for _ in 0..iters {
+                let rate = -ldt * w[0];
+                correct_first(&mut w, rate, 1.0);
+            }
+        }
+        w[0].abs() < 1e-6
+    };
+    for ldt in [0.1, 0.3, 0.5, 0.65] {
+        assert!(decays(ldt, 2), "lambda dt = {ldt} must be stable with 2 iterations");
+        assert!(!decays(ldt, 1), "lambda dt = {ldt} was expected unstable with 1");
+    }
+    assert!(!decays(0.8, 2), "lambda dt = 0.8 was expected unstable with 2 iterations");
+}
+
+/// The iterated corrector keeps the order of accuracy of the single one (undamped and
+/// damped oscillators, dt halved, consistent start).
+#[test]
+fn gear_iterated_corrector_keeps_the_order() {
+    for zeta in [0.0, 0.1, 0.5] {
+        let e = |dt: f64, k: usize| oscillator_error_iterated(GEAR_C0, zeta, dt, 2.0, k);
+        let (a1, a2) = (e(0.01, 1), e(0.005, 1));
+        let (b1, b2) = (e(0.01, 2), e(0.005, 2));
+        let (p1, p2) = ((a1 / a2).log2(), (b1 / b2).log2());
+        eprintln!("zeta {zeta}: 1 correction order {p1:.2} err {a2:.2e}; 2 iterations order {p2:.2} err {b2:.2e}");
+        assert!(p2 > 3.5, "zeta {zeta}: order {p2} with 2 iterations");
     }
 }

@@ -86,12 +86,18 @@ struct Pair {
 }
 
 fn pair(static_friction: bool, rolling_c: f64) -> Option<Pair> {
+    pair_iterated(static_friction, rolling_c, 1, 0.005)
+}
+
+/// [`pair`] with `iters` corrector iterations per step at `critical_ratio`.
+fn pair_iterated(static_friction: bool, rolling_c: f64, iters: u32, critical_ratio: f64) -> Option<Pair> {
     let ctx = gpu()?;
     let (g, geom) = scene(7);
     let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
         c.static_friction = static_friction;
         c.rolling_coefficient = rolling_c;
-        c.critical_ratio = 0.005;
+        c.critical_ratio = critical_ratio;
+        c.corrector_iterations = iters;
     });
     let g = as_gpu_sees(&g, p.dt);
     let (_, r_max) = g.radius_range();
@@ -220,7 +226,22 @@ fn gear_correct_gpu_matches_cpu() {
 /// diverge slowly through f32 round-off in a chaotic system), kinetic energy within 1%.
 #[test]
 fn small_pile_1000_steps_gpu_matches_cpu() {
-    let Some(mut s) = pair(true, 0.02) else { return };
+    let Some(s) = pair(true, 0.02) else { return };
+    compare_1000_steps(s);
+}
+
+/// The same with two corrector iterations per step at critical_ratio 0.01 (the column's
+/// setting; at 0.02 the 1000 steps span 4x the time of the test above and the chaotic
+/// paths part by 6e-6 m, as they do with one correction at 0.02): the GPU's intermediate contacts pass (`Pass::ContactsIterate`) must read the
+/// step's springs and leave the table parity alone, as `CpuDem::step` does.
+#[test]
+fn small_pile_1000_steps_two_corrector_iterations_gpu_matches_cpu() {
+    let Some(s) = pair_iterated(true, 0.02, 2, 0.01) else { return };
+    assert_eq!(s.gpu.step_passes().iter().filter(|p| **p == Pass::ContactsIterate).count(), 1);
+    compare_1000_steps(s);
+}
+
+fn compare_1000_steps(mut s: Pair) {
     s.cpu.advance(1000).unwrap();
     s.gpu.advance(1000).unwrap();
     let a = s.gpu.snapshot().unwrap();

@@ -222,10 +222,11 @@ fn energy_is_conserved_with_elastic_frictionless_contacts() {
 /// rolling sphere is outside Gear's stability region and the friction force chatters.
 #[test]
 fn tangential_force_chatters_only_above_the_stability_limit() {
-    let run = |cr: f64| {
+    let run = |cr: f64, iters: u32| {
         let p = params([0.0, 0.0, -9.81], R, |c| {
             c.rolling_coefficient = 0.02;
             c.critical_ratio = cr;
+            c.corrector_iterations = iters;
         });
         let size = [0.2, 0.01, 0.01];
         let geom = Geometry::domain_box(size, [false, false, false, false, true, false], 0.35);
@@ -245,10 +246,66 @@ fn tangential_force_chatters_only_above_the_stability_limit() {
         }
         flips
     };
-    let (stable, unstable) = (run(0.005), run(0.02));
-    eprintln!("sign flips of the friction force in 200 steps: {stable} at cr = 0.005, {unstable} at cr = 0.02");
+    let (stable, unstable) = (run(0.005, 1), run(0.02, 1));
+    let iterated = run(0.02, 2);
+    eprintln!(
+        "sign flips of the friction force in 200 steps: {stable} at cr = 0.005, {unstable} at cr = 0.02, {iterated} at cr = 0.02 with 2 corrector iterations"
+    );
     assert_eq!(stable, 0, "stable: no sign flips of the friction force");
     assert!(unstable > 50, "unstable: the friction force flips sign step after step");
+    assert_eq!(iterated, 0, "two corrector iterations: no sign flips at cr = 0.02");
+}
+
+/// A small pile in the column's narrow cell (W = 2.4 mm) settling at critical_ratio 0.01.
+/// With one correction per step its grains keep spinning in place: the tangential
+/// dashpots of several contacts damp rotation faster than the first-order set's limit
+/// (gear.rs). With two corrector iterations the pile comes to rest and stays there.
+/// (At cr = 0.02 two iterations leave a slowly growing jitter of ~1e-10 J: 0.01 is the
+/// setting of the column configs.)
+#[test]
+fn pile_comes_to_rest_with_two_corrector_iterations() {
+    let settle = |iters: u32| {
+        let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+            c.critical_ratio = 0.01;
+            c.corrector_iterations = iters;
+        });
+        let size = [0.0132, 0.0024, 0.03];
+        let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
+        let mut list = Vec::new();
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
+        };
+        let h = 2.205e-3;
+        for k in 0..10 {
+            for i in 0..6 {
+                let r = 1e-3 * (1.0 + 0.1 * rnd());
+                let pos = DVec3::new((i as f64 + 0.5) * h + 1e-4 * rnd(), 1.2e-3 + 2e-4 * rnd(), (k as f64 + 0.5) * h);
+                list.push((pos, r, DVec3::ZERO, DVec3::ZERO));
+            }
+        }
+        let dt = p.dt;
+        let mut s = cpu(p, geom, size, grains(&list));
+        let energies = |s: &granflow::dem::step::CpuDem| {
+            let g = &s.grains;
+            let kin: f64 = (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum();
+            let pot: f64 = (0..g.len()).map(|i| g.mass[i] * 9.81 * g.pos(i).z).sum();
+            kin / pot
+        };
+        s.advance((0.15 / dt) as u64).unwrap();
+        let a = energies(&s);
+        s.advance((0.05 / dt) as u64).unwrap();
+        (a, energies(&s))
+    };
+    let (one, two) = (settle(1), settle(2));
+    eprintln!(
+        "kinetic / potential energy at 0.15 and 0.2 s, cr = 0.01: {:.2e}, {:.2e} (1 correction); {:.2e}, {:.2e} (2 iterations)",
+        one.0, one.1, two.0, two.1
+    );
+    assert!(two.1 < 1e-9, "two iterations: the pile must be at rest, kinetic energy ratio {:e}", two.1);
+    assert!(two.1 < 2.0 * two.0 + 1e-12, "two iterations: the energy must not grow at rest: {two:?}");
+    assert!(one.1 > 1e3 * two.1, "one correction was expected to jitter: {:e} against {:e}", one.1, two.1);
 }
 
 /// The force on an obstacle is the sum of what the grains exert on it: a grain resting on

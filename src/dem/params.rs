@@ -58,6 +58,8 @@ pub struct DemParams {
     pub gear_c0: f64,
     /// Capacity of the per-grain contact table.
     pub max_contacts: usize,
+    /// Corrector iterations per step (`dem.corrector_iterations`, P(EC)^k).
+    pub corrector_iterations: u32,
 }
 
 impl DemParams {
@@ -98,6 +100,7 @@ impl DemParams {
             drag: 3.0 * std::f64::consts::PI * c.numerical_viscosity,
             gear_c0: GEAR_C0,
             max_contacts: c.max_contacts as usize,
+            corrector_iterations: c.corrector_iterations,
         }
     }
 

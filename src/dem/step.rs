@@ -10,7 +10,10 @@ use super::params::DemParams;
 use super::state::{ContactTable, GrainForces, Grains};
 use crate::error::Result;
 
-/// The stages of one DEM step, in order. `rolling` is skipped when c = 0.
+/// The stages of one DEM step, in order. `rolling` is skipped when c = 0. With
+/// `dem.corrector_iterations = k` the last four (bin, contacts, rolling, gear_correct) run
+/// k times: P(EC)^k. Every evaluation reads the springs of the step's start, and only the
+/// last one's become the next step's.
 pub const STAGES: [&str; 5] = ["gear_predict", "bin", "contacts", "rolling", "gear_correct"];
 
 /// State and forces read back for output and measurement.
@@ -75,7 +78,8 @@ impl CpuDem {
         }
     }
 
-    /// One step: the stages of [`STAGES`] in order.
+    /// One step: the stages of [`STAGES`] in order, the evaluate-correct part
+    /// `corrector_iterations` times.
     pub fn step(&mut self) {
         let mut t = Instant::now();
         let mut lap = |k: usize, times: &mut [f64; 5]| {
@@ -85,18 +89,20 @@ impl CpuDem {
         };
         gear_predict(&mut self.grains);
         lap(0, &mut self.times);
-        bin_particles(&mut self.bins, &self.grid, &self.grains);
-        lap(1, &mut self.times);
-        let [t_in, t_out] = &mut self.tables;
-        contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
-        self.tables.swap(0, 1);
-        lap(2, &mut self.times);
-        if self.params.rolling_on() {
-            rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
+        for _ in 0..self.params.corrector_iterations.max(1) {
+            bin_particles(&mut self.bins, &self.grid, &self.grains);
+            lap(1, &mut self.times);
+            let [t_in, t_out] = &mut self.tables;
+            contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
+            lap(2, &mut self.times);
+            if self.params.rolling_on() {
+                rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
+            }
+            lap(3, &mut self.times);
+            gear_correct(&self.params, &mut self.grains, &self.forces);
+            lap(4, &mut self.times);
         }
-        lap(3, &mut self.times);
-        gear_correct(&self.params, &mut self.grains, &self.forces);
-        lap(4, &mut self.times);
+        self.tables.swap(0, 1);
     }
 }
 

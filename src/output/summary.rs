@@ -45,6 +45,8 @@ pub struct Summary {
     pub t_coll: f64,
     /// critical_ratio = dt / t_coll.
     pub critical_ratio: f64,
+    /// Corrector iterations per step (force evaluations per step).
+    pub corrector_iterations: u32,
     /// Wall-clock time of the main run [s].
     pub wall_s: f64,
     /// Wall-clock time of the preparation (settling) [s], 0 when loaded.

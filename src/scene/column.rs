@@ -39,7 +39,7 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
     let c = &l.config;
     let s = &c.scene;
     let d = &c.dem;
-    let text = format!(
+    let mut text = format!(
         "{:?}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{}|{}|{}|{}",
         c.domain.size,
         c.domain.walls,
@@ -69,6 +69,11 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
         d.tangential_stiffness_ratio,
         d.poisson,
     );
+    // added only when it differs from the single correction, so that states settled
+    // before the key existed keep their names
+    if d.corrector_iterations != 1 {
+        text.push_str(&format!("|pec{}", d.corrector_iterations));
+    }
     // FNV-1a, 64 bit
     let mut h: u64 = 0xcbf29ce484222325;
     for b in text.bytes() {

@@ -29,8 +29,11 @@ pub enum Pass {
     GearPredict,
     /// `bin.wgsl` (clear, count, three-pass scan, scatter).
     Bin,
-    /// `contacts.wgsl`.
+    /// `contacts.wgsl`; its springs become the next step's (the contact tables swap).
     Contacts,
+    /// `contacts.wgsl` in a corrector iteration before the last: it reads the step's
+    /// springs and writes the other table, which is not kept (no swap).
+    ContactsIterate,
     /// `rolling.wgsl`.
     Rolling,
     /// `gear_correct.wgsl`.
@@ -188,11 +191,11 @@ impl GpuDem {
                 cp.set_pipeline(&self.p_bin[5]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
-            Pass::Contacts => {
+            Pass::Contacts | Pass::ContactsIterate => {
                 cp.set_pipeline(&self.p_contacts);
                 cp.set_bind_group(0, &self.bg_contacts[self.parity], &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
-                if self.params.static_friction {
+                if self.params.static_friction && pass == Pass::Contacts {
                     self.parity = 1 - self.parity;
                 }
             }
@@ -236,13 +239,19 @@ impl GpuDem {
             .map_err(|e| Error::Gpu(format!("device poll failed: {e}")))
     }
 
-    /// The passes of one step, in order (rolling only with c > 0).
+    /// The passes of one step, in order (rolling only with c > 0): predict, then
+    /// bin, contacts, rolling, correct `corrector_iterations` times (as `CpuDem::step`).
     pub fn step_passes(&self) -> Vec<Pass> {
-        let mut v = vec![Pass::GearPredict, Pass::Bin, Pass::Contacts];
-        if self.params.rolling_on() {
-            v.push(Pass::Rolling);
+        let k = self.params.corrector_iterations.max(1);
+        let mut v = vec![Pass::GearPredict];
+        for it in 0..k {
+            v.push(Pass::Bin);
+            v.push(if it + 1 == k { Pass::Contacts } else { Pass::ContactsIterate });
+            if self.params.rolling_on() {
+                v.push(Pass::Rolling);
+            }
+            v.push(Pass::GearCorrect);
         }
-        v.push(Pass::GearCorrect);
         v
     }
 
