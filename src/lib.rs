@@ -4,8 +4,9 @@
 //! Layout: [`config`] (TOML schema and validation), [`dem`] (the solver: laws, passes, CPU
 //! twin, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
 //! particle files), [`measure`] (H, L, energies), [`output`] (VTK, CSV, summary),
-//! [`run`] (the run loop).
+//! [`run`] (the run loop), [`compare`] (speed against accuracy over run folders).
 
+pub mod compare;
 pub mod config;
 pub mod dem;
 pub mod error;

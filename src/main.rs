@@ -48,6 +48,16 @@ enum Cmd {
     },
     /// List the GPU adapters found and their limits.
     Info,
+    /// Compare run folders of one scene at different settings (scenes.md section 6): a
+    /// Markdown table of the deposits and of the histories against the finest setting.
+    Compare {
+        /// Output folders of finished runs (with summary.json and series.csv).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Also plot H(t)/H_i and L(t)/L_i of every run into this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Time the DEM or LBM step of a scene on the chosen backends (no output written).
     Bench {
         /// Scene config (TOML).
@@ -146,6 +156,15 @@ fn main() -> ExitCode {
                 } else {
                     println!("preparation: settled state loaded from {}", path.display());
                 }
+            }
+            Ok(())
+        })(),
+        Cmd::Compare { runs, plot } => (|| {
+            let records = runs.iter().map(|d| granflow::compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
+            print!("{}", granflow::compare::table(&records));
+            if let Some(p) = plot {
+                granflow::compare::plot(&records, &p)?;
+                println!("plot: {}", p.display());
             }
             Ok(())
         })(),

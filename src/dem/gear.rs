@@ -24,6 +24,16 @@
 /// (k_t = k_n, alpha_t = 1), plus ROLLING_CAP from the rolling moment: a grain resting on
 /// one contact needs cr < 0.004, a grain in a pile with n contacts cr < 0.004 / n. This is
 /// why the reference study needed critical_ratio = 0.001 (see README, speed and accuracy).
+///
+/// Iterating the corrector, P(EC)^k (`dem.corrector_iterations`), widens these limits:
+/// each further iteration evaluates the forces from the corrected state and applies the
+/// same corrector to that state again (since c_2 = 1 for the second-order set and c_1 = 1
+/// for the first-order set, `Delta` computed from the current values is exactly the
+/// change from the previous iterate's Delta to the new one, so no predicted copy is kept).
+/// With k = 2 the second-order set is stable to w dt = 1.52 / 0.67 / 0.44 / 0.24 at
+/// zeta = 0 / 0.59 / 1 / 1.9 and the first-order set to lambda dt < 0.7
+/// (`gear_iterated_corrector_widens_stability`), with the order kept
+/// (`gear_iterated_corrector_keeps_the_order`).
 pub const GEAR_C0: f64 = 3.0 / 20.0;
 
 /// Corrector coefficients c_1..c_5 of the second-order 6-value set.
