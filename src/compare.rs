@@ -5,8 +5,9 @@
 //! A setting is `critical_ratio` and `corrector_iterations` for the DEM, `unit_length` and
 //! `unit_time` for the LBM. Runs of one setting with different preparation seeds are
 //! summarised as mean and spread (the runs are chaotic). Histories H(t)/H_i and L(t)/L_i
-//! are compared with the run of the same seed at the finest setting (smallest time step,
-//! then most corrector iterations): the largest absolute difference over its samples.
+//! are compared with the run of the same seed at the finest setting (the most force
+//! evaluations per simulated second, dt / corrector_iterations; for the LBM the smallest
+//! time step): the largest absolute difference over its samples.
 
 use std::path::{Path, PathBuf};
 
@@ -60,10 +61,10 @@ impl RunRecord {
         }
     }
 
-    /// Force evaluations (DEM) or lattice updates per simulated second, relative measure of
-    /// the cost of the setting.
-    fn fineness(&self) -> (f64, u64) {
-        (self.dt, self.corrector_iterations)
+    /// Simulated time per force evaluation [s]: dt / corrector_iterations (DEM), dt (LBM).
+    /// The finest run of a seed has the smallest.
+    fn time_per_evaluation(&self) -> f64 {
+        self.dt / self.corrector_iterations.max(1) as f64
     }
 }
 
@@ -154,7 +155,7 @@ pub fn table(runs: &[RunRecord]) -> String {
     let finest = |seed: u64| {
         runs.iter()
             .filter(|r| r.seed == seed)
-            .min_by(|a, b| a.fineness().0.total_cmp(&b.fineness().0).then(b.fineness().1.cmp(&a.fineness().1)))
+            .min_by(|a, b| a.time_per_evaluation().total_cmp(&b.time_per_evaluation()))
     };
     let mut out = String::new();
     out.push_str("| run | setting | seed | H_i [cm] | H_f [cm] | L_f [cm] | angle [deg] | t_end [s] | at rest | wall [s] | max dH/H_i | max dL/L_i | energy grew |\n");
