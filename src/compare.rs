@@ -162,7 +162,12 @@ pub fn table(runs: &[RunRecord]) -> String {
     out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in runs {
         let reference = finest(r.seed).expect("the run itself");
-        let (dh, dl) = if std::ptr::eq(reference, r) { (0.0, 0.0) } else { history_difference(r, reference) };
+        let (dh, dl) = if std::ptr::eq(reference, r) {
+            ("(reference)".to_string(), "(reference)".to_string())
+        } else {
+            let (dh, dl) = history_difference(r, reference);
+            (format!("{dh:.3}"), format!("{dl:.3}"))
+        };
         let name = r.dir.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         out.push_str(&format!(
             "| {name} | {} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.3} | {} | {:.0} | {} | {} | {} |\n",
@@ -175,8 +180,8 @@ pub fn table(runs: &[RunRecord]) -> String {
             r.t_end,
             r.t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "no".into()),
             r.wall_s,
-            if std::ptr::eq(reference, r) { "(reference)".into() } else { format!("{dh:.3}") },
-            if std::ptr::eq(reference, r) { "(reference)".into() } else { format!("{dl:.3}") },
+            dh,
+            dl,
             if r.energy_grew { "yes" } else { "no" },
         ));
     }

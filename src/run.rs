@@ -88,14 +88,7 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     }
     let n = sc.grains.len();
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
-    let mut passes = vec!["gear_predict"];
-    for _ in 0..params.corrector_iterations.max(1) {
-        passes.extend(["bin", "contacts"]);
-        if params.rolling_on() {
-            passes.push("rolling");
-        }
-        passes.push("gear_correct");
-    }
+    let passes = crate::dem::gpu::step_passes(&params).into_iter().map(|p| p.name()).collect();
     let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes };
     Ok((sc, d))
 }

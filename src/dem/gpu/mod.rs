@@ -40,6 +40,35 @@ pub enum Pass {
     GearCorrect,
 }
 
+impl Pass {
+    /// The shader entry point this pass runs (the name of its CPU twin, `STAGES`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::GearPredict => "gear_predict",
+            Pass::Bin => "bin",
+            Pass::Contacts | Pass::ContactsIterate => "contacts",
+            Pass::Rolling => "rolling",
+            Pass::GearCorrect => "gear_correct",
+        }
+    }
+}
+
+/// The passes of one step, in order (rolling only with c > 0): predict, then bin, contacts,
+/// rolling, correct `corrector_iterations` times, the order of `CpuDem::step`.
+pub fn step_passes(p: &DemParams) -> Vec<Pass> {
+    let k = p.corrector_iterations.max(1);
+    let mut v = vec![Pass::GearPredict];
+    for it in 0..k {
+        v.push(Pass::Bin);
+        v.push(if it + 1 == k { Pass::Contacts } else { Pass::ContactsIterate });
+        if p.rolling_on() {
+            v.push(Pass::Rolling);
+        }
+        v.push(Pass::GearCorrect);
+    }
+    v
+}
+
 /// The DEM on the GPU (f32, positions as hi + lo).
 pub struct GpuDem {
     ctx: Arc<GpuContext>,
@@ -239,20 +268,9 @@ impl GpuDem {
             .map_err(|e| Error::Gpu(format!("device poll failed: {e}")))
     }
 
-    /// The passes of one step, in order (rolling only with c > 0): predict, then
-    /// bin, contacts, rolling, correct `corrector_iterations` times (as `CpuDem::step`).
+    /// The passes of one step (see [`step_passes`]).
     pub fn step_passes(&self) -> Vec<Pass> {
-        let k = self.params.corrector_iterations.max(1);
-        let mut v = vec![Pass::GearPredict];
-        for it in 0..k {
-            v.push(Pass::Bin);
-            v.push(if it + 1 == k { Pass::Contacts } else { Pass::ContactsIterate });
-            if self.params.rolling_on() {
-                v.push(Pass::Rolling);
-            }
-            v.push(Pass::GearCorrect);
-        }
-        v
+        step_passes(&self.params)
     }
 
     /// Replace the grains on the device (the contact table is kept).
