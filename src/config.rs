@@ -574,6 +574,23 @@ pub struct RheologyConfig {
     /// for the Bingham, frictional and Voellmy laws; `previous` takes the shear rate with
     /// the node's tau of the previous step for every law.
     pub tau_scheme: TauScheme,
+    /// Where the pressure of the pressure-dependent laws (frictional, Voellmy, mu(I)) comes
+    /// from: `density`, the lattice density as in the reference code (physics.md 2.3), or
+    /// `overburden`, the weight of the material above the node (rho g depth, the original
+    /// text's form).
+    pub pressure: PressureModel,
+}
+
+/// The pressure the frictional, Voellmy and mu(I) laws read (physics.md 2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureModel {
+    /// p = max(0, (rho - rho_0) / 3) from the lattice density (the reference code).
+    Density,
+    /// p = rho_0 |g| d: d the fill summed over the cells above the node in its column along
+    /// gravity (with half the node's own fill); immune to the sound waves that the lattice
+    /// density carries.
+    Overburden,
 }
 
 /// How the relaxation time of a node is found from its non-equilibrium flux.
@@ -602,6 +619,7 @@ impl Default for RheologyConfig {
             grain_density: 3750.0,
             turbulence_constant: 0.0256,
             tau_scheme: TauScheme::Exact,
+            pressure: PressureModel::Density,
         }
     }
 }

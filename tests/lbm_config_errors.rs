@@ -59,3 +59,10 @@ fn dem_and_lbm_together_and_unimplemented_keys_are_rejected() {
     has(&err(&["run.fluid_recycle_interval=0.1"]), &["run.fluid_recycle_interval", "not implemented"]);
     has(&err(&["rheology.modle=\"bingham\""]), &["unknown field `modle`"]);
 }
+
+#[test]
+fn overburden_pressure_needs_a_pressure_law_and_gravity_along_minus_z() {
+    has(&err(&["rheology.pressure=\"overburden\"", "rheology.model=\"bingham\""]), &["rheology.pressure", "overburden", "only the frictional, Voellmy and mu(I) laws"]);
+    has(&err(&["rheology.pressure=\"overburden\"", "run.gravity=[-9.81, 0.0, 0.0]"]), &["rheology.pressure", "negative z component"]);
+    has(&err(&["rheology.pressure=\"sideways\""]), &["sideways", "density", "overburden", "[rheology]"]);
+}

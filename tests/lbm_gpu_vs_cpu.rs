@@ -44,6 +44,7 @@ fn each_pass_matches_its_cpu_twin() {
         "regularized:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
         "regularized_bulk:model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35",
         "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"",
+        "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35\npressure = \"overburden\"",
     ] {
         let (base, _) = evolved(rheology);
         for k in 1..=4 {
@@ -52,6 +53,14 @@ fn each_pass_matches_its_cpu_twin() {
             let pc = c.partial_step(k);
             let pg = g.partial_step(k).unwrap();
             let pass = PASSES[k - 1];
+            if k == 1 && !c.overburden_pressure().is_empty() {
+                // the `overburden` pass (run with stream_collide): pressures ~ |g| depth
+                let (pcpu, pgpu) = (c.overburden_pressure().to_vec(), g.overburden_pressure().unwrap());
+                let top = pcpu.iter().cloned().fold(0.0, f64::max);
+                assert!(top > 0.0, "overburden: no pressure at all");
+                let dmax = pcpu.iter().zip(&pgpu).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(dmax < 1e-5 * top, "overburden: pressures differ by {dmax} of {top}");
+            }
             let n = pc.cell.len();
             let fluid: Vec<usize> = (0..n).filter(|&i| matches!(base.state.flags[i] & 3, 1 | 2)).collect();
             // populations (deviations ~1e-2): f32 round-off

@@ -4,7 +4,7 @@
 
 struct Params {
     dims: vec4<u32>,      // nx, ny, nz, number of nodes
-    bnd_lo: vec4<u32>,    // faces -x, -y, -z: 0 wall, 1 slip, 2 periodic
+    bnd_lo: vec4<u32>,    // faces -x, -y, -z: 0 wall, 1 slip, 2 periodic; w: 1 = the laws read the overburden pass's pressure
     bnd_hi: vec4<u32>,    // faces +x, +y, +z
     gravity: vec4<f32>,   // g [lattice], slip_coefficient
     rheo0: vec4<f32>,     // eta, yield_stress, tan_phi, g_over_xi
@@ -35,6 +35,8 @@ struct Params {
 @group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
 // fields[n]: (u [m/s], p [Pa]); fields[N + n]: (eta [Pa s], fill, type, mass [kg])
 @group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
+// pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
+@group(0) @binding(10) var<storage, read_write> pressure: array<f32>;
 
 const GAS: u32 = 0u;
 const INTERFACE: u32 = 1u;

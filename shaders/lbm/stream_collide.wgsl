@@ -105,9 +105,9 @@ fn neq(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>) -> f32 {
 }
 
 // tau from the rheology (src/lbm/rheology.rs), with the shear rate gd [lattice].
-fn relaxation_time(rho: f32, gd_in: f32, usq: f32) -> f32 {
+// p: the pressure of the pressure-dependent laws (lattice density or overburden).
+fn relaxation_time(rho: f32, p: f32, gd_in: f32, usq: f32) -> f32 {
     let gd = max(gd_in, 1e-20);
-    let p = max(0.0, (rho - 1.0) / 3.0);
     var eta = P.rheo0.x;
     switch P.model.x {
         case 1u: { eta = P.rheo0.x + P.rheo0.y / gd; }
@@ -129,11 +129,10 @@ fn relaxation_time(rho: f32, gd_in: f32, usq: f32) -> f32 {
 
 // tau from the flux norm q = sqrt(2 Pi:Pi): exact for sigma = sigma_0 + eta_0 gamma_dot,
 // previous tau for mu(I) and Smagorinsky (src/lbm/rheology.rs relaxation_time_of_flux).
-fn relaxation_time_of_flux(rho: f32, q: f32, usq: f32, tau_prev: f32) -> f32 {
+fn relaxation_time_of_flux(rho: f32, p: f32, q: f32, usq: f32, tau_prev: f32) -> f32 {
     if (P.model.x == 4u || P.rheo2.y > 0.0 || P.misc2.z > 0.0) {
-        return relaxation_time(rho, 1.5 * q / (rho * tau_prev), usq);
+        return relaxation_time(rho, p, 1.5 * q / (rho * tau_prev), usq);
     }
-    let p = max(0.0, (rho - 1.0) / 3.0);
     var eta0 = P.rheo0.x;
     var s0 = 0.0;
     if (P.model.x == 1u) {
@@ -175,7 +174,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     acc_force = vec3<f32>(0.0);
     acc_links = 0u;
 
-    var f0 = f_src[n];
+    let f0 = f_src[n];
     let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
     let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0));
     let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0));
@@ -195,12 +194,8 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let f17 = pull(17u, 18u, WE, vec3<i32>(1, 0, -1));
     let f18 = pull(18u, 17u, WE, vec3<i32>(-1, 0, 1));
 
-    var mass = cl.x + acc_dm;
-    if (ty == LIQUID) {
-        f0 += acc_ex;
-    } else {
-        mass += acc_ex;
-    }
+    // excess mass of the neighbours goes into the mass, never the populations (CPU twin)
+    let mass = cl.x + acc_dm + acc_ex;
     let drho = f0 + (f1 + f2) + (f3 + f4) + (f5 + f6) + (f7 + f8) + (f9 + f10) + (f11 + f12) + (f13 + f14) + (f15 + f16) + (f17 + f18);
     let rho = 1.0 + drho;
     let gscale = select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
@@ -246,7 +241,13 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
         pi_d = vec3<f32>(pxx, pyy, pzz);
         pi_o = vec3<f32>(pxy, pyz, pxz);
         if (P.model.y == 0u) {
-            tau = relaxation_time_of_flux(rho, sqrt(2.0 * ss), usq, cl.w);
+            // the lattice pressure from rho - 1 itself (f32 keeps the 1e-6 signal), or the
+            // overburden of the `overburden` pass
+            var pr = max(0.0, drho / 3.0);
+            if (P.bnd_lo.w != 0u) {
+                pr = pressure[n];
+            }
+            tau = relaxation_time_of_flux(rho, pr, sqrt(2.0 * ss), usq, cl.w);
         }
     }
     let it = 1.0 / tau;
@@ -271,7 +272,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     f_dst[17u * N + n] = collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr);
     f_dst[18u * N + n] = collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr);
 
-    cell[n].x = select(mass, rho, ty == LIQUID);
+    cell[n].x = select(mass, rho + acc_ex, ty == LIQUID);
     cell[n].w = tau;
     rho_u[n] = vec4<f32>(u, drho);
     if (acc_links > 0u) {

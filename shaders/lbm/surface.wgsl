@@ -5,8 +5,6 @@
 // Fill below which an interface cell without a liquid neighbour empties
 // (src/lbm/cpu/surface_mark.rs STRAY_FILL).
 const STRAY_FILL: f32 = 0.1;
-// Fill an enclosed interface cell needs to turn liquid (ENCLOSED_FILL).
-const ENCLOSED_FILL: f32 = 0.9;
 
 fn neighbour(p: vec3<i32>, i: u32) -> i32 {
     return step_to(p, dir(i));
@@ -46,7 +44,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     var m = 0u;
     // full, enclosed, or a full cell of a fragment (src/lbm/cpu/surface_mark.rs)
     let full_fragment = !has_liquid && mass >= (1.0 - k) * rho;
-    if (has_fluid && (mass > (1.0 + k) * rho || (!has_gas && mass >= ENCLOSED_FILL * rho) || full_fragment)) {
+    if (has_fluid && (mass > (1.0 + k) * rho || !has_gas || full_fragment)) {
         m = MARK_FILL;
     } else if (!has_fluid || mass < -k * rho || (!has_liquid && mass < STRAY_FILL * rho)) {
         m = MARK_EMPTY;
@@ -170,13 +168,16 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let rho = 1.0 + rho_u[n].w;
     var excess = 0.0;
-    if (old == INTERFACE && next == LIQUID) {
+    if ((old == INTERFACE || old == LIQUID) && next == LIQUID) {
+        // a liquid cell hands on the excess it took up (CPU twin: the reason)
         excess = c.x - rho;
         c.x = rho;
     } else if (old == INTERFACE && next == GAS) {
         excess = c.x;
         c.x = 0.0;
-    } else if (next == INTERFACE) {
+    } else if (next == INTERFACE && old != INTERFACE) {
+        // only a cell that just became interface is clamped; one that stays interface keeps
+        // its mass until it passes the margin of surface_mark (CPU twin: the reason)
         if (c.x > rho) {
             excess = c.x - rho;
             c.x = rho;

@@ -26,7 +26,8 @@ pub fn dem_source(pass: &str) -> String {
 }
 
 /// The LBM passes: (file stem, entry points).
-pub const LBM_PASSES: [(&str, &[&str]); 3] = [
+pub const LBM_PASSES: [(&str, &[&str]); 4] = [
+    ("overburden", &["overburden"]),
     ("stream_collide", &["stream_collide"]),
     ("surface", &["surface_mark", "surface_convert", "surface_finalize"]),
     ("macroscopic", &["macroscopic"]),
@@ -40,6 +41,7 @@ pub fn lbm_source(pass: &str) -> String {
         "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
         "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
         "macroscopic" => include_str!("../../shaders/lbm/macroscopic.wgsl"),
+        "overburden" => include_str!("../../shaders/lbm/overburden.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
     format!("{LBM_COMMON}\n{body}")

@@ -120,6 +120,21 @@ pub fn validate(c: &Config) -> Result<(), String> {
             "needs lbm.collision = \"regularized\" (BGK relaxes every moment with tau)",
         )?;
     }
+    if r.pressure == crate::config::PressureModel::Overburden {
+        use crate::config::RheologyModel::*;
+        check(
+            matches!(r.model, Frictional | Voellmy | MuI),
+            "rheology.pressure",
+            "\"overburden\"",
+            &format!("only the frictional, Voellmy and mu(I) laws read a pressure (rheology.model = {:?})", r.model),
+        )?;
+        check(
+            c.run.gravity[2] < 0.0,
+            "rheology.pressure",
+            "\"overburden\"",
+            &format!("the overburden is the weight along -z and needs gravity with a negative z component (run.gravity = {:?})", c.run.gravity),
+        )?;
+    }
     check(l.mass_margin >= 0.0 && l.mass_margin < 0.5, "lbm.mass_margin", l.mass_margin, "must lie in [0, 0.5)")?;
     check(l.mach_limit > 0.0 && l.mach_limit < 1.0, "lbm.mach_limit", l.mach_limit, "must lie in (0, 1): the lattice speed of sound bounds the flow")?;
     check(l.force_window >= 0.0, "lbm.force_window", l.force_window, "must be >= 0 [s]")?;

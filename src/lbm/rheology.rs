@@ -2,10 +2,13 @@
 //! node (physics.md 2.3). All in lattice units; [`Rheology::from_config`] converts the SI
 //! parameters once.
 //!
-//! The pressure of the pressure-dependent laws is the lattice one,
-//! `p = max(0, (rho - rho_0) / 3)` with `rho_0 = 1` (the reference code's density form, not
-//! the depth-averaged `rho g h cos(theta)` of the original text): the initial state is
-//! hydrostatic, so `p` is the overburden of the material above a node.
+//! The pressure of the pressure-dependent laws is, by default, the lattice one,
+//! `p = max(0, (rho - rho_0) / 3)` with `rho_0 = 1` (the reference code's density form): the
+//! initial state is hydrostatic, so `p` starts as the overburden of the material above a
+//! node. With `rheology.pressure = "overburden"` it is the weight of the material above the
+//! node instead ([`crate::lbm::cpu::overburden`]), the original text's `rho g h`: at
+//! `dt = 2e-6 s` the hydrostatic density signal is 6e-6 and every sound wave of the
+//! weakly compressible lattice moves the density form by as much (README "LBM").
 
 use crate::config::{RheologyConfig, RheologyModel};
 use crate::units::Units;
@@ -41,6 +44,8 @@ pub struct Rheology {
     pub smagorinsky: f64,
     /// Shear rate always from the previous step's tau (`rheology.tau_scheme = "previous"`).
     pub previous_tau: bool,
+    /// The pressure is the overburden (`rheology.pressure = "overburden"`), not the density.
+    pub overburden: bool,
     /// Lower clamp of tau.
     pub tau_min: f64,
     /// Upper clamp of tau.
@@ -84,6 +89,7 @@ impl Rheology {
             grain_density: units.density_to_lattice(r.grain_density),
             smagorinsky: if turbulence { r.turbulence_constant } else { 0.0 },
             previous_tau: r.tau_scheme == crate::config::TauScheme::Previous,
+            overburden: r.pressure == crate::config::PressureModel::Overburden,
             tau_min,
             tau_max,
         }
@@ -101,10 +107,10 @@ impl Rheology {
     }
 
     /// Apparent dynamic viscosity eta = sigma / gamma_dot of the law (lattice units), at
-    /// density `rho`, shear rate `gamma_dot` and speed squared `u_sq` (physics.md 2.3 table).
-    pub fn apparent_viscosity(&self, rho: f64, gamma_dot: f64, u_sq: f64) -> f64 {
+    /// density `rho`, pressure `p`, shear rate `gamma_dot` and speed squared `u_sq`
+    /// (physics.md 2.3 table).
+    pub fn apparent_viscosity(&self, rho: f64, p: f64, gamma_dot: f64, u_sq: f64) -> f64 {
         let gd = gamma_dot.max(GAMMA_DOT_FLOOR);
-        let p = lattice_pressure(rho);
         match self.model {
             RheologyModel::Newtonian => self.eta,
             RheologyModel::Bingham => self.eta + self.yield_stress / gd,
@@ -134,17 +140,18 @@ impl Rheology {
     /// depends on gamma_dot, and with Smagorinsky turbulence, gamma_dot is taken with the
     /// node's tau of the previous step (`tau_prev`). The result is clamped to
     /// [tau_min, tau_max].
-    pub fn relaxation_time_of_flux(&self, rho: f64, q: f64, u_sq: f64, tau_prev: f64) -> f64 {
-        let p = lattice_pressure(rho);
+    /// `p` is the pressure of the pressure-dependent laws ([`lattice_pressure`] of `rho`, or
+    /// the overburden).
+    pub fn relaxation_time_of_flux(&self, rho: f64, p: f64, q: f64, u_sq: f64, tau_prev: f64) -> f64 {
         let (eta0, s0) = match self.model {
             RheologyModel::Newtonian => (self.eta, 0.0),
             RheologyModel::Bingham => (self.eta, self.yield_stress),
             RheologyModel::Frictional => (self.eta, p * self.tan_phi),
             RheologyModel::Voellmy => (0.0, p * self.tan_phi + rho * self.g_over_xi * u_sq),
-            RheologyModel::MuI => return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq),
+            RheologyModel::MuI => return self.relaxation_time(rho, p, 1.5 * q / (rho * tau_prev), u_sq),
         };
         if self.smagorinsky > 0.0 || self.previous_tau {
-            return self.relaxation_time(rho, 1.5 * q / (rho * tau_prev), u_sq);
+            return self.relaxation_time(rho, p, 1.5 * q / (rho * tau_prev), u_sq);
         }
         let tau = if s0 <= 0.0 {
             0.5 + 3.0 * eta0 / rho
@@ -160,8 +167,8 @@ impl Rheology {
     }
 
     /// tau = 1/2 + 3 (eta / rho + C gamma_dot), clamped to [tau_min, tau_max].
-    pub fn relaxation_time(&self, rho: f64, gamma_dot: f64, u_sq: f64) -> f64 {
-        let nu = self.apparent_viscosity(rho, gamma_dot, u_sq) / rho + self.smagorinsky * gamma_dot;
+    pub fn relaxation_time(&self, rho: f64, p: f64, gamma_dot: f64, u_sq: f64) -> f64 {
+        let nu = self.apparent_viscosity(rho, p, gamma_dot, u_sq) / rho + self.smagorinsky * gamma_dot;
         let tau = 0.5 + 3.0 * nu;
         if tau.is_nan() {
             return self.tau_max;
@@ -185,9 +192,9 @@ mod tests {
         for m in [RheologyModel::Bingham, RheologyModel::Frictional, RheologyModel::Voellmy, RheologyModel::MuI] {
             let r = base(m);
             // at rest under pressure: the stress term diverges, tau sits at tau_max
-            assert_eq!(r.relaxation_time(1.001, 0.0, 0.0), 1.8, "{m:?}");
+            assert_eq!(r.relaxation_time(1.001, lattice_pressure(1.001), 0.0, 0.0), 1.8, "{m:?}");
             // huge shear: tau falls to tau_min (plus eta_0)
-            let t = r.relaxation_time(1.001, 1e3, 0.0);
+            let t = r.relaxation_time(1.001, lattice_pressure(1.001), 1e3, 0.0);
             assert!(t < 0.5001, "{m:?}: {t}");
         }
     }
@@ -199,11 +206,11 @@ mod tests {
         let mut r = base(RheologyModel::Bingham);
         r.tau_max = 1e9;
         let (rho, q) = (1.0, 10.0 * r.yield_stress);
-        let tau = r.relaxation_time_of_flux(rho, q, 0.0, 0.6);
+        let tau = r.relaxation_time_of_flux(rho, 0.0, q, 0.0, 0.6);
         let gd = 1.5 * q / (rho * tau);
         let sigma = (1.0 - 0.5 / tau) * q / 2.0;
         assert!((sigma - (r.yield_stress + r.eta * gd)).abs() < 1e-9 * sigma, "{sigma} vs {}", r.yield_stress + r.eta * gd);
-        assert_eq!(r.relaxation_time_of_flux(rho, 1.9 * r.yield_stress, 0.0, 0.6), 1e9);
+        assert_eq!(r.relaxation_time_of_flux(rho, 0.0, 1.9 * r.yield_stress, 0.0, 0.6), 1e9);
     }
 
     #[test]

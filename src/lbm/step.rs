@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use super::cpu::macroscopic::{macroscopic, NodeFields};
+use super::cpu::overburden::{self, overburden};
 use super::cpu::stream_collide::{stream_collide, StreamInput};
 use super::cpu::surface_convert::surface_convert;
 use super::cpu::surface_finalize::surface_finalize;
@@ -16,13 +17,19 @@ use crate::error::Result;
 /// The passes of one step, in order. Without a free surface only `stream_collide` runs.
 pub const STAGES: [&str; 4] = ["stream_collide", "surface_mark", "surface_convert", "surface_finalize"];
 
+/// The pass that runs before [`STAGES`] when the rheology reads the overburden pressure
+/// ([`overburden::runs`]).
+pub const OVERBURDEN: &str = "overburden";
+
 /// The passes a scene runs per step.
 pub fn passes(p: &LbmParams) -> Vec<&'static str> {
+    let mut v = if overburden::runs(p) { vec![OVERBURDEN] } else { vec![] };
     if p.free_surface {
-        STAGES.to_vec()
+        v.extend(STAGES);
     } else {
-        vec![STAGES[0]]
+        v.push(STAGES[0]);
     }
+    v
 }
 
 /// What the first passes of a step wrote (per-pass comparison of the two paths).
@@ -70,7 +77,9 @@ pub struct CpuLbm {
     f_next: Vec<[f64; Q]>,
     flags_next: Vec<u32>,
     mark: Vec<std::sync::atomic::AtomicU32>,
-    seconds: [f64; 4],
+    /// Overburden pressure of every node (empty unless the `overburden` pass runs).
+    pressure: Vec<f64>,
+    seconds: [f64; 5],
 }
 
 impl CpuLbm {
@@ -79,10 +88,12 @@ impl CpuLbm {
         let f_next = state.f.clone();
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
-        Self { params, state, f_next, flags_next, mark, seconds: [0.0; 4] }
+        let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
+        Self { params, state, f_next, flags_next, mark, pressure, seconds: [0.0; 5] }
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
+    /// `overburden` first where it runs (with `stream_collide`),
     /// without swapping the buffers. Returns the mark words as `surface_mark` left them
     /// (before `surface_finalize` clears them) when `keep_marks`, else an empty vector.
     fn run_stages(&mut self, k: usize, keep_marks: bool) -> Vec<u32> {
@@ -95,8 +106,13 @@ impl CpuLbm {
             f();
             self.seconds[i] += t.elapsed().as_secs_f64();
         };
+        let pressure = &mut self.pressure;
+        if k >= 1 && !pressure.is_empty() {
+            timed(4, &mut || overburden(p, &topo, &s.flags, &s.surface, pressure));
+        }
         if k >= 1 {
-            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface }, &mut self.f_next, &mut s.cell, &mut s.force));
+            let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
+            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure }, &mut self.f_next, &mut s.cell, &mut s.force));
         }
         if !p.free_surface {
             return marks;
@@ -127,6 +143,12 @@ impl CpuLbm {
             (s.flags.clone(), vec![0; s.flags.len()])
         };
         StepProbe { f_next: self.f_next.clone(), flags_next, mark, cell: s.cell.clone(), surface: s.surface.clone() }
+    }
+
+    /// The overburden pressure of every node as the last `overburden` pass wrote it (empty
+    /// when the pass does not run).
+    pub fn overburden_pressure(&self) -> &[f64] {
+        &self.pressure
     }
 
     /// One step: the passes of [`STAGES`] in order, then the new state becomes current.
@@ -171,6 +193,10 @@ impl LbmBackend for CpuLbm {
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         let n = if self.params.free_surface { 4 } else { 1 };
-        STAGES.iter().copied().zip(self.seconds).take(n).collect()
+        let mut v: Vec<(&'static str, f64)> = STAGES.iter().copied().zip(self.seconds).take(n).collect();
+        if !self.pressure.is_empty() {
+            v.insert(0, (OVERBURDEN, self.seconds[4]));
+        }
+        v
     }
 }

@@ -117,7 +117,7 @@ pub fn build(l: &LoadedConfig, p: &LbmParams) -> Result<(Lattice, Vec<String>)> 
         }
         let z = topo.coords(i)[2] as f64 + 0.5;
         let rho = 1.0 + 3.0 * gz * (top - z).max(0.0);
-        let tau = if p.rheology.is_constant() { p.rheology.newtonian_tau() } else { p.rheology.relaxation_time(rho, 0.0, 0.0) };
+        let tau = if p.rheology.is_constant() { p.rheology.newtonian_tau() } else { p.rheology.relaxation_time(rho, crate::lbm::rheology::lattice_pressure(rho), 0.0, 0.0) };
         for (k, fk) in f[i].iter_mut().enumerate() {
             *fk = feq_dev(k, rho, u0);
         }

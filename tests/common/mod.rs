@@ -42,7 +42,7 @@ pub fn grains(list: &[(DVec3, f64, DVec3, DVec3)]) -> Grains {
 /// The test GPU context (lavapipe in CI). With CI=true a missing adapter fails the test;
 /// elsewhere the test says loudly that it did not run on a GPU and returns None.
 pub fn gpu() -> Option<Arc<GpuContext>> {
-    match GpuContext::new(None, Needs { max_binding_bytes: 0, storage_buffers_per_stage: 9, what: "test" }) {
+    match GpuContext::new(None, Needs { max_binding_bytes: 0, storage_buffers_per_stage: granflow::lbm::gpu::STORAGE_BUFFERS, what: "test" }) {
         Ok(c) => Some(Arc::new(c)),
         Err(e) => {
             if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {

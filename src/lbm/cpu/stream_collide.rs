@@ -6,6 +6,7 @@ use rayon::prelude::*;
 
 use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
+use crate::lbm::rheology::lattice_pressure;
 use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
 /// What one node needs to read from the previous step.
@@ -16,6 +17,9 @@ pub struct StreamInput<'a> {
     pub flags: &'a [u32],
     /// Fill and excess mass of the previous step.
     pub surface: &'a [Surface],
+    /// The overburden pressure of every node (`overburden` pass), when the rheology reads
+    /// it instead of the lattice density.
+    pub pressure: Option<&'a [f64]>,
 }
 
 /// One step of streaming and collision for every liquid and interface node, writing the
@@ -116,14 +120,11 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
             }
         }
     }
-    // excess mass of converted neighbours: liquid takes it into its density (rest
-    // population), interface into its mass
-    let mut mass = c.mass + dm;
-    if ty == LIQUID {
-        fd[0] += excess;
-    } else {
-        mass += excess;
-    }
+    // excess mass handed on by the neighbours goes into the node's mass, never into its
+    // populations: an interface cell keeps it, a liquid cell hands it on again in
+    // `surface_finalize`, so that it travels through the liquid to the surface without
+    // changing any density (the pressure the frictional laws read)
+    let mass = c.mass + dm + excess;
     let gscale = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
     let rho_est: f64 = 1.0 + fd.iter().sum::<f64>();
     let force_density = [p.gravity[0] * rho_est * gscale, p.gravity[1] * rho_est * gscale, p.gravity[2] * rho_est * gscale];
@@ -131,7 +132,15 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
     let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux(&fd, rho, u) };
-    let tau = if r.is_constant() { r.newtonian_tau() } else { r.relaxation_time_of_flux(rho, norm_of_flux(&pi), usq, c.tau) };
+    let tau = if r.is_constant() {
+        r.newtonian_tau()
+    } else {
+        let pr = match input.pressure {
+            Some(pb) => pb[n],
+            None => lattice_pressure(rho),
+        };
+        r.relaxation_time_of_flux(rho, pr, norm_of_flux(&pi), usq, c.tau)
+    };
     let tau_b = p.bulk_tau.unwrap_or(tau);
     let j_neq = force_density.map(|f| -0.5 * f);
     for i in 0..Q {
@@ -139,7 +148,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
         let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { (1.0 - 1.0 / tau) * (fd[i] - eq) };
         fo[i] = eq + neq_post + guo_source(i, tau, u, force_density);
     }
-    c.mass = if ty == LIQUID { rho } else { mass };
+    c.mass = if ty == LIQUID { rho + excess } else { mass };
     c.tau = tau;
     c.rho = rho;
     c.u = u;

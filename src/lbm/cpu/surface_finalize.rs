@@ -7,8 +7,16 @@ use rayon::prelude::*;
 
 use crate::lbm::state::{receivers, CellState, Surface, Topology, GAS, INTERFACE, LIQUID, TYPE_MASK};
 
-/// For each node: a cell that became liquid keeps rho and hands on m - rho; one that became
-/// gas hands on all of m; an interface cell clamps m to [0, rho] and hands on the rest.
+/// For each node: a cell that is liquid after the step (newly or still) keeps rho and hands
+/// on m - rho (for a liquid cell that is the excess it took up from its neighbours: excess
+/// mass walks through the liquid until interface cells keep it, as in FluidX3D); one that became
+/// gas hands on all of m; a cell that just became interface clamps m to [0, rho] and hands
+/// on the rest. An interface cell that stays interface keeps its mass as it is, also a
+/// little above rho or below 0: it converts when it passes the margin of `surface_mark`
+/// (Koerner et al. 2005). Clamping it every step instead would hand the inflow of a full
+/// surface cell back to its neighbours each step, so that a front whose inflow per step is
+/// below the margin `k rho` never advances and the handed-back mass piles up as density
+/// (pressure) in the liquid behind it.
 /// The excess is split evenly over the receivers (kept in the cell when there are none,
 /// so that the total is conserved exactly). Fill = 1 liquid, m / rho interface, 0 gas.
 /// The mark words are cleared for the next step.
@@ -21,7 +29,7 @@ pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark
         let new = flags_next[n] & TYPE_MASK;
         let mut excess = 0.0;
         match (old, new) {
-            (INTERFACE, LIQUID) => {
+            (INTERFACE | LIQUID, LIQUID) => {
                 excess = c.mass - c.rho;
                 c.mass = c.rho;
             }
@@ -29,6 +37,7 @@ pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark
                 excess = c.mass;
                 c.mass = 0.0;
             }
+            (INTERFACE, INTERFACE) => {}
             (_, INTERFACE) => {
                 if c.mass > c.rho {
                     excess = c.mass - c.rho;

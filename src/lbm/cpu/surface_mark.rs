@@ -9,18 +9,14 @@ use crate::lbm::lattice::{C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
-/// Fill an interface cell with no gas neighbour left (an enclosed pocket) needs before it
-/// turns liquid: its deficit rho - m goes into the densities of its liquid neighbours, and
-/// a deficit of more than a few percent there is a rarefaction that the nearly inviscid
-/// material (tau near tau_min where p = 0) does not damp. Below it the pocket stays an
-/// interface cell until the flow fills it.
-pub const ENCLOSED_FILL: f64 = 0.9;
-
 /// Fill below which an interface cell without a liquid neighbour empties.
 pub const STRAY_FILL: f64 = 0.1;
 
 /// Mark each interface cell in its mark word: `MARK_FILL` when m > (1 + k) rho, or when it
-/// has no gas neighbour left and holds at least [`ENCLOSED_FILL`] (and a liquid or interface neighbour to take the excess);
+/// has no gas neighbour left (an enclosed pocket, at any fill: the gas of a granular
+/// material escapes through its pores; the deficit rho - m is handed on as mass, not
+/// density, and walks through the liquid to the surface), in both cases only with a liquid
+/// or interface neighbour to take the excess;
 /// `MARK_EMPTY` when m < -k rho; when it holds less than [`STRAY_FILL`] and has no liquid
 /// neighbour (a stray, nearly empty surface cell: nothing but its reconstructed populations
 /// acts on it, at p = 0 its tau is tau_min, and its velocity grows without bound); or when
@@ -55,7 +51,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let c = &cell[n];
         let k = p.mass_margin;
         let full = c.mass > (1.0 + k) * c.rho;
-        let enclosed = !has_gas && c.mass >= ENCLOSED_FILL * c.rho;
+        let enclosed = !has_gas;
         // a full cell of a fragment (no liquid neighbour): as interface it cannot pass mass
         // to the gas around it, so it would hang in place gaining speed; as liquid its gas
         // neighbours become interface and it moves

@@ -25,7 +25,8 @@ use super::step::LbmBackend;
 pub struct LbmParamsU {
     /// nx, ny, nz, nodes.
     pub dims: [u32; 4],
-    /// Faces -x, -y, -z (0 wall, 1 slip, 2 periodic).
+    /// Faces -x, -y, -z (0 wall, 1 slip, 2 periodic); w: 1 when the laws read the
+    /// overburden pressure.
     pub bnd_lo: [u32; 4],
     /// Faces +x, +y, +z.
     pub bnd_hi: [u32; 4],
@@ -65,7 +66,7 @@ impl LbmParamsU {
         let b = p.boundaries;
         Self {
             dims: [p.dims[0] as u32, p.dims[1] as u32, p.dims[2] as u32, p.nodes() as u32],
-            bnd_lo: [face(b[0]), face(b[2]), face(b[4]), 0],
+            bnd_lo: [face(b[0]), face(b[2]), face(b[4]), u32::from(super::cpu::overburden::runs(p))],
             bnd_hi: [face(b[1]), face(b[3]), face(b[5]), 0],
             gravity: [p.gravity[0] as f32, p.gravity[1] as f32, p.gravity[2] as f32, p.slip_coefficient as f32],
             rheo0: [r.eta as f32, r.yield_stress as f32, r.tan_phi as f32, r.g_over_xi as f32],
@@ -99,7 +100,7 @@ impl LbmParamsU {
 }
 
 /// Storage buffers the LBM bind group layout holds.
-pub const STORAGE_BUFFERS: u32 = 9;
+pub const STORAGE_BUFFERS: u32 = 10;
 
 /// What the LBM needs of the device.
 pub fn needs(p: &LbmParams) -> Needs {
@@ -109,6 +110,8 @@ pub fn needs(p: &LbmParams) -> Needs {
 /// A pass of one LBM step, for running passes one at a time in tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LbmPass {
+    /// `overburden.wgsl` (only with `rheology.pressure = "overburden"`).
+    Overburden,
     /// `stream_collide.wgsl`.
     StreamCollide,
     /// `surface_mark` of `surface.wgsl`.
@@ -132,10 +135,12 @@ pub struct GpuLbm {
     mark: wgpu::Buffer,
     force: wgpu::Buffer,
     fields: wgpu::Buffer,
+    pressure: wgpu::Buffer,
     bind: [wgpu::BindGroup; 2],
     p_stream: wgpu::ComputePipeline,
     p_surface: Vec<wgpu::ComputePipeline>,
     p_macro: wgpu::ComputePipeline,
+    p_overburden: wgpu::ComputePipeline,
     /// 0: f[0], flags[0] are the current state.
     parity: usize,
     steps_per_submit: u64,
@@ -180,14 +185,17 @@ impl GpuLbm {
         }
         let force = storage(d, "force", bytemuck::cast_slice(&fv4));
         let fields = storage(d, "fields", bytemuck::cast_slice(&vec![[0f32; 4]; 2 * n]));
+        let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
+        let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
         use BindKind::*;
-        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
+        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let bind = [0, 1].map(|k| {
-            bind_group(d, &layout, &[&buf_params, &f[k], &f[1 - k], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields])
+            bind_group(d, &layout, &[&buf_params, &f[k], &f[1 - k], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields, &pressure])
         });
         let p_stream = pipelines(d, &lbm_source, "stream_collide", &layout, &["stream_collide"]).remove(0);
         let p_surface = pipelines(d, &lbm_source, "surface", &layout, &["surface_mark", "surface_convert", "surface_finalize"]);
         let p_macro = pipelines(d, &lbm_source, "macroscopic", &layout, &["macroscopic"]).remove(0);
+        let p_overburden = pipelines(d, &lbm_source, "overburden", &layout, &["overburden"]).remove(0);
         Ok(Self {
             ctx,
             params,
@@ -200,10 +208,12 @@ impl GpuLbm {
             mark,
             force,
             fields,
+            pressure,
             bind,
             p_stream,
             p_surface,
             p_macro,
+            p_overburden,
             parity: 0,
             steps_per_submit: steps_per_submit.max(1) as u64,
             seconds: 0.0,
@@ -211,9 +221,11 @@ impl GpuLbm {
     }
 
     fn encode(&self, cp: &mut wgpu::ComputePass, pass: LbmPass, parity: usize) {
-        let (gx, gy) = groups(self.n);
+        let items = if pass == LbmPass::Overburden { self.params.dims[0] * self.params.dims[1] } else { self.n };
+        let (gx, gy) = groups(items);
         cp.set_bind_group(0, &self.bind[parity], &[]);
         let pl = match pass {
+            LbmPass::Overburden => &self.p_overburden,
             LbmPass::StreamCollide => &self.p_stream,
             LbmPass::SurfaceMark => &self.p_surface[0],
             LbmPass::SurfaceConvert => &self.p_surface[1],
@@ -224,12 +236,21 @@ impl GpuLbm {
     }
 
     /// The passes of one step.
+    /// (the same list as [`super::step::passes`]).
     pub fn step_passes(&self) -> Vec<LbmPass> {
+        let mut v = if super::cpu::overburden::runs(&self.params) { vec![LbmPass::Overburden] } else { vec![] };
         if self.params.free_surface {
-            vec![LbmPass::StreamCollide, LbmPass::SurfaceMark, LbmPass::SurfaceConvert, LbmPass::SurfaceFinalize]
+            v.extend([LbmPass::StreamCollide, LbmPass::SurfaceMark, LbmPass::SurfaceConvert, LbmPass::SurfaceFinalize]);
         } else {
-            vec![LbmPass::StreamCollide]
+            v.push(LbmPass::StreamCollide);
         }
+        v
+    }
+
+    /// The overburden pressure of every node as the last `overburden` pass wrote it.
+    pub fn overburden_pressure(&self) -> Result<Vec<f64>> {
+        let v: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.pressure)?;
+        Ok(v.into_iter().map(f64::from).collect())
     }
 
     fn submit_steps(&mut self, steps: u64) {
@@ -254,7 +275,9 @@ impl GpuLbm {
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lbm partial") });
         {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lbm partial"), timestamp_writes: None });
-            for &p in passes.iter().take(k) {
+            // `overburden` goes with `stream_collide`, as in the CPU path
+            let extra = usize::from(k >= 1 && passes.first() == Some(&LbmPass::Overburden));
+            for &p in passes.iter().take(k + extra) {
                 self.encode(&mut cp, p, self.parity);
             }
         }
