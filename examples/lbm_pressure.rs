@@ -2,6 +2,9 @@
 //! rheologies read compares with the overburden rho |g| (depth below the free surface),
 //! every interval of a CPU run of an LBM config.
 //! `cargo run --release --example lbm_pressure -- CONFIG STEPS INTERVAL [KEY=VALUE ...]`
+//! Environment: WORST=1 the 12 nodes furthest from the overburden, XLINE=z the cells of
+//! layer z, PROFILE=1 the material height of every third column and the fastest node,
+//! ROWS=1 a vertical profile at x = 2 and x = nx / 8 (layer y = 0 throughout).
 use granflow::lbm::state::{INTERFACE, LIQUID, TYPE_MASK};
 use granflow::lbm::step::{CpuLbm, LbmBackend};
 fn main() {
@@ -15,20 +18,12 @@ fn main() {
     let g = p.gravity[2].abs();
     let mut s = CpuLbm::new(p, lat);
     let mut done = 0;
-    let filter_steps: f64 = std::env::var("FILTER_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(2000.0);
-    let mut pf: Vec<f64> = s.state.cell.iter().map(|c| (c.rho - 1.0) / 3.0).collect();
     while done < steps {
-        for _ in 0..every {
-            s.advance(1).unwrap();
-            for (q, c) in pf.iter_mut().zip(&s.state.cell) {
-                *q += ((c.rho - 1.0) / 3.0 - *q) / filter_steps;
-            }
-        }
+        s.advance(every).unwrap();
         done += every;
         let st = &s.state;
-        let mut fsq = 0.0;
         let mut worst: Vec<(f64, usize, usize, f64, f64)> = Vec::new();
-        let [nx, ny, nz] = st.topo.dims;
+        let [nx, _, nz] = st.topo.dims;
         // per x column: material surface = sum of fill (column of material, y = 0)
         let (mut sum_sq, mut sum_h, mut zero_p, mut nliq, mut sum_dev) = (0.0, 0.0, 0, 0, 0.0);
         let mut tau_hist = [0usize; 4];
@@ -50,7 +45,6 @@ fn main() {
                     nliq += 1;
                     sum_sq += (pl - hydro).powi(2);
                     worst.push(((pl - hydro).abs(), x, z, pl, hydro));
-                    fsq += (pf[n] - hydro).powi(2);
                     sum_dev += pl - hydro;
                     sum_h += hydro * hydro;
                     if pl <= 0.0 {
@@ -64,13 +58,11 @@ fn main() {
                 }
             }
         }
-        let _ = ny;
         println!(
-            "step {done} t {:.4} s: liquid {nliq}, rms(p - p_hydro)/rms(p_hydro) {:.3}, mean dev/rms hydro {:.3}, filtered {:.3}, p <= 0 at {:.1}%, tau <0.51 {} <1 {} <1.79 {} max {}",
+            "step {done} t {:.4} s: liquid {nliq}, rms(p - p_hydro)/rms(p_hydro) {:.3}, mean dev/rms hydro {:.3}, p <= 0 at {:.1}%, tau <0.51 {} <1 {} <1.79 {} max {}",
             done as f64 * s.params.units.dt,
             (sum_sq / sum_h).sqrt(),
             sum_dev / nliq as f64 / (sum_h / nliq as f64).sqrt(),
-            (fsq / sum_h).sqrt(),
             100.0 * zero_p as f64 / nliq as f64,
             tau_hist[0], tau_hist[1], tau_hist[2], tau_hist[3]
         );
