@@ -21,6 +21,22 @@ fn main() {
         let c = st.topo.coords(n);
         let nb: Vec<String> = (1..19).map(|i| match st.topo.step(c, granflow::lbm::lattice::C[i]) { granflow::lbm::state::Source::Node(m) => format!("{}", st.flags[m] & 3), _ => "W".into() }).collect();
         println!("step {done}: umax {umax:.3e} at {c:?} type {} fill {:.3} rho {:.5} tau {:.4} mass {:.4} u {:?} nb {}", st.flags[n] & 3, st.surface[n].fill, st.cell[n].rho, st.cell[n].tau, st.cell[n].mass, st.cell[n].u.map(|x| (x * 1e4).round() / 1e4), nb.join(""));
+        if std::env::var("NB").is_ok() {
+            // the 5 x 5 neighbourhood in the x-z plane (top row first)
+            for dz in (-2i64..=2).rev() {
+                let mut line = String::new();
+                for dx in -2i64..=2 {
+                    let (x, z) = (c[0] as i64 + dx, c[2] as i64 + dz);
+                    if x < 0 || z < 0 || x >= st.topo.dims[0] as i64 || z >= st.topo.dims[2] as i64 {
+                        line += "      wall            ";
+                        continue;
+                    }
+                    let m = st.topo.index([x as usize, c[1], z as usize]);
+                    line += &format!(" t{} f{:.2} uz{:+.1e}", st.flags[m] & 3, st.surface[m].fill, st.cell[m].u[2]);
+                }
+                println!("   {line}");
+            }
+        }
         if !umax.is_finite() || umax > 0.3 { break; }
     }
 }
