@@ -189,6 +189,8 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
         }
         assert_eq!(s["steps"], 5000);
         assert!(s["mass_relative_change"].as_f64().unwrap().abs() < 1e-4, "{s}");
+        // a collapse only loses mechanical energy
+        assert!(s["energy_growth"].is_null(), "{b}: {}", s["energy_growth"]);
         let force = std::fs::read_to_string(out_dir.join("obstacle_force.csv")).unwrap();
         assert!(force.lines().next().unwrap().contains("obstacle_Fx_N,obstacle_Fy_N,obstacle_Fz_N,obstacle_Fx_raw_N,obstacle_Fx_window_N"));
         let pvd = std::fs::read_to_string(out_dir.join("fluid.pvd")).unwrap();

@@ -181,7 +181,16 @@ pub struct LbmSummary {
     pub stage_seconds: Vec<(String, f64)>,
     /// Why the run stopped early, if it did.
     pub stopped: Option<String>,
+    /// Set when the mechanical energy (kinetic + potential) of the material rose above its
+    /// lowest value so far by more than [`ENERGY_GROWTH_TOLERANCE`] of the initial potential
+    /// energy: a flowing granular material only loses energy, so this flags a numerical
+    /// fault (the run goes on; the Mach limit stops it if it runs away).
+    pub energy_growth: Option<String>,
 }
+
+/// Growth of the mechanical energy above its minimum, as a fraction of the initial
+/// potential energy, that `summary.json` reports as `energy_growth`.
+pub const ENERGY_GROWTH_TOLERANCE: f64 = 0.01;
 
 fn make_backend(opts: &RunOptions, params: &LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Box<dyn LbmBackend>> {
     Ok(match opts.backend {
@@ -305,6 +314,7 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
     let pe0 = m0.potential.max(f64::MIN_POSITIVE);
     let rest_limit = c.run.rest_energy_ratio * pe0;
     let mut moving_seen = false;
+    let mut energy_min = (m0.kinetic + m0.potential, 0.0);
     let mut last_good = fields0;
     let mut last_m = m0;
     let mut fluid_sum = 0.0;
@@ -383,6 +393,21 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
                 pk.peak_fx_raw_n = pk.peak_fx_raw_n.max(fr);
             }
             csv.row(&row)?;
+        }
+        let energy = m.kinetic + m.potential;
+        if energy < energy_min.0 {
+            energy_min = (energy, t);
+        } else if summary.energy_growth.is_none() && energy - energy_min.0 > ENERGY_GROWTH_TOLERANCE * pe0 {
+            let w = format!(
+                "mechanical energy grew by {:.3e} J ({:.1}% of the initial potential energy) from t = {:.3} s to t = {t:.3} s (kinetic {:.3e} J, largest speed {:.3} m/s)",
+                energy - energy_min.0,
+                100.0 * (energy - energy_min.0) / pe0,
+                energy_min.1,
+                m.kinetic,
+                m.max_speed
+            );
+            eprintln!("warning: {w}");
+            summary.energy_growth = Some(w);
         }
         if m.kinetic > rest_limit {
             moving_seen = true;
