@@ -49,6 +49,9 @@ const MARK_EMPTY: u32 = 2u;
 const MARK_MASK: u32 = 3u;
 const NEAR_FILL: u32 = 4u;
 const NEAR_EMPTY: u32 = 8u;
+// set by stream_collide on a liquid cell that is a fragment core (src/lbm/state.rs)
+const FRAGMENT_CORE: u32 = 16u;
+const FRAGMENT_FILL: f32 = 0.25;
 
 const B_WALL: u32 = 0u;
 const B_SLIP: u32 = 1u;

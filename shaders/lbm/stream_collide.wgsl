@@ -8,6 +8,9 @@ var<private> acc_dm: f32;
 var<private> acc_ex: f32;
 var<private> acc_force: vec3<f32>;
 var<private> acc_links: u32;
+var<private> saw_liquid: bool;
+var<private> neighbour_fill: f32;
+var<private> interface_links: f32;
 var<private> self_type: u32;
 var<private> self_fill: f32;
 var<private> self_u: vec3<f32>;
@@ -30,6 +33,12 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
         let st = flags_src[su] & TYPE_MASK;
         let nb = cell[su];
         acc_ex += nb.z;
+        if (st == LIQUID && su != self_n) {
+            saw_liquid = true;
+        } else if (st == INTERFACE) {
+            neighbour_fill += nb.y;
+            interface_links += 1.0;
+        }
         if (st == SOLID) {
             acc_force += 2.0 * own_o * vec3<f32>(-c);
             acc_links += 1u;
@@ -173,6 +182,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     acc_ex = 0.0;
     acc_force = vec3<f32>(0.0);
     acc_links = 0u;
+    saw_liquid = false;
+    neighbour_fill = 0.0;
+    interface_links = 0.0;
 
     let f0 = f_src[n];
     let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
@@ -196,6 +208,10 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
 
     // excess mass of the neighbours goes into the mass, never the populations (CPU twin)
     let mass = cl.x + acc_dm + acc_ex;
+    if (P.model.z != 0u && ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links) {
+        // the core of a fragment (src/lbm/state.rs FRAGMENT_CORE)
+        atomicOr(&mark[n], FRAGMENT_CORE);
+    }
     let drho = f0 + (f1 + f2) + (f3 + f4) + (f5 + f6) + (f7 + f8) + (f9 + f10) + (f11 + f12) + (f13 + f14) + (f15 + f16) + (f17 + f18);
     let rho = 1.0 + drho;
     let gscale = select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);

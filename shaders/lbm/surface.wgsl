@@ -24,6 +24,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     var has_gas = false;
     var has_fluid = false;
     var has_liquid = false;
+    var has_body_liquid = false;
     for (var i = 1u; i < 19u; i++) {
         let s = neighbour(pos, i);
         if (s >= 0) {
@@ -33,6 +34,9 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else if (st == LIQUID) {
                 has_fluid = true;
                 has_liquid = true;
+                if ((atomicLoad(&mark[u32(s)]) & FRAGMENT_CORE) == 0u) {
+                    has_body_liquid = true;
+                }
             } else if (st == INTERFACE && u32(s) != n) {
                 has_fluid = true;
             }
@@ -46,7 +50,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     let full_fragment = !has_liquid && mass >= (1.0 - k) * rho;
     if (has_fluid && (mass > (1.0 + k) * rho || !has_gas || full_fragment)) {
         m = MARK_FILL;
-    } else if (!has_fluid || mass < -k * rho || (!has_liquid && mass < STRAY_FILL * rho)) {
+    } else if (!has_fluid || mass < -k * rho || (!has_liquid && mass < STRAY_FILL * rho) || (has_liquid && !has_body_liquid)) {
         m = MARK_EMPTY;
     } else {
         return;

@@ -29,6 +29,17 @@ pub const MARK_MASK: u32 = 3;
 pub const NEAR_FILL: u32 = 4;
 /// Mark-word bit set by a neighbour that empties (liquid may become interface).
 pub const NEAR_EMPTY: u32 = 8;
+/// Mark-word bit set by `stream_collide` on a liquid cell that is the core of a fragment:
+/// no liquid neighbour (but itself across a periodic face one node wide), and a mean fill
+/// of its interface neighbours below [`FRAGMENT_FILL`]. `surface_mark` empties the
+/// interface cells around such a core.
+pub const FRAGMENT_CORE: u32 = 16;
+/// Mean fill of the interface neighbours (over the 18 directions that reach one) of a
+/// liquid cell without liquid neighbours below which it is the core of a fragment: a speck
+/// of about one cell of material that mass tracking cannot move. Its cells keep their mass
+/// while gravity keeps adding speed to their populations (1.1 -> 5.7 m/s over 1.1 s on the
+/// reference column).
+pub const FRAGMENT_FILL: f64 = 0.25;
 
 /// Flag word of a solid node of obstacle `k`.
 pub fn solid_flag(obstacle: usize) -> u32 {

@@ -112,7 +112,8 @@ impl CpuLbm {
         }
         if k >= 1 {
             let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
-            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure }, &mut self.f_next, &mut s.cell, &mut s.force));
+            let mark = p.free_surface.then_some(&self.mark[..]);
+            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark }, &mut self.f_next, &mut s.cell, &mut s.force));
         }
         if !p.free_surface {
             return marks;

@@ -2,12 +2,14 @@
 //! and gas reconstruction, interface mass exchange, excess-mass gathering, the per-node
 //! relaxation time, and the BGK collision with Guo forcing (physics.md 2.2-2.5).
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use rayon::prelude::*;
 
 use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
-use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
+use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, FRAGMENT_CORE, FRAGMENT_FILL, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
 /// What one node needs to read from the previous step.
 pub struct StreamInput<'a> {
@@ -20,6 +22,9 @@ pub struct StreamInput<'a> {
     /// The overburden pressure of every node (`overburden` pass), when the rheology reads
     /// it instead of the lattice density.
     pub pressure: Option<&'a [f64]>,
+    /// Mark words (free surface only): a liquid cell that is a fragment core sets
+    /// [`FRAGMENT_CORE`] in its own word.
+    pub mark: Option<&'a [AtomicU32]>,
 }
 
 /// One step of streaming and collision for every liquid and interface node, writing the
@@ -64,6 +69,9 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let mut excess = 0.0;
     let mut fx = [0.0; 3];
     let mut links = 0;
+    let mut saw_liquid = false;
+    let mut neighbour_fill = 0.0;
+    let mut interface_links = 0.0;
     let u_old = c.u;
     fd[0] = own[0];
     for i in 1..Q {
@@ -72,6 +80,11 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
             Source::Node(s) => {
                 let st = input.flags[s] & TYPE_MASK;
                 excess += input.surface[s].massex;
+                saw_liquid |= st == LIQUID && s != n;
+                if st == INTERFACE {
+                    neighbour_fill += input.surface[s].fill;
+                    interface_links += 1.0;
+                }
                 match st {
                     SOLID => {
                         // half-way bounce-back on an obstacle node; momentum exchange
@@ -125,6 +138,11 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     // `surface_finalize`, so that it travels through the liquid to the surface without
     // changing any density (the pressure the frictional laws read)
     let mass = c.mass + dm + excess;
+    if let Some(mark) = input.mark {
+        if ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links {
+            mark[n].fetch_or(FRAGMENT_CORE, Ordering::Relaxed);
+        }
+    }
     let gscale = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
     let rho_est: f64 = 1.0 + fd.iter().sum::<f64>();
     let force_density = [p.gravity[0] * rho_est * gscale, p.gravity[1] * rho_est * gscale, p.gravity[2] * rho_est * gscale];

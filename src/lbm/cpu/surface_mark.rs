@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::lbm::lattice::{C, Q};
 use crate::lbm::params::LbmParams;
-use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
+use crate::lbm::state::{CellState, Source, Topology, FRAGMENT_CORE, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
 /// Fill below which an interface cell without a liquid neighbour empties.
 pub const STRAY_FILL: f64 = 0.1;
@@ -19,8 +19,11 @@ pub const STRAY_FILL: f64 = 0.1;
 /// or interface neighbour to take the excess;
 /// `MARK_EMPTY` when m < -k rho; when it holds less than [`STRAY_FILL`] and has no liquid
 /// neighbour (a stray, nearly empty surface cell: nothing but its reconstructed populations
-/// acts on it, at p = 0 its tau is tau_min, and its velocity grows without bound); or when
-/// it has no liquid or interface neighbour at all: a
+/// acts on it, at p = 0 its tau is tau_min, and its velocity grows without bound); when
+/// all its liquid neighbours are fragment cores ([`FRAGMENT_CORE`], set by
+/// `stream_collide`: the fragment empties, its core turns interface next to the emptied
+/// cells and then, alone, empties too); or when it has no liquid or interface neighbour at
+/// all: a
 /// lone droplet cell cannot exchange mass, and left alone it would only gain speed under
 /// gravity. Its mass stays in the gas cell (counted, and taken up again when the material
 /// returns there: `surface_convert`). A marked cell sets `NEAR_FILL` or
@@ -35,6 +38,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let mut has_gas = false;
         let mut has_fluid = false;
         let mut has_liquid = false;
+        let mut has_body_liquid = false;
         for i in 1..Q {
             if let Source::Node(s) = topo.step(pos, C[i]) {
                 match flags[s] & TYPE_MASK {
@@ -43,6 +47,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
                     LIQUID => {
                         has_fluid = true;
                         has_liquid = true;
+                        has_body_liquid |= mark[s].load(Ordering::Relaxed) & FRAGMENT_CORE == 0;
                     }
                     _ => {}
                 }
@@ -58,7 +63,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let full_fragment = !has_liquid && c.mass >= (1.0 - k) * c.rho;
         let m = if has_fluid && (full || enclosed || full_fragment) {
             MARK_FILL
-        } else if !has_fluid || c.mass < -k * c.rho || (!has_liquid && c.mass < STRAY_FILL * c.rho) {
+        } else if !has_fluid || c.mass < -k * c.rho || (!has_liquid && c.mass < STRAY_FILL * c.rho) || (has_liquid && !has_body_liquid) {
             MARK_EMPTY
         } else {
             return;
