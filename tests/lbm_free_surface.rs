@@ -87,3 +87,32 @@ fn the_column_at_tau_min_stays_below_the_free_fall_speed() {
     eprintln!("coarse column, 0.6 s: largest speed {:.2} of the free-fall speed", umax_seen / u_fall);
     assert!(((s.state.total_mass() - m0) / m0).abs() < 1e-10);
 }
+
+/// The a = 4 column on the coarse lattice (dx = 3.2 mm, plain BGK), 1 s: the mechanical
+/// energy of the material never rises above its lowest value by more than 0.5% of the
+/// initial potential energy. Before `FRAGMENT_CORE` a speck hanging above the pile (one
+/// liquid cell among interface cells of fill 0.01-0.03, which mass tracking cannot move)
+/// gained speed under gravity for good: the energy rose by 1% by 0.72 s and 3% by 1 s.
+#[test]
+fn the_coarse_column_never_gains_mechanical_energy() {
+    let text = include_str!("../configs/column_lbm.toml");
+    let sets: Vec<String> = ["lbm.unit_length=3.2e-3", "lbm.unit_time=8e-6"].iter().map(|s| s.to_string()).collect();
+    let l = granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap();
+    let mut s = cpu(&l);
+    let (topo, dx, g) = (s.state.topo, s.params.units.dx, 9.81);
+    let energy = |s: &mut granflow::lbm::step::CpuLbm| {
+        let m = granflow::lbm::measure::measure(&topo, &s.fields().unwrap(), dx, g);
+        (m.kinetic + m.potential, m.potential, m.kinetic)
+    };
+    let (e0, pe0, _) = energy(&mut s);
+    let (mut lowest, mut worst, mut last_kinetic) = (e0, 0.0f64, 0.0);
+    for _ in 0..50 {
+        s.advance(2500).unwrap(); // 1 s in all
+        let (e, _, k) = energy(&mut s);
+        lowest = lowest.min(e);
+        worst = worst.max((e - lowest) / pe0);
+        last_kinetic = k;
+    }
+    eprintln!("coarse column, 1 s: largest rise of the mechanical energy {:.2e} of the initial potential energy; kinetic energy at 1 s {last_kinetic:.2e} J", worst);
+    assert!(worst < 5e-3, "the mechanical energy rose by {worst} of the initial potential energy");
+}
