@@ -62,15 +62,20 @@ fn thin_film_and_detaching_droplet_run_without_nan() {
     assert!(((s.state.total_mass() - m0) / m0).abs() < 1e-9);
 }
 
+/// The CPU solver of `configs/column_lbm.toml` on a lattice of spacing `dx` [m] and time
+/// step `dt` [s].
+fn column_lbm(dx: f64, dt: f64) -> granflow::lbm::step::CpuLbm {
+    let text = include_str!("../configs/column_lbm.toml");
+    let sets = [format!("lbm.unit_length={dx}"), format!("lbm.unit_time={dt}")];
+    cpu(&granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap())
+}
+
 /// The a = 4 column on a coarse lattice at the reference tau_min = 0.500001: stray, nearly
 /// empty surface cells used to sit at tau_min with nothing acting on them and blow the run
 /// up (Mach 9000 at t = 0.35 s at dx = 3.2 mm); now the speed stays bounded.
 #[test]
 fn the_column_at_tau_min_stays_below_the_free_fall_speed() {
-    let text = include_str!("../configs/column_lbm.toml");
-    let sets: Vec<String> = ["lbm.unit_length=6.4e-3", "lbm.unit_time=1.6e-5"].iter().map(|s| s.to_string()).collect();
-    let l = granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap();
-    let mut s = cpu(&l);
+    let mut s = column_lbm(6.4e-3, 1.6e-5);
     let m0 = s.state.total_mass();
     let u_fall = s.params.units.velocity_to_lattice((2.0 * 9.81 * 0.14_f64).sqrt());
     let mut umax_seen: f64 = 0.0;
@@ -95,10 +100,7 @@ fn the_column_at_tau_min_stays_below_the_free_fall_speed() {
 /// gained speed under gravity for good: the energy rose by 1% by 0.72 s and 3% by 1 s.
 #[test]
 fn the_coarse_column_never_gains_mechanical_energy() {
-    let text = include_str!("../configs/column_lbm.toml");
-    let sets: Vec<String> = ["lbm.unit_length=3.2e-3", "lbm.unit_time=8e-6"].iter().map(|s| s.to_string()).collect();
-    let l = granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap();
-    let mut s = cpu(&l);
+    let mut s = column_lbm(3.2e-3, 8e-6);
     let (topo, dx, g) = (s.state.topo, s.params.units.dx, 9.81);
     let energy = |s: &mut granflow::lbm::step::CpuLbm| {
         let m = granflow::lbm::measure::measure(&topo, &s.fields().unwrap(), dx, g);
