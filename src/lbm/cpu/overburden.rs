@@ -18,35 +18,27 @@ pub fn runs(p: &LbmParams) -> bool {
 /// own fill, so a liquid node under `k` full cells has `d = k + 1/2`. A solid node restarts
 /// the sum (material on an obstacle carries only what lies above it). With gravity tilted
 /// from -z, `g_z` is the component normal to the floor: `p = rho g h cos(theta)`, the
-/// original text's form. One column per work item, top to bottom; the fill is that of the
+/// original text's form. Layer by layer from the top, the columns of a layer in parallel
+/// (the GPU pass: one column per work item, top to bottom); the fill is that of the
 /// previous step (what `stream_collide` reads).
 pub fn overburden(p: &LbmParams, topo: &Topology, flags: &[u32], surface: &[Surface], pressure: &mut [f64]) {
-    let [nx, ny, nz] = topo.dims;
+    let layer = topo.dims[0] * topo.dims[1];
     let g = (-p.gravity[2]).max(0.0);
-    let columns: Vec<Vec<(usize, f64)>> = (0..nx * ny)
-        .into_par_iter()
-        .with_min_len(16)
-        .map(|col| {
-            let (x, y) = (col % nx, col / nx);
-            let mut out = Vec::with_capacity(nz);
-            let mut above = 0.0;
-            for z in (0..nz).rev() {
-                let n = topo.index([x, y, z]);
-                if flags[n] & TYPE_MASK == SOLID {
-                    above = 0.0;
-                    out.push((n, 0.0));
-                    continue;
-                }
+    // fill above each column, carried down layer by layer (a layer is contiguous: node =
+    // x + nx (y + ny z)), so each layer is written in parallel without a scratch copy
+    let mut above = vec![0.0; layer];
+    for (z, out) in pressure.chunks_mut(layer).enumerate().rev() {
+        let base = z * layer;
+        out.par_iter_mut().zip(above.par_iter_mut()).enumerate().with_min_len(256).for_each(|(col, (pr, a))| {
+            let n = base + col;
+            if flags[n] & TYPE_MASK == SOLID {
+                *a = 0.0;
+                *pr = 0.0;
+            } else {
                 let fill = surface[n].fill.clamp(0.0, 1.0);
-                out.push((n, g * (above + 0.5 * fill)));
-                above += fill;
+                *pr = g * (*a + 0.5 * fill);
+                *a += fill;
             }
-            out
-        })
-        .collect();
-    for col in columns {
-        for (n, v) in col {
-            pressure[n] = v;
-        }
+        });
     }
 }
