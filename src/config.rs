@@ -155,12 +155,24 @@ pub enum ContactModel {
     Hertzian,
 }
 
+/// Time integrator of the DEM (`dem.integrator`, physics.md 1.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Gear's 6-value predictor-corrector (the reference).
+    Gear,
+    /// Velocity Verlet (LIGGGHTS, LAMMPS): half kick, drift, forces, half kick.
+    Verlet,
+}
+
 /// DEM material and contact parameters (physics.md section 1).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DemConfig {
     /// `contactModel`.
     pub contact_model: ContactModel,
+    /// Time integrator: "gear" (default) or "verlet".
+    pub integrator: Integrator,
     /// `density`: grain density [kg/m^3].
     pub density: f64,
     /// `linearStiff`: normal stiffness k_n [N/m] (linear model).
@@ -200,12 +212,18 @@ pub struct DemConfig {
     /// correction; each further one re-evaluates the forces from the corrected state and
     /// corrects again. 2 widens Gear's stability limits about 5x (`src/dem/gear.rs`).
     pub corrector_iterations: u32,
+    /// Take the part of each grain's force and torque that is linear in its own velocity
+    /// (normal and tangential dashpots, the capped rolling moment) implicitly in the Gear
+    /// corrector (`Delta` scaled by `1 / (1 + c dt Lambda)`, physics.md 1.6, `src/dem/gear.rs`)
+    /// or in Verlet's second half kick (`c = 1/2`, `src/dem/verlet.rs`).
+    pub implicit_damping: bool,
 }
 
 impl Default for DemConfig {
     fn default() -> Self {
         Self {
             contact_model: ContactModel::Linear,
+            integrator: Integrator::Gear,
             density: 3750.0,
             linear_stiffness: 3.0e4,
             young_modulus: 2.1e11,
@@ -224,6 +242,7 @@ impl Default for DemConfig {
             multi_step: 0,
             max_contacts: 16,
             corrector_iterations: 1,
+            implicit_damping: true,
         }
     }
 }

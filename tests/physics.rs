@@ -90,7 +90,8 @@ fn friction_opposes_slip() {
         for (i, sign) in [(0usize, 1.0), (1usize, -1.0)] {
             let mut seen = false;
             for_each_contact(&p, &s.geom, &s.grid, &bins, &s.grains, i, |c| {
-                let (f, m, f_n, _) = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
+                let cf = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
+                let (f, m, f_n) = (cf.force, cf.moment, cf.f_n);
                 let f_t = f + c.n * f_n;
                 assert!(f_t.dot(slip) * sign > 0.0, "sf {sf}: grain {i} tangential force {f_t:?}");
                 assert!(f_t.length() <= p.mu_p * f_n * 1.000001, "Coulomb limit");
@@ -256,49 +257,59 @@ fn tangential_force_chatters_only_above_the_stability_limit() {
     assert_eq!(iterated, 0, "two corrector iterations: no sign flips at cr = 0.02");
 }
 
-/// A small pile in the column's narrow cell (W = 2.4 mm) settling at critical_ratio 0.01.
+/// Kinetic over potential energy of a small pile (60 grains in the column's narrow cell,
+/// W = 2.4 mm) after `t1` and `t1 + 0.05` s of settling, at critical ratio `cr` with
+/// `iters` corrector iterations and implicit damping on or off.
+fn pile_energy(cr: f64, iters: u32, implicit: bool, t1: f64) -> (f64, f64) {
+    pile_energy_with(granflow::config::Integrator::Gear, cr, iters, implicit, t1)
+}
+
+/// [`pile_energy`] with the given integrator.
+fn pile_energy_with(integrator: granflow::config::Integrator, cr: f64, iters: u32, implicit: bool, t1: f64) -> (f64, f64) {
+    let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+        c.integrator = integrator;
+        c.critical_ratio = cr;
+        c.corrector_iterations = iters;
+        c.implicit_damping = implicit;
+    });
+    let size = [0.0132, 0.0024, 0.03];
+    let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
+    let mut list = Vec::new();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
+    };
+    let h = 2.205e-3;
+    for k in 0..10 {
+        for i in 0..6 {
+            let r = 1e-3 * (1.0 + 0.1 * rnd());
+            let pos = DVec3::new((i as f64 + 0.5) * h + 1e-4 * rnd(), 1.2e-3 + 2e-4 * rnd(), (k as f64 + 0.5) * h);
+            list.push((pos, r, DVec3::ZERO, DVec3::ZERO));
+        }
+    }
+    let dt = p.dt;
+    let mut s = cpu(p, geom, size, grains(&list));
+    let energies = |s: &granflow::dem::step::CpuDem| {
+        let g = &s.grains;
+        let kin: f64 = (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum();
+        let pot: f64 = (0..g.len()).map(|i| g.mass[i] * 9.81 * g.pos(i).z).sum();
+        kin / pot
+    };
+    s.advance((t1 / dt) as u64).unwrap();
+    let a = energies(&s);
+    s.advance((0.05 / dt) as u64).unwrap();
+    (a, energies(&s))
+}
+
+/// A small pile settling at critical_ratio 0.01 without implicit damping.
 /// With one correction per step its grains keep spinning in place: the tangential
 /// dashpots of several contacts damp rotation faster than the first-order set's limit
 /// (gear.rs). With two corrector iterations the pile comes to rest and stays there.
-/// (At cr = 0.02 two iterations leave a slowly growing jitter of ~1e-10 J: 0.01 is the
-/// setting of the column configs.)
+/// (At cr = 0.02 two iterations leave a slowly growing jitter of ~1e-10 J.)
 #[test]
 fn pile_comes_to_rest_with_two_corrector_iterations() {
-    let settle = |iters: u32| {
-        let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
-            c.critical_ratio = 0.01;
-            c.corrector_iterations = iters;
-        });
-        let size = [0.0132, 0.0024, 0.03];
-        let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
-        let mut list = Vec::new();
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
-        };
-        let h = 2.205e-3;
-        for k in 0..10 {
-            for i in 0..6 {
-                let r = 1e-3 * (1.0 + 0.1 * rnd());
-                let pos = DVec3::new((i as f64 + 0.5) * h + 1e-4 * rnd(), 1.2e-3 + 2e-4 * rnd(), (k as f64 + 0.5) * h);
-                list.push((pos, r, DVec3::ZERO, DVec3::ZERO));
-            }
-        }
-        let dt = p.dt;
-        let mut s = cpu(p, geom, size, grains(&list));
-        let energies = |s: &granflow::dem::step::CpuDem| {
-            let g = &s.grains;
-            let kin: f64 = (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum();
-            let pot: f64 = (0..g.len()).map(|i| g.mass[i] * 9.81 * g.pos(i).z).sum();
-            kin / pot
-        };
-        s.advance((0.15 / dt) as u64).unwrap();
-        let a = energies(&s);
-        s.advance((0.05 / dt) as u64).unwrap();
-        (a, energies(&s))
-    };
-    let (one, two) = (settle(1), settle(2));
+    let (one, two) = (pile_energy(0.01, 1, false, 0.15), pile_energy(0.01, 2, false, 0.15));
     eprintln!(
         "kinetic / potential energy at 0.15 and 0.2 s, cr = 0.01: {:.2e}, {:.2e} (1 correction); {:.2e}, {:.2e} (2 iterations)",
         one.0, one.1, two.0, two.1
@@ -306,6 +317,16 @@ fn pile_comes_to_rest_with_two_corrector_iterations() {
     assert!(two.1 < 1e-9, "two iterations: the pile must be at rest, kinetic energy ratio {:e}", two.1);
     assert!(two.1 < 2.0 * two.0 + 1e-12, "two iterations: the energy must not grow at rest: {two:?}");
     assert!(one.1 > 1e3 * two.1, "one correction was expected to jitter: {:e} against {:e}", one.1, two.1);
+}
+
+#[test]
+fn pile_scan() {
+    for cr in [0.02, 0.05, 0.08, 0.1, 0.15] {
+        for imp in [true, false] {
+            let e = pile_energy_with(granflow::config::Integrator::Verlet, cr, 1, imp, 0.15);
+            eprintln!("verlet cr {cr} implicit {imp}: {:.2e} {:.2e}", e.0, e.1);
+        }
+    }
 }
 
 /// The force on an obstacle is the sum of what the grains exert on it: a grain resting on

@@ -27,7 +27,7 @@ struct Params {
     model: u32, static_friction: u32, max_contacts: u32, rolling_on: u32,
     k_n: f32, young: f32, poisson: f32, alpha_n: f32,
     alpha_t: f32, kt_ratio: f32, dynamic_ratio: f32, mu_p: f32,
-    rolling_c: f32, drag: f32, gear_c0: f32, pad0: f32,
+    rolling_c: f32, drag: f32, gear_c0: f32, implicit_damping: u32,
     walls: array<Wall, 8>,
     boxes: array<BoxObstacle, 4>,
 }
@@ -42,10 +42,12 @@ struct Grain {
     w: array<vec4<f32>, 6>,
 }
 
-// force.w = contact count, torque.w = contacts that did not fit the table
+// force.w = contact count, torque.w = contacts that did not fit the table,
+// damping.xy = damping rates [1/s] of translation and rotation (implicit corrector)
 struct GrainForce {
     force: vec4<f32>,
     torque: vec4<f32>,
+    damping: vec4<f32>,
 }
 
 struct ContactSlot {
@@ -115,19 +117,30 @@ fn tangential_stiffness(xi: f32, r_eff: f32) -> f32 {
     return 2.0 * 1.41421356 * params.young / ((2.0 - params.poisson) * (1.0 + params.poisson)) * sqrt(r_eff * xi);
 }
 
-// F_t = min(2 alpha_t sqrt(k_t m~) |u_t|, mu F_n) u_t / |u_t|
-fn viscous_friction(u_t: vec3<f32>, f_n: f32, mu: f32, k_t: f32, m_eff: f32) -> vec3<f32> {
-    let s = length(u_t);
-    if (s <= 0.0) {
-        return vec3<f32>(0.0);
+// coefficient of the normal dashpot 2 alpha_n sqrt(k_n m~), zero where the clamp holds F_n at 0
+fn normal_damping(xi: f32, m_eff: f32, r_eff: f32, f_n: f32) -> f32 {
+    if (f_n <= 0.0) {
+        return 0.0;
     }
-    let mag = min(2.0 * params.alpha_t * sqrt(k_t * m_eff) * s, mu * f_n);
-    return u_t * (mag / s);
+    return 2.0 * params.alpha_n * sqrt(normal_stiffness(xi, r_eff) * m_eff);
 }
 
+// force on grain 1, new spring, dashpot coefficient (secant while sliding) [kg/s]
 struct Friction {
     force: vec3<f32>,
     spring: vec3<f32>,
+    c_t: f32,
+}
+
+// F_t = min(2 alpha_t sqrt(k_t m~) |u_t|, mu F_n) u_t / |u_t|
+fn viscous_friction(u_t: vec3<f32>, f_n: f32, mu: f32, k_t: f32, m_eff: f32) -> Friction {
+    let c_t = 2.0 * params.alpha_t * sqrt(k_t * m_eff);
+    let s = length(u_t);
+    if (s <= 0.0) {
+        return Friction(vec3<f32>(0.0), vec3<f32>(0.0), c_t);
+    }
+    let mag = min(c_t * s, mu * f_n);
+    return Friction(u_t * (mag / s), vec3<f32>(0.0), mag / s);
 }
 
 // Cundall-Strack: rotate the spring into the tangent plane (length kept), extend by u_t dt,
@@ -140,28 +153,35 @@ fn cundall_strack(eps_old: vec3<f32>, n: vec3<f32>, u_t: vec3<f32>, f_n: f32, mu
         eps = eps * (len / l2);
     }
     eps = eps + u_t * params.dt;
-    let damp = u_t * (2.0 * params.alpha_t * sqrt(k_t * m_eff));
+    let c_t = 2.0 * params.alpha_t * sqrt(k_t * m_eff);
+    let damp = u_t * c_t;
     let trial = eps * k_t + damp;
     let tmag = length(trial);
     let limit = mu_s * f_n;
     if (tmag <= limit) {
-        return Friction(trial, eps);
+        return Friction(trial, eps, c_t);
     }
-    let f = trial * (params.dynamic_ratio * limit / tmag);
-    return Friction(f, (f - damp) / k_t);
+    let scale = params.dynamic_ratio * limit / tmag;
+    let f = trial * scale;
+    return Friction(f, (f - damp) / k_t, c_t * scale);
 }
 
 // M_r = -c F_n A_r w_rel/|w_rel|, capped at ROLLING_CAP |w_rel| / (dt (1/J1 + 1/J2))
 // (ROLLING_CAP: see src/dem/contact_law.rs)
+// Returns the moment and its secant damping coefficient |M_r| / |w_rel| [N m s].
 const ROLLING_CAP: f32 = 0.02;
-fn rolling_moment(w_rel: vec3<f32>, f_n: f32, a_r: f32, inv_j1: f32, inv_j2: f32) -> vec3<f32> {
+struct Rolling {
+    moment: vec3<f32>,
+    c_r: f32,
+}
+fn rolling_moment(w_rel: vec3<f32>, f_n: f32, a_r: f32, inv_j1: f32, inv_j2: f32) -> Rolling {
     let s = length(w_rel);
     if (s <= 0.0 || f_n <= 0.0) {
-        return vec3<f32>(0.0);
+        return Rolling(vec3<f32>(0.0), 0.0);
     }
     let cap = ROLLING_CAP * s / (params.dt * (inv_j1 + inv_j2));
     let mag = min(params.rolling_c * f_n * a_r, cap);
-    return -w_rel * (mag / s);
+    return Rolling(-w_rel * (mag / s), mag / s);
 }
 
 // closest-point contact of a sphere with a box; xi <= 0 when apart. n from grain to box.

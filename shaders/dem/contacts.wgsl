@@ -15,6 +15,7 @@
 
 var<private> acc_force: vec3<f32>;
 var<private> acc_torque: vec3<f32>;
+var<private> acc_damping: vec2<f32>;
 var<private> acc_count: u32;
 var<private> acc_stored: u32;
 var<private> acc_overflow: u32;
@@ -34,7 +35,7 @@ fn find_spring(i: u32, partner: u32) -> vec3<f32> {
 }
 
 // one contact of grain i with a partner whose surface moves at u_partner at the contact
-fn apply_contact(i: u32, ri: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n: vec3<f32>, xi: f32,
+fn apply_contact(i: u32, ri: f32, inv_m: f32, r2_over_j: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n: vec3<f32>, xi: f32,
                  m_eff: f32, r_eff: f32, u_partner: vec3<f32>, mu: f32, obstacle: u32) {
     let u_i = vi + cross(wi, ri * n);
     let u_rel = u_partner - u_i;
@@ -42,10 +43,9 @@ fn apply_contact(i: u32, ri: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n:
     let f_n = normal_force(xi, -un, m_eff, r_eff);
     let u_t = u_rel - n * un;
     let k_t = tangential_stiffness(xi, r_eff);
-    var f_t: vec3<f32>;
+    var fr: Friction;
     if (params.static_friction != 0u) {
-        let fr = cundall_strack(find_spring(i, partner), n, u_t, f_n, mu, k_t, m_eff);
-        f_t = fr.force;
+        fr = cundall_strack(find_spring(i, partner), n, u_t, f_n, mu, k_t, m_eff);
         if (acc_stored < params.max_contacts) {
             table_out[i * params.max_contacts + acc_stored] = ContactSlot(fr.spring, partner);
             acc_stored = acc_stored + 1u;
@@ -53,9 +53,12 @@ fn apply_contact(i: u32, ri: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n:
             acc_overflow = acc_overflow + 1u;
         }
     } else {
-        f_t = viscous_friction(u_t, f_n, mu * params.dynamic_ratio, k_t, m_eff);
+        fr = viscous_friction(u_t, f_n, mu * params.dynamic_ratio, k_t, m_eff);
     }
+    let f_t = fr.force;
     let f = -n * f_n + f_t;
+    let c_n = normal_damping(xi, m_eff, r_eff, f_n);
+    acc_damping = acc_damping + vec2<f32>(max(c_n, fr.c_t) * inv_m, fr.c_t * r2_over_j);
     acc_force = acc_force + f;
     acc_torque = acc_torque + cross(ri * n, f_t);
     acc_count = acc_count + 1u;
@@ -79,6 +82,9 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     let wi = gi.w;
     acc_force = vec3<f32>(0.0);
     acc_torque = vec3<f32>(0.0);
+    acc_damping = vec2<f32>(0.0);
+    let inv_m = 1.0 / mi;
+    let r2_over_j = ri * ri / gi.shape.z;
     acc_count = 0u;
     acc_stored = 0u;
     acc_overflow = 0u;
@@ -111,7 +117,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let mj = gj.shape.y;
                     let wj = gj.w;
                     let u_j = gj.v + cross(wj, -rj * n);
-                    apply_contact(i, ri, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
+                    apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
                 }
             }
         }
@@ -123,7 +129,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dist = dot(nw, rel_to_wall(gi, w));
         let xi = ri - dist;
         if (xi > 0.0) {
-            apply_contact(i, ri, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES);
         }
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
@@ -132,14 +138,14 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dist = length(d);
         let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
-            apply_contact(i, ri, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.radius / (ri + s.radius), vec3<f32>(0.0), s.friction, s.obstacle);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.radius / (ri + s.radius), vec3<f32>(0.0), s.friction, s.obstacle);
         }
     }
     for (var k = 0u; k < params.n_boxes; k = k + 1u) {
         let b = params.boxes[k];
         let h = box_contact(b, rel_to_box(gi, b), ri);
         if (h.xi > 0.0) {
-            apply_contact(i, ri, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle);
         }
     }
     if (params.static_friction != 0u) {
@@ -147,5 +153,6 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
             table_out[i * params.max_contacts + k] = ContactSlot(vec3<f32>(0.0), EMPTY);
         }
     }
-    forces[i] = GrainForce(vec4<f32>(acc_force, f32(acc_count)), vec4<f32>(acc_torque, f32(acc_overflow)));
+    forces[i] = GrainForce(vec4<f32>(acc_force, f32(acc_count)), vec4<f32>(acc_torque, f32(acc_overflow)),
+                           vec4<f32>(acc_damping, 0.0, 0.0));
 }

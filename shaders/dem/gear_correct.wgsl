@@ -1,6 +1,7 @@
 // Gear corrector (physics.md 1.6): second-order set on positions with c_0 from the
 // uniform (see src/dem/gear.rs for the test that chose it), first-order set on angular
-// velocities. Acceleration a = F/m + g - 3 pi eta d u / m. CPU twin: src/dem/cpu/gear_correct.rs.
+// velocities. Acceleration a = F/m + g - 3 pi eta d u / m. With implicit_damping each Delta
+// is scaled by 1 / (1 + c dt Lambda) with the grain's damping rates. CPU twin: src/dem/cpu/gear_correct.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> grains: array<Grain>;
@@ -20,14 +21,21 @@ fn gear_correct(@builtin(global_invocation_id) gid: vec3<u32>) {
     let inertia = g.shape.z;
     let vel = g.x[0].xyz / dt;
     let a = (f.force.xyz - vel * (params.drag * 2.0 * r)) / m + vec3<f32>(params.gx, params.gy, params.gz);
-    let delta = a * (0.5 * dt * dt) - g.x[1].xyz;
+    // implicit damping (src/dem/gear.rs, implicit_factor): Delta / (1 + c dt Lambda)
+    var fv = 1.0;
+    var fw = 1.0;
+    if (params.implicit_damping != 0u) {
+        fv = 1.0 / (1.0 + (251.0 / 720.0) * dt * f.damping.x);
+        fw = 1.0 / (1.0 + (95.0 / 288.0) * dt * f.damping.y);
+    }
+    let delta = (a * (0.5 * dt * dt) - g.x[1].xyz) * fv;
     fix_add(&g, delta * params.gear_c0);
     g.x[0] = vec4<f32>(g.x[0].xyz + delta * (251.0 / 360.0), 0.0);
     g.x[1] = vec4<f32>(g.x[1].xyz + delta, 0.0);
     g.x[2] = vec4<f32>(g.x[2].xyz + delta * (11.0 / 18.0), 0.0);
     g.x[3] = vec4<f32>(g.x[3].xyz + delta * (1.0 / 6.0), 0.0);
     g.x[4] = vec4<f32>(g.x[4].xyz + delta * (1.0 / 60.0), 0.0);
-    let dw = vec4<f32>(f.torque.xyz / inertia * dt, 0.0) - g.w[1];
+    let dw = (vec4<f32>(f.torque.xyz / inertia * dt, 0.0) - g.w[1]) * fw;
     g.w[0] = g.w[0] + dw * (95.0 / 288.0);
     g.w[1] = g.w[1] + dw;
     g.w[2] = g.w[2] + dw * (25.0 / 24.0);

@@ -1,5 +1,6 @@
 // Rolling resistance (constant directional moment, physics.md 1.5), capped so that it can
-// at most bring the relative rotation to zero within one step. Adds to forces[i].torque.
+// at most bring the relative rotation to zero within one step. Adds to forces[i].torque,
+// and its secant damping coefficient over J to forces[i].damping.y.
 // Dispatched only when rolling_coefficient > 0. CPU twin: src/dem/cpu/rolling.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -10,7 +11,7 @@
 @group(0) @binding(5) var<storage, read> spheres: array<ObstacleSphere>;
 
 fn moment_of(ri: f32, vi: vec3<f32>, wi: vec3<f32>, inv_ji: f32, n: vec3<f32>, xi: f32, m_eff: f32, r_eff: f32,
-             a_r: f32, u_partner: vec3<f32>, w_partner: vec3<f32>, inv_jp: f32) -> vec3<f32> {
+             a_r: f32, u_partner: vec3<f32>, w_partner: vec3<f32>, inv_jp: f32) -> Rolling {
     let u_i = vi + cross(wi, ri * n);
     let xi_dot = -dot(u_partner - u_i, n);
     let f_n = normal_force(xi, xi_dot, m_eff, r_eff);
@@ -29,7 +30,7 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
     let inv_ji = 1.0 / gi.shape.z;
     let vi = gi.v;
     let wi = gi.w;
-    var m = vec3<f32>(0.0);
+    var m = Rolling(vec3<f32>(0.0), 0.0);
     let c = cell_coords(grain_pos(gi));
     for (var dz = -1; dz <= 1; dz = dz + 1) {
         let z = c.z + dz;
@@ -57,7 +58,8 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let wj = gj.w;
                     let u_j = gj.v + cross(wj, -rj * n);
                     let r_eff = ri * rj / (ri + rj);
-                    m = m + moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.shape.z);
+                    let r = moment_of(ri, vi, wi, inv_ji, n, xi, mi * mj / (mi + mj), r_eff, r_eff, u_j, wj, 1.0 / gj.shape.z);
+                    m = Rolling(m.moment + r.moment, m.c_r + r.c_r);
                 }
             }
         }
@@ -69,7 +71,8 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
         let nw = vec3<f32>(w.nx, w.ny, w.nz);
         let xi = ri - dot(nw, rel_to_wall(gi, w));
         if (xi > 0.0) {
-            m = m + moment_of(ri, vi, wi, inv_ji, -nw, xi, mi, ri, ri, zero, zero, 0.0);
+            let r = moment_of(ri, vi, wi, inv_ji, -nw, xi, mi, ri, ri, zero, zero, 0.0);
+                    m = Rolling(m.moment + r.moment, m.c_r + r.c_r);
         }
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
@@ -78,16 +81,19 @@ fn rolling(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dist = length(d);
         let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
-            m = m + moment_of(ri, vi, wi, inv_ji, d / dist, xi, mi, ri * s.radius / (ri + s.radius), ri, zero, zero, 0.0);
+            let r = moment_of(ri, vi, wi, inv_ji, d / dist, xi, mi, ri * s.radius / (ri + s.radius), ri, zero, zero, 0.0);
+                    m = Rolling(m.moment + r.moment, m.c_r + r.c_r);
         }
     }
     for (var k = 0u; k < params.n_boxes; k = k + 1u) {
         let b = params.boxes[k];
         let h = box_contact(b, rel_to_box(gi, b), ri);
         if (h.xi > 0.0) {
-            m = m + moment_of(ri, vi, wi, inv_ji, h.n, h.xi, mi, ri, ri, zero, zero, 0.0);
+            let r = moment_of(ri, vi, wi, inv_ji, h.n, h.xi, mi, ri, ri, zero, zero, 0.0);
+                    m = Rolling(m.moment + r.moment, m.c_r + r.c_r);
         }
     }
     let t = forces[i].torque;
-    forces[i].torque = vec4<f32>(t.xyz + m, t.w);
+    forces[i].torque = vec4<f32>(t.xyz + m.moment, t.w);
+    forces[i].damping.y = forces[i].damping.y + m.c_r * inv_ji;
 }

@@ -55,6 +55,16 @@ pub fn normal_force(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64)
     (k * xi + 2.0 * p.alpha_n * (k * m_eff).sqrt() * xi_dot).max(0.0)
 }
 
+/// Coefficient of the normal dashpot `2 alpha_n sqrt(k_n m~)` [kg/s], or zero where the
+/// clamp holds the force at zero (then the force does not depend on the velocity).
+/// Summed into the grain's damping rate for the implicit corrector (`gear::implicit_factor`).
+pub fn normal_damping(p: &DemParams, xi: f64, m_eff: f64, r_eff: f64, f_n: f64) -> f64 {
+    if f_n <= 0.0 {
+        return 0.0;
+    }
+    2.0 * p.alpha_n * (normal_stiffness(p, xi, r_eff) * m_eff).sqrt()
+}
+
 /// Tangential stiffness: `k_t = ratio k_n` (linear) or Mindlin-Tsuji
 /// `k_t = 2 sqrt(2) E / ((2 - nu)(1 + nu)) sqrt(r~ xi)` (Hertz), physics.md 1.3.
 pub fn tangential_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
@@ -67,14 +77,16 @@ pub fn tangential_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
 }
 
 /// Viscous (Haff & Werner) friction, static friction off, on grain 1:
-/// `F_t = min(2 alpha_t sqrt(k_t m~) |u_t|, mu F_n) u_t / |u_t|`.
-pub fn viscous_friction(p: &DemParams, u_t: DVec3, f_n: f64, mu: f64, k_t: f64, m_eff: f64) -> DVec3 {
+/// `F_t = min(2 alpha_t sqrt(k_t m~) |u_t|, mu F_n) u_t / |u_t|`. Returns the force and its
+/// secant dashpot coefficient `|F_t| / |u_t|` [kg/s] (`2 alpha_t sqrt(k_t m~)` below the cap).
+pub fn viscous_friction(p: &DemParams, u_t: DVec3, f_n: f64, mu: f64, k_t: f64, m_eff: f64) -> (DVec3, f64) {
+    let c_t = 2.0 * p.alpha_t * (k_t * m_eff).sqrt();
     let s = u_t.length();
     if s <= 0.0 {
-        return DVec3::ZERO;
+        return (DVec3::ZERO, c_t);
     }
-    let mag = (2.0 * p.alpha_t * (k_t * m_eff).sqrt() * s).min(mu * f_n);
-    u_t * (mag / s)
+    let mag = (c_t * s).min(mu * f_n);
+    (u_t * (mag / s), mag / s)
 }
 
 /// Cundall-Strack friction on grain 1 with the contact's spring `eps` (physics.md 1.3).
@@ -82,7 +94,9 @@ pub fn viscous_friction(p: &DemParams, u_t: DVec3, f_n: f64, mu: f64, k_t: f64, 
 /// `eps` is first rotated into the current tangent plane (normal part removed, length kept),
 /// then extended by `u_t dt`. Trial `F* = k_t eps + 2 alpha_t sqrt(k_t m~) u_t`; it sticks if
 /// `|F*| <= mu_s F_n`, otherwise it slides with `mu_d F_n F*/|F*|` and the spring is reset to
-/// `k_t eps = F_t - damping`. Returns (force on grain 1, new spring).
+/// `k_t eps = F_t - damping`. Returns (force on grain 1, new spring, dashpot coefficient):
+/// the last is the part of the force linear in the slip velocity, `2 alpha_t sqrt(k_t m~)`
+/// while it sticks and that times `mu_d F_n / |F*|` while it slides [kg/s].
 pub fn cundall_strack(
     p: &DemParams,
     eps_old: DVec3,
@@ -92,7 +106,7 @@ pub fn cundall_strack(
     mu_s: f64,
     k_t: f64,
     m_eff: f64,
-) -> (DVec3, DVec3) {
+) -> (DVec3, DVec3, f64) {
     let len = eps_old.length();
     let mut eps = eps_old - n * eps_old.dot(n);
     let l2 = eps.length();
@@ -100,15 +114,17 @@ pub fn cundall_strack(
         eps *= len / l2;
     }
     eps += u_t * p.dt;
-    let damp = u_t * (2.0 * p.alpha_t * (k_t * m_eff).sqrt());
+    let c_t = 2.0 * p.alpha_t * (k_t * m_eff).sqrt();
+    let damp = u_t * c_t;
     let trial = eps * k_t + damp;
     let tmag = trial.length();
     let limit = mu_s * f_n;
     if tmag <= limit {
-        (trial, eps)
+        (trial, eps, c_t)
     } else {
-        let f = trial * (p.dynamic_ratio * limit / tmag);
-        (f, (f - damp) / k_t)
+        let scale = p.dynamic_ratio * limit / tmag;
+        let f = trial * scale;
+        (f, (f - damp) / k_t, c_t * scale)
     }
 }
 
@@ -123,12 +139,14 @@ pub const ROLLING_CAP: f64 = 0.02;
 /// Rolling resistance on grain 1 (physics.md 1.5): `M_r = -c F_n A_r w_rel / |w_rel|`,
 /// with `w_rel = w1 - w2`, capped so that it can never reverse `w_rel` within one step:
 /// `|M_r| <= ROLLING_CAP |w_rel| / (dt (1/J1 + 1/J2))` (`inv_j2 = 0` for walls and obstacles).
-pub fn rolling_moment(p: &DemParams, w_rel: DVec3, f_n: f64, a_r: f64, inv_j1: f64, inv_j2: f64) -> DVec3 {
+/// Returns the moment and its secant damping coefficient `|M_r| / |w_rel|` [N m s] (the
+/// grain's rotational damping rate gains that times 1/J1, `gear::implicit_factor`).
+pub fn rolling_moment(p: &DemParams, w_rel: DVec3, f_n: f64, a_r: f64, inv_j1: f64, inv_j2: f64) -> (DVec3, f64) {
     let s = w_rel.length();
     if s <= 0.0 || f_n <= 0.0 {
-        return DVec3::ZERO;
+        return (DVec3::ZERO, 0.0);
     }
     let cap = ROLLING_CAP * s / (p.dt * (inv_j1 + inv_j2));
     let mag = (p.rolling_coefficient * f_n * a_r).min(cap);
-    -w_rel * (mag / s)
+    (-w_rel * (mag / s), mag / s)
 }

@@ -42,6 +42,26 @@ pub const GEAR2_C: [f64; 5] = [251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 /
 /// Corrector coefficients c_0..c_5 of the first-order 6-value set.
 pub const GEAR1_C: [f64; 6] = [95.0 / 288.0, 1.0, 25.0 / 24.0, 35.0 / 72.0, 5.0 / 48.0, 1.0 / 120.0];
 
+/// Weight with which the second-order corrector's `Delta` changes the velocity per dt:
+/// `dt u += c_1 Delta`, so `u` changes by `c_1 / dt Delta` and `dt^2/2 a` by `c_1/2 dt Lambda Delta`.
+pub const IMPLICIT_WEIGHT_VELOCITY: f64 = 251.0 / 720.0;
+
+/// Weight with which the first-order corrector's `Delta` changes the angular velocity: `c_0`.
+pub const IMPLICIT_WEIGHT_ANGULAR: f64 = 95.0 / 288.0;
+
+/// Implicit damping in the corrector (physics.md 1.6, stiff dissipation): `Delta` is scaled
+/// by `1 / (1 + c dt Lambda)`, where `Lambda` [1/s] is the grain's summed damping rate
+/// (`GrainForces::damping`) and c the weight with which `Delta` changes the damped value
+/// ([`IMPLICIT_WEIGHT_VELOCITY`], [`IMPLICIT_WEIGHT_ANGULAR`]). The force is then evaluated,
+/// in its part linear in the grain's own velocity, at the corrected rather than the
+/// predicted velocity: exact for one linear dashpot. Measured limits
+/// (`tests/gear.rs`, `implicit_damping_widens_the_dissipative_limits`): the first-order set
+/// on w' = -lambda w goes from lambda dt < 0.07 to < 1.0; the second-order set at
+/// zeta = 1.9 from w dt = 0.04 to 0.38.
+pub fn implicit_factor(weight: f64, dt: f64, rate: f64) -> f64 {
+    1.0 / (1.0 + weight * dt * rate)
+}
+
 /// Pascal-triangle predictor on 6 scaled derivatives (any element type with + and scalar *).
 pub fn predict<T>(x: &mut [T; 6])
 where
@@ -59,7 +79,15 @@ pub fn correct_second<T>(x: &mut [T; 6], accel: T, dt: f64, c0: f64)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
 {
-    let delta = accel * (0.5 * dt * dt) - x[2];
+    correct_second_damped(x, accel, dt, c0, 1.0);
+}
+
+/// [`correct_second`] with `Delta` scaled by `factor` ([`implicit_factor`]).
+pub fn correct_second_damped<T>(x: &mut [T; 6], accel: T, dt: f64, c0: f64, factor: f64)
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
+{
+    let delta = (accel * (0.5 * dt * dt) - x[2]) * factor;
     x[0] = x[0] + delta * c0;
     for k in 1..6 {
         x[k] = x[k] + delta * GEAR2_C[k - 1];
@@ -71,7 +99,15 @@ pub fn correct_first<T>(w: &mut [T; 6], rate: T, dt: f64)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
 {
-    let delta = rate * dt - w[1];
+    correct_first_damped(w, rate, dt, 1.0);
+}
+
+/// [`correct_first`] with `Delta` scaled by `factor` ([`implicit_factor`]).
+pub fn correct_first_damped<T>(w: &mut [T; 6], rate: T, dt: f64, factor: f64)
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
+{
+    let delta = (rate * dt - w[1]) * factor;
     for k in 0..6 {
         w[k] = w[k] + delta * GEAR1_C[k];
     }

@@ -14,4 +14,5 @@ pub mod gpu;
 pub mod grid;
 pub mod params;
 pub mod state;
+pub mod verlet;
 pub mod step;

@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::contact_law::{hertz_contact_time, hertz_damping_ratio, linear_contact_time, linear_damping_ratio};
 use super::gear::GEAR_C0;
-use crate::config::{ContactModel, DemConfig};
+use crate::config::{ContactModel, DemConfig, Integrator};
 
 /// The normal contact law and its constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +60,10 @@ pub struct DemParams {
     pub max_contacts: usize,
     /// Corrector iterations per step (`dem.corrector_iterations`, P(EC)^k).
     pub corrector_iterations: u32,
+    /// Time integrator (`dem.integrator`).
+    pub integrator: Integrator,
+    /// Damping taken implicitly in the corrector (`dem.implicit_damping`, `gear::implicit_factor`).
+    pub implicit_damping: bool,
 }
 
 impl DemParams {
@@ -101,6 +105,8 @@ impl DemParams {
             gear_c0: GEAR_C0,
             max_contacts: c.max_contacts as usize,
             corrector_iterations: c.corrector_iterations,
+            implicit_damping: c.implicit_damping,
+            integrator: c.integrator,
         }
     }
 

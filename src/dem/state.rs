@@ -117,6 +117,11 @@ pub struct GrainForces {
     pub force: Vec<DVec3>,
     /// Contact and rolling moment [N m].
     pub torque: Vec<DVec3>,
+    /// Damping rates [1/s] of the grain's translation and rotation: the summed coefficients
+    /// of the forces linear in its own velocity (dashpots, capped rolling moment) over its
+    /// mass and moment of inertia, `Lambda_v = sum max(c_n, c_t) / m`,
+    /// `Lambda_w = sum (c_t r^2 + c_r) / J` (physics.md 1.6, stiff dissipation).
+    pub damping: Vec<[f64; 2]>,
     /// Number of contacts.
     pub contacts: Vec<u32>,
     /// Contacts that did not fit the contact table.
@@ -131,6 +136,7 @@ impl GrainForces {
         Self {
             force: vec![DVec3::ZERO; n],
             torque: vec![DVec3::ZERO; n],
+            damping: vec![[0.0; 2]; n],
             contacts: vec![0; n],
             overflow: vec![0; n],
             obstacle_force: vec![DVec3::ZERO; n * super::geometry::MAX_OBSTACLES],

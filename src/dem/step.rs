@@ -3,7 +3,11 @@
 
 use std::time::Instant;
 
-use super::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling};
+use super::cpu::{
+    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling, verlet_drift::verlet_drift,
+    verlet_kick::verlet_kick,
+};
+use crate::config::Integrator;
 use super::geometry::Geometry;
 use super::grid::{CellBins, Grid};
 use super::params::DemParams;
@@ -15,6 +19,17 @@ use crate::error::Result;
 /// k times: P(EC)^k. Every evaluation reads the springs of the step's start, and only the
 /// last one's become the next step's.
 pub const STAGES: [&str; 5] = ["gear_predict", "bin", "contacts", "rolling", "gear_correct"];
+
+/// The stages of a velocity Verlet step (`dem.integrator = "verlet"`): drift, forces, kick.
+pub const VERLET_STAGES: [&str; 5] = ["verlet_drift", "bin", "contacts", "rolling", "verlet_kick"];
+
+/// The stage names of a step with this integrator.
+pub fn stages(integrator: Integrator) -> [&'static str; 5] {
+    match integrator {
+        Integrator::Gear => STAGES,
+        Integrator::Verlet => VERLET_STAGES,
+    }
+}
 
 /// State and forces read back for output and measurement.
 #[derive(Debug, Clone)]
@@ -79,8 +94,11 @@ impl CpuDem {
     }
 
     /// One step: the stages of [`STAGES`] in order, the evaluate-correct part
-    /// `corrector_iterations` times.
+    /// `corrector_iterations` times; with Verlet those of [`VERLET_STAGES`], once.
     pub fn step(&mut self) {
+        if self.params.integrator == Integrator::Verlet {
+            return self.step_verlet();
+        }
         let mut t = Instant::now();
         let mut lap = |k: usize, times: &mut [f64; 5]| {
             let now = Instant::now();
@@ -90,19 +108,39 @@ impl CpuDem {
         gear_predict(&mut self.grains);
         lap(0, &mut self.times);
         for _ in 0..self.params.corrector_iterations.max(1) {
-            bin_particles(&mut self.bins, &self.grid, &self.grains);
-            lap(1, &mut self.times);
-            let [t_in, t_out] = &mut self.tables;
-            contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
-            lap(2, &mut self.times);
-            if self.params.rolling_on() {
-                rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
-            }
-            lap(3, &mut self.times);
+            self.evaluate(&mut lap);
             gear_correct(&self.params, &mut self.grains, &self.forces);
             lap(4, &mut self.times);
         }
         self.tables.swap(0, 1);
+    }
+
+    fn step_verlet(&mut self) {
+        let mut t = Instant::now();
+        let mut lap = |k: usize, times: &mut [f64; 5]| {
+            let now = Instant::now();
+            times[k] += (now - t).as_secs_f64();
+            t = now;
+        };
+        verlet_drift(&mut self.grains);
+        lap(0, &mut self.times);
+        self.evaluate(&mut lap);
+        verlet_kick(&self.params, &mut self.grains, &self.forces);
+        lap(4, &mut self.times);
+        self.tables.swap(0, 1);
+    }
+
+    /// The force stages (bin, contacts, rolling) from the current state.
+    fn evaluate(&mut self, lap: &mut impl FnMut(usize, &mut [f64; 5])) {
+        bin_particles(&mut self.bins, &self.grid, &self.grains);
+        lap(1, &mut self.times);
+        let [t_in, t_out] = &mut self.tables;
+        contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
+        lap(2, &mut self.times);
+        if self.params.rolling_on() {
+            rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
+        }
+        lap(3, &mut self.times);
     }
 }
 
@@ -127,6 +165,6 @@ impl DemBackend for CpuDem {
         Ok(())
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
-        STAGES.iter().copied().zip(self.times).collect()
+        stages(self.params.integrator).iter().copied().zip(self.times).collect()
     }
 }

@@ -2,12 +2,14 @@
 //! each LBM pass `shaders/lbm/common.wgsl` followed by the pass file.
 
 /// The DEM passes: (file stem, entry points).
-pub const DEM_PASSES: [(&str, &[&str]); 5] = [
+pub const DEM_PASSES: [(&str, &[&str]); 7] = [
     ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
     ("contacts", &["contacts"]),
     ("rolling", &["rolling"]),
     ("gear_predict", &["gear_predict"]),
     ("gear_correct", &["gear_correct"]),
+    ("verlet_drift", &["verlet_drift"]),
+    ("verlet_kick", &["verlet_kick"]),
 ];
 
 const DEM_COMMON: &str = include_str!("../../shaders/dem/common.wgsl");
@@ -20,6 +22,8 @@ pub fn dem_source(pass: &str) -> String {
         "rolling" => include_str!("../../shaders/dem/rolling.wgsl"),
         "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
         "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
+        "verlet_drift" => include_str!("../../shaders/dem/verlet_drift.wgsl"),
+        "verlet_kick" => include_str!("../../shaders/dem/verlet_kick.wgsl"),
         other => panic!("unknown DEM pass {other}"),
     };
     format!("{DEM_COMMON}\n{body}")

@@ -6,7 +6,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::dem::contact_law::{cundall_strack, normal_force, tangential_stiffness, viscous_friction};
+use crate::dem::contact_law::{cundall_strack, normal_damping, normal_force, tangential_stiffness, viscous_friction};
 use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
@@ -121,9 +121,25 @@ pub fn for_each_contact(
     }
 }
 
-/// Force on grain i from one contact: (force on grain 1, moment on grain 1, normal force
-/// magnitude, new spring). Physics.md 1.1-1.4.
-pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: DVec3) -> (DVec3, DVec3, f64, DVec3) {
+/// What one contact does to grain i (grain 1), physics.md 1.1-1.4.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactForce {
+    /// Force on grain 1 [N].
+    pub force: DVec3,
+    /// Moment on grain 1 [N m].
+    pub moment: DVec3,
+    /// Normal force magnitude F_n [N].
+    pub f_n: f64,
+    /// New tangential spring eps [m].
+    pub spring: DVec3,
+    /// Normal dashpot coefficient [kg/s] (zero while the clamp holds F_n at zero).
+    pub c_n: f64,
+    /// Tangential dashpot coefficient [kg/s] (secant while sliding).
+    pub c_t: f64,
+}
+
+/// Force on grain i from one contact, with the spring read for it (`eps_old`).
+pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: DVec3) -> ContactForce {
     let ri = g.radius[i];
     let u_i = g.x[i][1] / p.dt + g.w[i][0].cross(ri * c.n);
     let u_rel = c.u_partner - u_i;
@@ -131,14 +147,20 @@ pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: 
     let f_n = normal_force(p, c.xi, -un, c.m_eff, c.r_eff);
     let u_t = u_rel - c.n * un;
     let k_t = tangential_stiffness(p, c.xi, c.r_eff);
-    let (f_t, eps) = if p.static_friction {
+    let (f_t, spring, c_t) = if p.static_friction {
         cundall_strack(p, eps_old, c.n, u_t, f_n, c.mu, k_t, c.m_eff)
     } else {
-        (viscous_friction(p, u_t, f_n, c.mu * p.dynamic_ratio, k_t, c.m_eff), DVec3::ZERO)
+        let (f, c_t) = viscous_friction(p, u_t, f_n, c.mu * p.dynamic_ratio, k_t, c.m_eff);
+        (f, DVec3::ZERO, c_t)
     };
-    let force = -c.n * f_n + f_t;
-    let moment = (ri * c.n).cross(f_t);
-    (force, moment, f_n, eps)
+    ContactForce {
+        force: -c.n * f_n + f_t,
+        moment: (ri * c.n).cross(f_t),
+        f_n,
+        spring,
+        c_n: normal_damping(p, c.xi, c.m_eff, c.r_eff, f_n),
+        c_t,
+    }
 }
 
 /// Result of the `contacts` pass for one grain.
@@ -146,6 +168,7 @@ pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: 
 struct GrainSum {
     force: DVec3,
     torque: DVec3,
+    damping: [f64; 2],
     count: u32,
     overflow: u32,
     obstacle: [DVec3; MAX_OBSTACLES],
@@ -165,12 +188,17 @@ pub fn contacts(
 ) {
     let grain = |i: usize, slots: &mut [ContactSlot]| {
         let mut s = GrainSum::default();
+        let inv_m = 1.0 / g.mass[i];
+        let r2_over_j = g.radius[i] * g.radius[i] / g.inertia[i];
         let mut stored = 0usize;
         for_each_contact(p, geom, grid, bins, g, i, |c| {
             let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
-            let (f, m, _, eps) = contact_force(p, g, i, c, eps_old);
+            let cf = contact_force(p, g, i, c, eps_old);
+            let (f, eps) = (cf.force, cf.spring);
             s.force += f;
-            s.torque += m;
+            s.torque += cf.moment;
+            s.damping[0] += cf.c_n.max(cf.c_t) * inv_m;
+            s.damping[1] += cf.c_t * r2_over_j;
             s.count += 1;
             if let Some(k) = c.obstacle {
                 s.obstacle[k] -= f;
@@ -200,6 +228,7 @@ pub fn contacts(
     for (i, s) in sums.iter().enumerate() {
         out.force[i] = s.force;
         out.torque[i] = s.torque;
+        out.damping[i] = s.damping;
         out.contacts[i] = s.count;
         out.overflow[i] = s.overflow;
         out.obstacle_force[i * MAX_OBSTACLES..(i + 1) * MAX_OBSTACLES].copy_from_slice(&s.obstacle);

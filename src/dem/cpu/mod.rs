@@ -6,6 +6,8 @@ pub mod contacts;
 pub mod gear_correct;
 pub mod gear_predict;
 pub mod rolling;
+pub mod verlet_drift;
+pub mod verlet_kick;
 
 /// Below this many grains a pass runs on the calling thread: handing a few hundred grains
 /// to the thread pool costs more than it saves.

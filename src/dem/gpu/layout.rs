@@ -48,7 +48,8 @@ pub struct GpuGrain {
     pub w: [[f32; 4]; 6],
 }
 
-/// WGSL `GrainForce`: force (w = contact count) and moment (w = table overflow).
+/// WGSL `GrainForce`: force (w = contact count), moment (w = table overflow) and the
+/// damping rates of the implicit corrector.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuForce {
@@ -56,6 +57,8 @@ pub struct GpuForce {
     pub force: [f32; 4],
     /// Moment [N m]; w = contacts that did not fit the table.
     pub torque: [f32; 4],
+    /// Damping rates [1/s] of translation (x) and rotation (y); z, w unused.
+    pub damping: [f32; 4],
 }
 
 /// WGSL `ContactSlot`.
@@ -154,7 +157,7 @@ pub struct ParamsU {
     rolling_c: f32,
     drag: f32,
     gear_c0: f32,
-    pad0: f32,
+    implicit_damping: u32,
     walls: [WallU; MAX_WALLS],
     boxes: [BoxU; MAX_BOXES],
 }
@@ -235,7 +238,7 @@ impl ParamsU {
             rolling_c: p.rolling_coefficient as f32,
             drag: p.drag as f32,
             gear_c0: p.gear_c0 as f32,
-            pad0: 0.0,
+            implicit_damping: p.implicit_damping as u32,
             walls,
             boxes,
         }

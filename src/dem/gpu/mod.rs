@@ -38,6 +38,10 @@ pub enum Pass {
     Rolling,
     /// `gear_correct.wgsl`.
     GearCorrect,
+    /// `verlet_drift.wgsl`.
+    VerletDrift,
+    /// `verlet_kick.wgsl`.
+    VerletKick,
 }
 
 impl Pass {
@@ -49,13 +53,24 @@ impl Pass {
             Pass::Contacts | Pass::ContactsIterate => "contacts",
             Pass::Rolling => "rolling",
             Pass::GearCorrect => "gear_correct",
+            Pass::VerletDrift => "verlet_drift",
+            Pass::VerletKick => "verlet_kick",
         }
     }
 }
 
 /// The passes of one step, in order (rolling only with c > 0): predict, then bin, contacts,
-/// rolling, correct `corrector_iterations` times, the order of `CpuDem::step`.
+/// rolling, correct `corrector_iterations` times, the order of `CpuDem::step`; with Verlet
+/// drift, bin, contacts, rolling, kick.
 pub fn step_passes(p: &DemParams) -> Vec<Pass> {
+    if p.integrator == crate::config::Integrator::Verlet {
+        let mut v = vec![Pass::VerletDrift, Pass::Bin, Pass::Contacts];
+        if p.rolling_on() {
+            v.push(Pass::Rolling);
+        }
+        v.push(Pass::VerletKick);
+        return v;
+    }
     let k = p.corrector_iterations.max(1);
     let mut v = vec![Pass::GearPredict];
     for it in 0..k {
@@ -93,6 +108,8 @@ pub struct GpuDem {
     p_rolling: wgpu::ComputePipeline,
     p_predict: wgpu::ComputePipeline,
     p_correct: wgpu::ComputePipeline,
+    p_drift: wgpu::ComputePipeline,
+    p_kick: wgpu::ComputePipeline,
     bg_bin: wgpu::BindGroup,
     bg_contacts: [wgpu::BindGroup; 2],
     bg_rolling: wgpu::BindGroup,
@@ -151,6 +168,8 @@ impl GpuDem {
         let p_rolling = pipelines(d, &dem_source, "rolling", &l_rolling, &["rolling"]).remove(0);
         let p_predict = pipelines(d, &dem_source, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
         let p_correct = pipelines(d, &dem_source, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
+        let p_drift = pipelines(d, &dem_source, "verlet_drift", &l_predict, &["verlet_drift"]).remove(0);
+        let p_kick = pipelines(d, &dem_source, "verlet_kick", &l_correct, &["verlet_kick"]).remove(0);
         let buf_block_sums = storage(d, "block_sums", &vec![0u8; nc.div_ceil(crate::dem::cpu::bin::BLOCK) * 4]);
         let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted, &buf_block_sums]);
         let contacts_bg = |a: usize| {
@@ -184,6 +203,8 @@ impl GpuDem {
             p_rolling,
             p_predict,
             p_correct,
+            p_drift,
+            p_kick,
             bg_bin,
             bg_contacts,
             bg_rolling,
@@ -233,9 +254,14 @@ impl GpuDem {
                 cp.set_bind_group(0, &self.bg_rolling, &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
-            Pass::GearCorrect => {
-                cp.set_pipeline(&self.p_correct);
+            Pass::GearCorrect | Pass::VerletKick => {
+                cp.set_pipeline(if pass == Pass::GearCorrect { &self.p_correct } else { &self.p_kick });
                 cp.set_bind_group(0, &self.bg_correct, &[]);
+                cp.dispatch_workgroups(gx, gy, 1);
+            }
+            Pass::VerletDrift => {
+                cp.set_pipeline(&self.p_drift);
+                cp.set_bind_group(0, &self.bg_predict, &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
         }
@@ -322,6 +348,7 @@ impl GpuDem {
         Ok(GrainForces {
             force: f.iter().map(|x| d3(x.force)).collect(),
             torque: f.iter().map(|x| d3(x.torque)).collect(),
+            damping: f.iter().map(|x| [x.damping[0] as f64, x.damping[1] as f64]).collect(),
             contacts: f.iter().map(|x| x.force[3] as u32).collect(),
             overflow: f.iter().map(|x| x.torque[3] as u32).collect(),
             obstacle_force: ob.iter().map(|&a| d3(a)).collect(),
