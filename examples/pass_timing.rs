@@ -1,11 +1,12 @@
 //! Time each DEM pass on the default adapter and on the CPU for the a = 4 column's grid
 //! grains: `cargo run --release --example pass_timing [repeats]`.
 
+use granflow::dem::cpu::neighbours::Candidates;
 use std::sync::Arc;
 use std::time::Instant;
 
 use granflow::config;
-use granflow::dem::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling};
+use granflow::dem::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict};
 use granflow::dem::gpu::{GpuDem, Pass};
 use granflow::dem::grid::Grid;
 use granflow::dem::params::DemParams;
@@ -26,7 +27,7 @@ fn main() {
     let ctx = Arc::new(GpuContext::new(None, granflow::dem::gpu::needs(grains.len(), &p)).unwrap());
     println!("adapter: {}", ctx.describe());
     let mut g = GpuDem::new(ctx, p.clone(), geom.clone(), grid, grains.clone(), 100).unwrap();
-    for pass in [Pass::GearPredict, Pass::Bin, Pass::Contacts, Pass::Rolling, Pass::GearCorrect] {
+    for pass in [Pass::GearPredict, Pass::Bin, Pass::Contacts, Pass::GearCorrect] {
         g.run_pass(pass).unwrap();
         let t = Instant::now();
         for _ in 0..reps {
@@ -52,14 +53,9 @@ fn main() {
     println!("cpu bin: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();
     for _ in 0..reps {
-        contacts(&c.params, &c.geom, &c.grid, &c.bins, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
+        contacts(&c.params, &c.geom, &Candidates::Cells { grid: &c.grid, bins: &c.bins }, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
     }
     println!("cpu contacts: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
-    let t = Instant::now();
-    for _ in 0..reps {
-        rolling(&c.params, &c.geom, &c.grid, &c.bins, &c.grains, &mut c.forces);
-    }
-    println!("cpu rolling: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();
     for _ in 0..reps {
         gear_correct(&c.params, &mut c.grains, &c.forces);

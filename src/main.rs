@@ -190,9 +190,18 @@ fn main() -> ExitCode {
             for b in backend {
                 let r = run::bench(&l, b, steps)?;
                 println!(
-                    "{:>3}: {} grains, {} steps in {:.2} s: {:.1} us/step, {:.3e} particle-steps/s ({})",
-                    r.backend, r.grains, r.steps, r.wall_s, 1e6 * r.wall_s / r.steps as f64, r.particle_steps_per_s, r.adapter
+                    "{:>3}: {} grains{}, {} steps in {:.2} s: {:.1} us/step, {:.3e} particle-steps/s ({})",
+                    r.backend,
+                    r.grains,
+                    if r.settled { " (settled column, gate open)" } else { "" },
+                    r.steps,
+                    r.wall_s,
+                    1e6 * r.wall_s / r.steps as f64,
+                    r.particle_steps_per_s,
+                    r.adapter
                 );
+                let stages: Vec<String> = r.stage_seconds.iter().map(|(n, s)| format!("{n} {:.1}", 1e6 * s / r.steps as f64)).collect();
+                println!("     us/step per stage: {}", stages.join(", "));
             }
             Ok(())
         })(),

@@ -420,25 +420,34 @@ pub struct BenchResult {
     pub wall_s: f64,
     /// Grains x steps per second.
     pub particle_steps_per_s: f64,
+    /// Seconds per stage over the timed steps.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+    /// Whether the timed state is the settled column (else the scene's initial state).
+    pub settled: bool,
 }
 
-/// Time `steps` DEM steps of the scene's initial state (gate open), after 10 warm-up steps.
+/// Time `steps` DEM steps of the settled column with the gate open (the scene's state
+/// at t = 0 of a run: a column scene is settled and stored first when no prepared state
+/// exists), after 10 warm-up steps.
 pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResult> {
     let (sc, d) = derive(l)?;
-    let opts = RunOptions { backend, out: PathBuf::new(), adapter: None, quiet: true };
+    let opts = RunOptions { backend, out: PathBuf::new(), adapter: None, quiet: false };
     let ctx = match backend {
         Backend::Gpu => Some(Arc::new(GpuContext::new(None, crate::dem::gpu::needs(sc.grains.len(), &d.params))?)),
         Backend::Cpu => None,
     };
+    let grains = if sc.needs_settling { settle(l, &opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?.0 } else { sc.grains.clone() };
     let mut geom = sc.geom.clone();
     geom.open_gate();
-    let mut b = make_backend(&opts, &ctx, d.params.clone(), geom, d.grid, sc.grains.clone(), l.config.run.steps_per_submit)?;
+    let mut b = make_backend(&opts, &ctx, d.params.clone(), geom, d.grid, grains, l.config.run.steps_per_submit)?;
     b.advance(10)?;
     b.snapshot()?;
+    let before = b.stage_seconds();
     let t = Instant::now();
     b.advance(steps)?;
     b.snapshot()?;
     let wall_s = t.elapsed().as_secs_f64();
+    let stage_seconds = b.stage_seconds().into_iter().zip(before).map(|((name, s), (_, s0))| (name, s - s0)).collect();
     Ok(BenchResult {
         backend: b.backend(),
         adapter: b.adapter(),
@@ -446,5 +455,7 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
         steps,
         wall_s,
         particle_steps_per_s: sc.grains.len() as f64 * steps as f64 / wall_s,
+        stage_seconds,
+        settled: sc.prepared_path.is_some(),
     })
 }

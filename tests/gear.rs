@@ -196,3 +196,150 @@ fn gear_iterated_corrector_keeps_the_order() {
         assert!(p2 > 3.5, "zeta {zeta}: order {p2} with 2 iterations");
     }
 }
+
+/// Largest `lambda dt` (scanned up to `max`) for which the first-order set decays on
+/// w' = -lambda w, with the implicit factor computed from `estimate * lambda`.
+fn first_order_limit(implicit: bool, estimate: f64, max: f64) -> f64 {
+    use granflow::dem::gear::{correct_first_damped, implicit_factor, IMPLICIT_WEIGHT_ANGULAR};
+    let decays = |ldt: f64| {
+        let mut w = [0.0f64; 6];
+        w[0] = 1.0;
+        let f = if implicit { implicit_factor(IMPLICIT_WEIGHT_ANGULAR, 1.0, estimate * ldt) } else { 1.0 };
+        for _ in 0..3000 {
+            predict(&mut w);
+            let rate = -ldt * w[0];
+            correct_first_damped(&mut w, rate, 1.0, f);
+            if !(w[0].abs() < 1e3) {
+                return false;
+            }
+        }
+        w[0].abs() < 1e-3
+    };
+    (1..=(max / 0.01) as usize).map(|k| 0.01 * k as f64).take_while(|&l| decays(l)).last().unwrap_or(0.0)
+}
+
+/// Largest w dt for which x'' = -w^2 x - 2 zeta w x' stays bounded with one correction
+/// per step and the implicit factor of the exact damping rate 2 zeta w.
+fn second_order_limit_implicit(zeta: f64) -> f64 {
+    use granflow::dem::gear::{correct_second_damped, implicit_factor, IMPLICIT_WEIGHT_VELOCITY};
+    let bounded = |wdt: f64| {
+        let dt = wdt;
+        let mut s = [0.0f64; 6];
+        s[0] = 1.0;
+        s[2] = -0.5 * dt * dt;
+        let f = implicit_factor(IMPLICIT_WEIGHT_VELOCITY, dt, 2.0 * zeta);
+        for _ in 0..(200.0 * 2.0 * std::f64::consts::PI / wdt) as usize {
+            predict(&mut s);
+            let a = -s[0] - 2.0 * zeta * s[1] / dt;
+            correct_second_damped(&mut s, a, dt, GEAR_C0, f);
+            if !(s[0].abs() < 2.0) {
+                return false;
+            }
+        }
+        true
+    };
+    (1..250).map(|k| 0.01 * k as f64).take_while(|&w| bounded(w)).last().unwrap_or(0.0)
+}
+
+/// Implicit damping in the corrector (`gear::implicit_factor`, physics.md 1.6) widens the
+/// limits set by dissipation about tenfold: the first-order set on w' = -lambda w from
+/// lambda dt < 0.07 to < 1.0; the second-order set at zeta = 0.59 / 1 / 1.9 from
+/// w dt = 0.13 / 0.08 / 0.04 to 0.64 / 0.54 / 0.38. It stops short of unconditional
+/// stability (Gear's 6-value sets are of Adams type, not stiffly stable), and an estimate
+/// of the rate that is off by 2x in either direction gives back most of the gain: so
+/// cr 0.05 (lambda dt of 2-4 for a grain in the pile) is out of reach of Gear with one
+/// force evaluation (`tests/physics.rs`, `pile_at_cr_0_05_rests_with_verlet_not_with_gear`).
+#[test]
+fn implicit_damping_widens_the_dissipative_limits() {
+    let explicit = first_order_limit(false, 1.0, 3.0);
+    let implicit = first_order_limit(true, 1.0, 3.0);
+    let (over, under) = (first_order_limit(true, 2.0, 3.0), first_order_limit(true, 0.5, 3.0));
+    eprintln!("first-order set: lambda dt < {explicit:.2} explicit, {implicit:.2} implicit (rate estimated 2x: {over:.2}, 0.5x: {under:.2})");
+    assert!((0.06..0.09).contains(&explicit), "explicit limit {explicit}");
+    assert!((0.9..1.2).contains(&implicit), "implicit limit {implicit}");
+    assert!(over < 0.5 && under < 0.5, "a rate estimate off by 2x: {over} {under}");
+    for (zeta, lo, hi) in [(0.59, 0.6, 0.7), (1.0, 0.5, 0.6), (1.9, 0.35, 0.42)] {
+        let (e, i) = (stability_limit(GEAR_C0, zeta), second_order_limit_implicit(zeta));
+        eprintln!("zeta {zeta}: w dt < {e:.2} explicit, {i:.2} implicit");
+        assert!((lo..hi).contains(&i) && i > 4.0 * e, "zeta {zeta}: implicit {i}, explicit {e}");
+    }
+}
+
+/// Velocity Verlet as `CpuDem` runs it (`dem::verlet`): on x'' = -w^2 x - 2 zeta w x' with
+/// the damping read at the half-step velocity, and optionally implicit in the second kick.
+/// Returns whether |x| stays below 10 for 200 periods (near w dt = 2 the bounded orbit of
+/// an undamped spring reaches 1 / sqrt(1 - (w dt / 2)^2)), or decays below 1e-3 when w = 0.
+fn verlet_bounded(w: f64, lambda: f64, dt: f64, implicit: bool) -> bool {
+    use granflow::dem::verlet::{drift, kick, IMPLICIT_WEIGHT};
+    use glam::DVec3;
+    let mut x = [DVec3::ZERO; 6];
+    let mut r = [DVec3::ZERO; 6];
+    x[0].x = if w > 0.0 { 1.0 } else { 0.0 };
+    x[1].x = if w > 0.0 { 0.0 } else { dt };
+    let f = if implicit { granflow::dem::gear::implicit_factor(IMPLICIT_WEIGHT, dt, lambda) } else { 1.0 };
+    let periods = if w > 0.0 { 200.0 * 2.0 * std::f64::consts::PI / (w * dt) } else { 3000.0 };
+    for _ in 0..periods as usize {
+        drift(&mut x, &mut r);
+        let a = -w * w * x[0].x - lambda * x[1].x / dt;
+        kick(&mut x, &mut r, DVec3::new(a, 0.0, 0.0), DVec3::ZERO, dt, f, 1.0);
+        let v = if w > 0.0 { x[0].x } else { x[1].x / dt };
+        if !(v.abs() < 10.0) {
+            return false;
+        }
+    }
+    w > 0.0 || (x[1].x / dt).abs() < 1e-3
+}
+
+/// Velocity Verlet's limits: an undamped spring to w dt < 2; pure damping u' = -lambda u
+/// to lambda dt < 2 explicitly and for every lambda dt with the implicit second kick
+/// (trapezoidal rule); a damped spring at zeta = 1.9 (the tangential spring-dashpot) to
+/// w dt < 0.49 explicitly and 2.0 implicitly, against Gear's 0.04 / 0.38.
+#[test]
+fn verlet_stability_limits() {
+    let scan = |f: &dyn Fn(f64) -> bool| (1..1000).map(|k| 0.01 * k as f64).take_while(|&s| f(s)).last().unwrap_or(0.0);
+    let undamped = scan(&|wdt| verlet_bounded(1.0, 0.0, wdt, false));
+    let damping = scan(&|ldt| verlet_bounded(0.0, ldt, 1.0, false));
+    let damping_implicit = scan(&|ldt| verlet_bounded(0.0, ldt, 1.0, true));
+    let zeta_explicit = scan(&|wdt| verlet_bounded(1.0, 3.8, wdt, false));
+    let zeta_implicit = scan(&|wdt| verlet_bounded(1.0, 3.8, wdt, true));
+    eprintln!(
+        "Verlet: undamped w dt < {undamped:.2}; damping lambda dt < {damping:.2} explicit, {damping_implicit:.2} implicit (scan ends at 9.99); \\
+         zeta 1.9: w dt < {zeta_explicit:.2} explicit, {zeta_implicit:.2} implicit"
+    );
+    assert!((1.95..2.0).contains(&undamped), "undamped {undamped}");
+    assert!((1.9..2.01).contains(&damping), "explicit damping {damping}");
+    assert!(damping_implicit > 9.9, "implicit damping {damping_implicit}");
+    assert!(zeta_implicit > 3.0 * zeta_explicit, "zeta 1.9: {zeta_implicit} against {zeta_explicit}");
+}
+
+/// Velocity Verlet's order: second on the undamped oscillator; on a damped one first
+/// order explicitly (the damping force reads the half-step velocity, as in LIGGGHTS), second
+/// with the implicit second kick (it then reads the velocity at the end of the step).
+#[test]
+fn verlet_order_of_accuracy() {
+    use granflow::dem::verlet::{drift, kick, IMPLICIT_WEIGHT};
+    use glam::DVec3;
+    let err = |dt: f64, implicit: bool, zeta: f64| {
+        let w = 2.0 * std::f64::consts::PI;
+        let mut x = [DVec3::ZERO; 6];
+        let mut r = [DVec3::ZERO; 6];
+        x[0].x = 1.0;
+        x[2].x = -0.5 * w * w * dt * dt;
+        let f = if implicit { granflow::dem::gear::implicit_factor(IMPLICIT_WEIGHT, dt, 2.0 * zeta * w) } else { 1.0 };
+        let steps = (1.25 / dt).round() as usize; // a quarter period past a whole one: the phase error shows
+        for _ in 0..steps {
+            drift(&mut x, &mut r);
+            let a = -w * w * x[0].x - 2.0 * zeta * w * x[1].x / dt;
+            kick(&mut x, &mut r, DVec3::new(a, 0.0, 0.0), DVec3::ZERO, dt, f, 1.0);
+        }
+        let wd = w * (1.0f64 - zeta * zeta).sqrt();
+        let t = steps as f64 * dt;
+        (x[0].x - (-zeta * w * t).exp() * ((wd * t).cos() + zeta * w / wd * (wd * t).sin())).abs()
+    };
+    let order = |implicit: bool, zeta: f64| (err(0.002, implicit, zeta) / err(0.001, implicit, zeta)).log2();
+    let (undamped, explicit, implicit) = (order(false, 0.0), order(false, 0.1), order(true, 0.1));
+    eprintln!("Verlet order: undamped {undamped:.2}; zeta 0.1: {explicit:.2} explicit, {implicit:.2} implicit");
+    assert!((1.9..2.2).contains(&undamped), "undamped order {undamped}");
+    assert!((0.9..1.2).contains(&explicit), "explicit damped order {explicit}");
+    assert!((1.9..2.2).contains(&implicit), "implicit damped order {implicit}");
+}

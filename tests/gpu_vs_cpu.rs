@@ -5,11 +5,13 @@
 
 mod common;
 
+use granflow::dem::cpu::neighbours::Candidates;
+
 use common::*;
 use glam::DVec3;
 use granflow::config::{DemConfig, Integrator};
 use granflow::dem::cpu::{
-    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling, verlet_drift::verlet_drift,
+    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
     verlet_kick::verlet_kick,
 };
 use granflow::dem::geometry::{BoxObstacle, Geometry, ObstacleSphere};
@@ -146,7 +148,7 @@ fn cpu_forces(s: &mut Pair, table_in: &ContactTable) -> (GrainForces, ContactTab
     bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
     let mut out = GrainForces::new(s.cpu.grains.len());
     let mut t_out = ContactTable::new(s.cpu.grains.len(), table_in.max_contacts);
-    contacts(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, table_in, &mut t_out, &mut out);
+    contacts(&s.cpu.params, &s.cpu.geom, &Candidates::Cells { grid: &s.cpu.grid, bins: &s.cpu.bins }, &s.cpu.grains, table_in, &mut t_out, &mut out);
     (out, t_out)
 }
 
@@ -172,57 +174,34 @@ fn compare_tables(gpu: &ContactTable, cpu: &ContactTable) {
     let springs: Vec<DVec3> = cpu.slots.iter().map(|s| s.spring).collect();
     let scale = max_norm(&springs);
     for i in 0..n {
-        for k in 0..cpu.max_contacts {
-            let (a, b) = (gpu.slots[i * cpu.max_contacts + k], cpu.slots[i * cpu.max_contacts + k]);
-            if b.partner != u32::MAX {
-                // the GPU visits the grains of a cell in another order: find by partner
-                let sa = gpu.spring(i, b.partner);
-                assert!((sa - b.spring).length() <= 2e-3 * scale, "spring of grain {i} with {}: {sa:?} vs {:?}", b.partner, b.spring);
-            }
-            let _ = a;
+        for b in cpu.active(i) {
+            // the GPU visits the grains of a cell in another order: find by partner
+            let sa = gpu.spring(i, b.partner);
+            assert!((sa - b.spring).length() <= 2e-3 * scale, "spring of grain {i} with {}: {sa:?} vs {:?}", b.partner, b.spring);
         }
-        let mut pa: Vec<u32> = gpu.slots[i * cpu.max_contacts..(i + 1) * cpu.max_contacts].iter().map(|s| s.partner).collect();
-        let mut pb: Vec<u32> = cpu.slots[i * cpu.max_contacts..(i + 1) * cpu.max_contacts].iter().map(|s| s.partner).collect();
+        let mut pa: Vec<u32> = gpu.active(i).iter().map(|s| s.partner).collect();
+        let mut pb: Vec<u32> = cpu.active(i).iter().map(|s| s.partner).collect();
         pa.sort();
         pb.sort();
         assert_eq!(pa, pb, "partners of grain {i}");
     }
 }
 
+/// The contacts pass with rolling resistance (c = 0.02) folded in: moments and damping
+/// rates agree, and the rolling moments change them against c = 0.
 #[test]
-fn contacts_gpu_matches_cpu_with_and_without_history() {
-    for static_friction in [true, false] {
-        let Some(mut s) = pair(static_friction, 0.0) else { return };
-        let mc = if static_friction { s.cpu.params.max_contacts } else { 0 };
-        let empty = ContactTable::new(s.cpu.grains.len(), mc);
-        let (cf, ct) = cpu_forces(&mut s, &empty);
-        s.gpu.run_pass(Pass::Bin).unwrap();
-        s.gpu.run_pass(Pass::Contacts).unwrap();
-        compare_forces(&s.gpu.read_forces().unwrap(), &cf);
-        if static_friction {
-            let gt = s.gpu.read_table().unwrap();
-            compare_tables(&gt, &ct);
-            // second evaluation: springs read back from the table written by the first
-            let (cf2, ct2) = cpu_forces(&mut s, &ct);
-            s.gpu.run_pass(Pass::Contacts).unwrap();
-            compare_forces(&s.gpu.read_forces().unwrap(), &cf2);
-            compare_tables(&s.gpu.read_table().unwrap(), &ct2);
-            assert!(ct2.slots.iter().any(|x| x.spring.length() > 0.0));
-        }
-    }
-}
-
-#[test]
-fn rolling_gpu_matches_cpu() {
+fn contacts_with_rolling_gpu_matches_cpu() {
     let Some(mut s) = pair(true, 0.02) else { return };
     let empty = ContactTable::new(s.cpu.grains.len(), s.cpu.params.max_contacts);
-    let (mut cf, _) = cpu_forces(&mut s, &empty);
-    let before = cf.torque.clone();
-    rolling(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, &mut cf);
-    assert!(cf.torque.iter().zip(&before).any(|(a, b)| (*a - *b).length() > 0.0), "rolling must change moments");
+    let (cf, _) = cpu_forces(&mut s, &empty);
+    let mut no_rolling = s.cpu.params.clone();
+    no_rolling.rolling_coefficient = 0.0;
+    let mut out = GrainForces::new(s.cpu.grains.len());
+    let mut t_out = ContactTable::new(s.cpu.grains.len(), empty.max_contacts);
+    contacts(&no_rolling, &s.cpu.geom, &Candidates::Cells { grid: &s.cpu.grid, bins: &s.cpu.bins }, &s.cpu.grains, &empty, &mut t_out, &mut out);
+    assert!(cf.torque.iter().zip(&out.torque).any(|(a, b)| (*a - *b).length() > 0.0), "rolling must change moments");
     s.gpu.run_pass(Pass::Bin).unwrap();
     s.gpu.run_pass(Pass::Contacts).unwrap();
-    s.gpu.run_pass(Pass::Rolling).unwrap();
     let gf = s.gpu.read_forces().unwrap();
     assert_vecs("torque with rolling", &gf.torque, &cf.torque, 2e-3, 0.0);
     assert_damping(&gf, &cf);

@@ -2,6 +2,8 @@
 
 mod common;
 
+use granflow::dem::cpu::neighbours::Candidates;
+
 use common::*;
 use glam::DVec3;
 use granflow::dem::contact_law::linear_contact_time;
@@ -89,7 +91,7 @@ fn friction_opposes_slip() {
         bin_particles(&mut bins, &s.grid, &s.grains);
         for (i, sign) in [(0usize, 1.0), (1usize, -1.0)] {
             let mut seen = false;
-            for_each_contact(&p, &s.geom, &s.grid, &bins, &s.grains, i, |c| {
+            for_each_contact(&p, &s.geom, &Candidates::Cells { grid: &s.grid, bins: &bins }, &s.grains, i, |c| {
                 let cf = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
                 let (f, m, f_n) = (cf.force, cf.moment, cf.f_n);
                 let f_t = f + c.n * f_n;
@@ -319,14 +321,29 @@ fn pile_comes_to_rest_with_two_corrector_iterations() {
     assert!(one.1 > 1e3 * two.1, "one correction was expected to jitter: {:e} against {:e}", one.1, two.1);
 }
 
+/// The column configs' setting: velocity Verlet with implicit damping at critical_ratio
+/// 0.05 brings the pile to rest (kinetic energy 4e-9 of the potential energy at 0.25 s and
+/// 0.3 s) (one force evaluation per step, 1/10 of those of Gear at
+/// cr 0.01 with two iterations). Explicit Verlet creeps there, as LIGGGHTS's does on the
+/// column with the dashpot on (../shared/peers/liggghts), and Gear with implicit damping
+/// and one correction is unstable (its first-order set holds only to lambda dt < 1,
+/// `tests/gear.rs`).
 #[test]
-fn pile_scan() {
-    for cr in [0.02, 0.05, 0.08, 0.1, 0.15] {
-        for imp in [true, false] {
-            let e = pile_energy_with(granflow::config::Integrator::Verlet, cr, 1, imp, 0.15);
-            eprintln!("verlet cr {cr} implicit {imp}: {:.2e} {:.2e}", e.0, e.1);
-        }
-    }
+fn pile_at_cr_0_05_rests_with_verlet_not_with_gear() {
+    use granflow::config::Integrator::{Gear, Verlet};
+    let verlet = pile_energy_with(Verlet, 0.05, 1, true, 0.25);
+    let explicit = pile_energy_with(Verlet, 0.05, 1, false, 0.25);
+    let gear = pile_energy_with(Gear, 0.05, 1, true, 0.25);
+    eprintln!(
+        "kinetic / potential energy at 0.25 and 0.3 s, cr = 0.05: Verlet implicit {:.2e} {:.2e}; Verlet explicit {:.2e} {:.2e}; Gear implicit {:.2e} {:.2e}",
+        verlet.0, verlet.1, explicit.0, explicit.1, gear.0, gear.1
+    );
+    // a floor of ~4e-9 remains (8e-10 at cr 0.02): grain speeds of ~1e-5 m/s; the column's
+    // settling criterion is 1e-6 (scene.settle_energy_ratio)
+    assert!(verlet.1 < 1e-8, "Verlet with implicit damping: the pile must be at rest, {:e}", verlet.1);
+    assert!(verlet.1 < 2.0 * verlet.0 + 1e-12, "Verlet: the energy must not grow at rest: {verlet:?}");
+    assert!(explicit.1 > 100.0 * verlet.1, "explicit Verlet was expected to creep: {explicit:?}");
+    assert!(gear.1 > 1e-6, "Gear with one correction was expected unstable at cr 0.05: {gear:?}");
 }
 
 /// The force on an obstacle is the sum of what the grains exert on it: a grain resting on

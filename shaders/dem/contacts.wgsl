@@ -1,5 +1,8 @@
 // Contact forces by per-grain gather (no float atomics): each thread sums the forces and
-// moments of all contacts of its grain; each pair is evaluated from both sides.
+// moments of all contacts of its grain; each pair is evaluated from both sides. With
+// rolling_on the rolling moment of each contact (physics.md 1.5) is added in the same walk,
+// and every force and moment linear in the grain's own velocity adds its coefficient to the
+// damping rates of the implicit corrector.
 // With static friction on, springs are read from table_in and written to table_out.
 // CPU twin: src/dem/cpu/contacts.rs.
 
@@ -35,8 +38,11 @@ fn find_spring(i: u32, partner: u32) -> vec3<f32> {
 }
 
 // one contact of grain i with a partner whose surface moves at u_partner at the contact
+// (w_partner, inv_jp: the partner's angular velocity and 1/J, zero for fixed geometry;
+// a_r: the rolling lever)
 fn apply_contact(i: u32, ri: f32, inv_m: f32, r2_over_j: f32, vi: vec3<f32>, wi: vec3<f32>, partner: u32, n: vec3<f32>, xi: f32,
-                 m_eff: f32, r_eff: f32, u_partner: vec3<f32>, mu: f32, obstacle: u32) {
+                 m_eff: f32, r_eff: f32, u_partner: vec3<f32>, mu: f32, obstacle: u32,
+                 w_partner: vec3<f32>, inv_jp: f32, a_r: f32) {
     let u_i = vi + cross(wi, ri * n);
     let u_rel = u_partner - u_i;
     let un = dot(u_rel, n);
@@ -59,6 +65,13 @@ fn apply_contact(i: u32, ri: f32, inv_m: f32, r2_over_j: f32, vi: vec3<f32>, wi:
     let f = -n * f_n + f_t;
     let c_n = normal_damping(xi, m_eff, r_eff, f_n);
     acc_damping = acc_damping + vec2<f32>(max(c_n, fr.c_t) * inv_m, fr.c_t * r2_over_j);
+    if (params.rolling_on != 0u) {
+        // rolling resistance of the same contact (physics.md 1.5); J_i = r_i^2 / r2_over_j
+        let inv_ji = r2_over_j / (ri * ri);
+        let rr = rolling_moment(wi - w_partner, f_n, a_r, inv_ji, inv_jp);
+        acc_torque = acc_torque + rr.moment;
+        acc_damping.y = acc_damping.y + rr.c_r * inv_ji;
+    }
     acc_force = acc_force + f;
     acc_torque = acc_torque + cross(ri * n, f_t);
     acc_count = acc_count + 1u;
@@ -117,7 +130,9 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let mj = gj.shape.y;
                     let wj = gj.w;
                     let u_j = gj.v + cross(wj, -rj * n);
-                    apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), ri * rj / (ri + rj), u_j, params.mu_p, MAX_OBSTACLES);
+                    let r_eff = ri * rj / (ri + rj);
+                    apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), r_eff, u_j, params.mu_p, MAX_OBSTACLES,
+                                  wj, 1.0 / gj.shape.z, r_eff);
                 }
             }
         }
@@ -129,7 +144,8 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dist = dot(nw, rel_to_wall(gi, w));
         let xi = ri - dist;
         if (xi > 0.0) {
-            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES,
+                          vec3<f32>(0.0), 0.0, ri);
         }
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
@@ -138,14 +154,16 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         let dist = length(d);
         let xi = ri + s.radius - dist;
         if (xi > 0.0 && dist > 0.0) {
-            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.radius / (ri + s.radius), vec3<f32>(0.0), s.friction, s.obstacle);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, SPHERE_ID + k, d / dist, xi, mi, ri * s.radius / (ri + s.radius), vec3<f32>(0.0), s.friction, s.obstacle,
+                          vec3<f32>(0.0), 0.0, ri);
         }
     }
     for (var k = 0u; k < params.n_boxes; k = k + 1u) {
         let b = params.boxes[k];
         let h = box_contact(b, rel_to_box(gi, b), ri);
         if (h.xi > 0.0) {
-            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle);
+            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, BOX_ID + k, h.n, h.xi, mi, ri, vec3<f32>(0.0), b.friction, b.obstacle,
+                          vec3<f32>(0.0), 0.0, ri);
         }
     }
     if (params.static_friction != 0u) {

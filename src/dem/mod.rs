@@ -2,8 +2,9 @@
 //! friction with contact history, rolling resistance, walls and obstacles, cell binning and
 //! Gear predictor-corrector integration (physics.md section 1).
 //!
-//! A step is a list of named stages (see [`step`]): `gear_predict`, `bin`, `contacts`,
-//! `rolling` (only with c > 0), `gear_correct`. Each stage exists twice, as a WGSL shader
+//! A step is a list of named stages (see [`step`]): `gear_predict`, `bin`, `contacts` (with
+//! the rolling moment when c > 0), `gear_correct`; with Verlet `verlet_drift`, `bin`,
+//! `contacts`, `verlet_kick`. Each stage exists twice, as a WGSL shader
 //! in `shaders/dem/` and as its f64 CPU twin in [`cpu`].
 
 pub mod contact_law;

@@ -178,9 +178,25 @@ impl ContactTable {
         Self { slots: vec![ContactSlot::default(); n * max_contacts], max_contacts }
     }
 
-    /// The spring stored for the pair (i, partner), or zero for a new contact.
-    pub fn spring(&self, i: usize, partner: u32) -> DVec3 {
+    /// The slots of grain i in use: those before the first empty one (the contacts pass
+    /// ends a grain's list with an empty slot where it has room).
+    pub fn active(&self, i: usize) -> &[ContactSlot] {
         let s = &self.slots[i * self.max_contacts..(i + 1) * self.max_contacts];
-        s.iter().find(|c| c.partner == partner).map(|c| c.spring).unwrap_or(DVec3::ZERO)
+        let n = s.iter().position(|c| c.partner == EMPTY).unwrap_or(s.len());
+        &s[..n]
+    }
+
+    /// The spring stored for the pair (i, partner), or zero for a new contact.
+    #[inline]
+    pub fn spring(&self, i: usize, partner: u32) -> DVec3 {
+        for c in &self.slots[i * self.max_contacts..(i + 1) * self.max_contacts] {
+            if c.partner == partner {
+                return c.spring;
+            }
+            if c.partner == EMPTY {
+                break;
+            }
+        }
+        DVec3::ZERO
     }
 }

@@ -4,32 +4,37 @@
 use std::time::Instant;
 
 use super::cpu::{
-    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, rolling::rolling, verlet_drift::verlet_drift,
+    bin::bin_particles, gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
     verlet_kick::verlet_kick,
 };
 use crate::config::Integrator;
 use super::geometry::Geometry;
+use super::cpu::neighbours::PairList;
+use super::cpu::pairs::{contacts_from_pairs, pair_forces, PairForce};
 use super::grid::{CellBins, Grid};
 use super::params::DemParams;
 use super::state::{ContactTable, GrainForces, Grains};
 use crate::error::Result;
 
-/// The stages of one DEM step, in order. `rolling` is skipped when c = 0. With
-/// `dem.corrector_iterations = k` the last four (bin, contacts, rolling, gear_correct) run
+/// The stages of one DEM step, in order (the rolling moment is part of `contacts`, only
+/// when c > 0). With `dem.corrector_iterations = k` the last three (bin, contacts, gear_correct) run
 /// k times: P(EC)^k. Every evaluation reads the springs of the step's start, and only the
 /// last one's become the next step's.
-pub const STAGES: [&str; 5] = ["gear_predict", "bin", "contacts", "rolling", "gear_correct"];
+pub const STAGES: [&str; 4] = ["gear_predict", "bin", "contacts", "gear_correct"];
 
 /// The stages of a velocity Verlet step (`dem.integrator = "verlet"`): drift, forces, kick.
-pub const VERLET_STAGES: [&str; 5] = ["verlet_drift", "bin", "contacts", "rolling", "verlet_kick"];
+pub const VERLET_STAGES: [&str; 4] = ["verlet_drift", "bin", "contacts", "verlet_kick"];
 
 /// The stage names of a step with this integrator.
-pub fn stages(integrator: Integrator) -> [&'static str; 5] {
+pub fn stages(integrator: Integrator) -> [&'static str; 4] {
     match integrator {
         Integrator::Gear => STAGES,
         Integrator::Verlet => VERLET_STAGES,
     }
 }
+
+/// Skin of the CPU neighbour list, in largest grain diameters.
+pub const NEIGHBOUR_SKIN: f64 = 0.1;
 
 /// State and forces read back for output and measurement.
 #[derive(Debug, Clone)]
@@ -72,7 +77,13 @@ pub struct CpuDem {
     pub bins: CellBins,
     /// Contact tables (ping-pong: read [0], write [1]).
     pub tables: [ContactTable; 2],
-    times: [f64; 5],
+    /// Pair list with a skin and the pairs' springs (rebuilt in the `bin` stage when a
+    /// grain has moved half the skin); `tables` then hold the springs of walls and
+    /// obstacles only.
+    pub pairs: PairList,
+    /// Results of the pair evaluations of the last `contacts` stage.
+    pub pair_results: Vec<PairForce>,
+    times: [f64; 4],
 }
 
 impl CpuDem {
@@ -80,16 +91,21 @@ impl CpuDem {
     pub fn new(params: DemParams, geom: Geometry, grid: Grid, mut grains: Grains) -> Self {
         grains.set_dt(params.dt);
         let n = grains.len();
+        let (_, r_max) = grains.radius_range();
+        let size = [0, 1, 2].map(|a| grid.cell_size * grid.dims[a] as f64);
+        let pairs = PairList::new(NEIGHBOUR_SKIN * 2.0 * r_max, size, r_max, n);
         let mc = if params.static_friction { params.max_contacts } else { 0 };
         Self {
             forces: GrainForces::new(n),
             bins: CellBins::default(),
             tables: [ContactTable::new(n, mc), ContactTable::new(n, mc)],
+            pairs,
+            pair_results: Vec::new(),
             params,
             geom,
             grid,
             grains,
-            times: [0.0; 5],
+            times: [0.0; 4],
         }
     }
 
@@ -100,7 +116,7 @@ impl CpuDem {
             return self.step_verlet();
         }
         let mut t = Instant::now();
-        let mut lap = |k: usize, times: &mut [f64; 5]| {
+        let mut lap = |k: usize, times: &mut [f64; 4]| {
             let now = Instant::now();
             times[k] += (now - t).as_secs_f64();
             t = now;
@@ -110,14 +126,15 @@ impl CpuDem {
         for _ in 0..self.params.corrector_iterations.max(1) {
             self.evaluate(&mut lap);
             gear_correct(&self.params, &mut self.grains, &self.forces);
-            lap(4, &mut self.times);
+            lap(3, &mut self.times);
         }
         self.tables.swap(0, 1);
+        self.pairs.springs.swap(0, 1);
     }
 
     fn step_verlet(&mut self) {
         let mut t = Instant::now();
-        let mut lap = |k: usize, times: &mut [f64; 5]| {
+        let mut lap = |k: usize, times: &mut [f64; 4]| {
             let now = Instant::now();
             times[k] += (now - t).as_secs_f64();
             t = now;
@@ -126,21 +143,25 @@ impl CpuDem {
         lap(0, &mut self.times);
         self.evaluate(&mut lap);
         verlet_kick(&self.params, &mut self.grains, &self.forces);
-        lap(4, &mut self.times);
+        lap(3, &mut self.times);
         self.tables.swap(0, 1);
+        self.pairs.springs.swap(0, 1);
     }
 
-    /// The force stages (bin, contacts, rolling) from the current state.
-    fn evaluate(&mut self, lap: &mut impl FnMut(usize, &mut [f64; 5])) {
-        bin_particles(&mut self.bins, &self.grid, &self.grains);
+    /// The force stages (bin, contacts) from the current state. `bin` rebuilds the pair
+    /// list only when it is stale; `contacts` evaluates each pair once and gathers.
+    fn evaluate(&mut self, lap: &mut impl FnMut(usize, &mut [f64; 4])) {
+        self.pairs.update(&self.grains);
         lap(1, &mut self.times);
+        pair_forces(&self.params, &self.grains, &mut self.pairs, &mut self.pair_results);
         let [t_in, t_out] = &mut self.tables;
-        contacts(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, t_in, t_out, &mut self.forces);
+        contacts_from_pairs(&self.params, &self.geom, &self.grains, &self.pairs, &self.pair_results, t_in, t_out, &mut self.forces);
         lap(2, &mut self.times);
-        if self.params.rolling_on() {
-            rolling(&self.params, &self.geom, &self.grid, &self.bins, &self.grains, &mut self.forces);
-        }
-        lap(3, &mut self.times);
+    }
+
+    /// The binning of the GPU's `bin` pass on the current state (for comparisons).
+    pub fn bin(&mut self) {
+        bin_particles(&mut self.bins, &self.grid, &self.grains);
     }
 }
 
@@ -152,9 +173,13 @@ impl DemBackend for CpuDem {
         format!("CPU reference, f64, {} threads", rayon::current_num_threads())
     }
     fn advance(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
-            self.step();
-        }
+        // on a worker of the thread pool, so that the parallel stages of each step fork and
+        // join there instead of waking the pool from outside twice per stage
+        rayon::scope(|_| {
+            for _ in 0..steps {
+                self.step();
+            }
+        });
         Ok(())
     }
     fn snapshot(&mut self) -> Result<Snapshot> {

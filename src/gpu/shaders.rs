@@ -2,10 +2,9 @@
 //! each LBM pass `shaders/lbm/common.wgsl` followed by the pass file.
 
 /// The DEM passes: (file stem, entry points).
-pub const DEM_PASSES: [(&str, &[&str]); 7] = [
+pub const DEM_PASSES: [(&str, &[&str]); 6] = [
     ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
     ("contacts", &["contacts"]),
-    ("rolling", &["rolling"]),
     ("gear_predict", &["gear_predict"]),
     ("gear_correct", &["gear_correct"]),
     ("verlet_drift", &["verlet_drift"]),
@@ -19,7 +18,6 @@ pub fn dem_source(pass: &str) -> String {
     let body = match pass {
         "bin" => include_str!("../../shaders/dem/bin.wgsl"),
         "contacts" => include_str!("../../shaders/dem/contacts.wgsl"),
-        "rolling" => include_str!("../../shaders/dem/rolling.wgsl"),
         "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
         "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
         "verlet_drift" => include_str!("../../shaders/dem/verlet_drift.wgsl"),

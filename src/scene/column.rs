@@ -74,6 +74,12 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
     if d.corrector_iterations != 1 {
         text.push_str(&format!("|pec{}", d.corrector_iterations));
     }
+    if d.implicit_damping {
+        text.push_str("|implicit");
+    }
+    if d.integrator != crate::config::Integrator::Gear {
+        text.push_str(&format!("|{:?}", d.integrator));
+    }
     // FNV-1a, 64 bit
     let mut h: u64 = 0xcbf29ce484222325;
     for b in text.bytes() {

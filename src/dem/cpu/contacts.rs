@@ -1,4 +1,5 @@
-//! CPU twin of `shaders/dem/contacts.wgsl`: contact forces by per-grain gather.
+//! CPU twin of `shaders/dem/contacts.wgsl`: contact forces by per-grain gather, with the
+//! rolling moment of each contact (physics.md 1.5) when `rolling_coefficient > 0`.
 //!
 //! Each pair is evaluated from both sides (equal and opposite by construction), so no
 //! grain writes another's force: the shape the GPU needs without float atomics.
@@ -6,10 +7,10 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::dem::contact_law::{cundall_strack, normal_damping, normal_force, tangential_stiffness, viscous_friction};
+use crate::dem::contact_law::{cundall_strack, normal_damping, normal_force, rolling_moment, tangential_stiffness, viscous_friction};
 use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
-use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
+use super::neighbours::Candidates;
 use super::PARALLEL_MIN;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
 
@@ -40,48 +41,61 @@ pub struct Contact {
     pub obstacle: Option<usize>,
 }
 
-/// Enumerate the contacts of grain i: grains in the 27 cells around it, then walls, obstacle
-/// spheres and boxes, in that order (the GPU kernels use the same order).
-pub fn for_each_contact(
-    p: &DemParams,
-    geom: &Geometry,
-    grid: &Grid,
-    bins: &CellBins,
-    g: &Grains,
-    i: usize,
-    mut f: impl FnMut(&Contact),
-) {
+/// The contact of grain i (grain 1) with grain j (grain 2), if they overlap.
+#[inline]
+pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Contact> {
+    let xi_pos = g.x[i][0];
+    let ri = g.radius[i];
+    let d = g.x[j][0] - xi_pos;
+    let dist2 = d.length_squared();
+    let rj = g.radius[j];
+    let reach = ri + rj;
+    if dist2 >= reach * reach || dist2 <= 0.0 {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let xi = reach - dist;
+    let n = d / dist;
+    let (mi, mj) = (g.mass[i], g.mass[j]);
+    let w_j = g.w[j][0];
+    let r_eff = ri * rj / reach;
+    Some(Contact {
+        partner: j as u32,
+        n,
+        xi,
+        m_eff: mi * mj / (mi + mj),
+        r_eff,
+        a_r: r_eff,
+        u_partner: g.x[j][1] / p.dt + w_j.cross(-rj * n),
+        w_partner: w_j,
+        inv_j_partner: 1.0 / g.inertia[j],
+        mu: p.mu_p,
+        obstacle: None,
+    })
+}
+
+/// Enumerate the contacts of grain i: grains among its candidates (the 27 cells around it,
+/// or its neighbour list), then walls, obstacle spheres and boxes, in that order (the GPU
+/// kernels use the same order).
+#[inline]
+pub fn for_each_contact(p: &DemParams, geom: &Geometry, cand: &Candidates, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    cand.for_each(i, g.x[i][0], |j| {
+        if j != i {
+            if let Some(c) = grain_contact(p, g, i, j) {
+                f(&c);
+            }
+        }
+    });
+    for_each_fixed_contact(p, geom, g, i, f);
+}
+
+/// The contacts of grain i with walls, obstacle spheres and boxes, in that order.
+#[inline]
+pub fn for_each_fixed_contact(p: &DemParams, geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    let _ = p;
     let xi_pos = g.x[i][0];
     let ri = g.radius[i];
     let mi = g.mass[i];
-    bins.for_each_near(grid, xi_pos, |j| {
-        if j == i {
-            return;
-        }
-        let d = g.x[j][0] - xi_pos;
-        let dist = d.length();
-        let rj = g.radius[j];
-        let xi = ri + rj - dist;
-        if xi <= 0.0 || dist <= 0.0 {
-            return;
-        }
-        let n = d / dist;
-        let mj = g.mass[j];
-        let w_j = g.w[j][0];
-        f(&Contact {
-            partner: j as u32,
-            n,
-            xi,
-            m_eff: mi * mj / (mi + mj),
-            r_eff: ri * rj / (ri + rj),
-            a_r: ri * rj / (ri + rj),
-            u_partner: g.x[j][1] / p.dt + w_j.cross(-rj * n),
-            w_partner: w_j,
-            inv_j_partner: 1.0 / g.inertia[j],
-            mu: p.mu_p,
-            obstacle: None,
-        });
-    });
     let fixed = |partner, n, xi, r_eff, mu, obstacle| Contact {
         partner,
         n,
@@ -165,33 +179,77 @@ pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: 
 
 /// Result of the `contacts` pass for one grain.
 #[derive(Debug, Clone, Copy, Default)]
-struct GrainSum {
-    force: DVec3,
-    torque: DVec3,
-    damping: [f64; 2],
-    count: u32,
-    overflow: u32,
-    obstacle: [DVec3; MAX_OBSTACLES],
+pub(crate) struct GrainSum {
+    pub(crate) force: DVec3,
+    pub(crate) torque: DVec3,
+    pub(crate) damping: [f64; 2],
+    pub(crate) count: u32,
+    pub(crate) overflow: u32,
+    pub(crate) obstacle: [DVec3; MAX_OBSTACLES],
 }
 
-/// `contacts`: for every grain, gather the forces and moments of all its contacts; with
-/// static friction on, read the springs from `table_in` and write `table_out`.
+/// `contacts`: for every grain, gather the forces and moments of all its contacts (and their
+/// rolling moments when c > 0) and the damping rates; with static friction on, read the
+/// springs from `table_in` and write `table_out`.
 pub fn contacts(
     p: &DemParams,
     geom: &Geometry,
-    grid: &Grid,
-    bins: &CellBins,
+    cand: &Candidates,
     g: &Grains,
     table_in: &ContactTable,
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    let grain = |i: usize, slots: &mut [ContactSlot]| {
+    gather(p, geom, g, table_in, table_out, out, |i, each| {
+        cand.for_each(i, g.x[i][0], |j| {
+            if j != i {
+                if let Some(c) = grain_contact(p, g, i, j) {
+                    each(&c);
+                }
+            }
+        });
+    })
+}
+
+/// The per-grain gather of `contacts`: `partners(i, each)` calls `each` for the grain
+/// contacts of grain i (or sums them into the grain itself, see `pairs::contacts_from_pairs`
+/// which passes a closure that adds nothing here); walls and obstacles follow. Writes `out`
+/// and, with static friction on, `table_out`, without allocating.
+pub(crate) fn gather(
+    p: &DemParams,
+    geom: &Geometry,
+    g: &Grains,
+    table_in: &ContactTable,
+    table_out: &mut ContactTable,
+    out: &mut GrainForces,
+    partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
+) {
+    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, partners)
+}
+
+/// [`gather`] with `pre(i, sum)` run first for each grain (to add precomputed pair results).
+pub(crate) fn gather_with(
+    p: &DemParams,
+    geom: &Geometry,
+    g: &Grains,
+    table_in: &ContactTable,
+    table_out: &mut ContactTable,
+    out: &mut GrainForces,
+    pre: impl Fn(usize, &mut GrainSum) + Sync,
+    partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
+) {
+    let rolling_on = p.rolling_on();
+    // without obstacles their forces stay zero and are not written
+    let obstacles = geom.n_obstacles() > 0;
+    let write = |(i, ((((force, torque), damping), (count, overflow)), obstacle)): (usize, ((((&mut DVec3, &mut DVec3), &mut [f64; 2]), (&mut u32, &mut u32)), &mut [DVec3])), slots: &mut [ContactSlot]| {
         let mut s = GrainSum::default();
+        pre(i, &mut s);
         let inv_m = 1.0 / g.mass[i];
-        let r2_over_j = g.radius[i] * g.radius[i] / g.inertia[i];
+        let inv_j = 1.0 / g.inertia[i];
+        let r2_over_j = g.radius[i] * g.radius[i] * inv_j;
+        let w_i = g.w[i][0];
         let mut stored = 0usize;
-        for_each_contact(p, geom, grid, bins, g, i, |c| {
+        let mut apply = |c: &Contact| {
             let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
             let cf = contact_force(p, g, i, c, eps_old);
             let (f, eps) = (cf.force, cf.spring);
@@ -199,6 +257,11 @@ pub fn contacts(
             s.torque += cf.moment;
             s.damping[0] += cf.c_n.max(cf.c_t) * inv_m;
             s.damping[1] += cf.c_t * r2_over_j;
+            if rolling_on {
+                let (m, c_r) = rolling_moment(p, w_i - c.w_partner, cf.f_n, c.a_r, inv_j, c.inv_j_partner);
+                s.torque += m;
+                s.damping[1] += c_r * inv_j;
+            }
             s.count += 1;
             if let Some(k) = c.obstacle {
                 s.obstacle[k] -= f;
@@ -211,26 +274,38 @@ pub fn contacts(
                     s.overflow += 1;
                 }
             }
-        });
-        for slot in slots.iter_mut().skip(stored) {
+        };
+        partners(i, &mut apply);
+        for_each_fixed_contact(p, geom, g, i, &mut apply);
+        // the list ends at the first empty slot (`ContactTable::active`)
+        if let Some(slot) = slots.get_mut(stored) {
             *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };
         }
-        s
+        *force = s.force;
+        *torque = s.torque;
+        *damping = s.damping;
+        *count = s.count;
+        *overflow = s.overflow;
+        if obstacles {
+            obstacle.copy_from_slice(&s.obstacle);
+        }
     };
-    let mut sums: Vec<GrainSum> = Vec::with_capacity(g.len());
     let parallel = g.len() >= PARALLEL_MIN;
-    match (p.static_friction, parallel) {
-        (true, true) => table_out.slots.par_chunks_mut(p.max_contacts).enumerate().map(|(i, sl)| grain(i, sl)).collect_into_vec(&mut sums),
-        (true, false) => sums.extend(table_out.slots.chunks_mut(p.max_contacts).enumerate().map(|(i, sl)| grain(i, sl))),
-        (false, true) => (0..g.len()).into_par_iter().map(|i| grain(i, &mut [])).collect_into_vec(&mut sums),
-        (false, false) => sums.extend((0..g.len()).map(|i| grain(i, &mut []))),
-    }
-    for (i, s) in sums.iter().enumerate() {
-        out.force[i] = s.force;
-        out.torque[i] = s.torque;
-        out.damping[i] = s.damping;
-        out.contacts[i] = s.count;
-        out.overflow[i] = s.overflow;
-        out.obstacle_force[i * MAX_OBSTACLES..(i + 1) * MAX_OBSTACLES].copy_from_slice(&s.obstacle);
+    let GrainForces { force, torque, damping, contacts: count, overflow, obstacle_force } = out;
+    let mc = table_out.max_contacts;
+    if parallel {
+        let outs = force.par_iter_mut().zip(torque.par_iter_mut()).zip(damping.par_iter_mut()).zip(count.par_iter_mut().zip(overflow.par_iter_mut())).zip(obstacle_force.par_chunks_mut(MAX_OBSTACLES));
+        if p.static_friction {
+            outs.enumerate().zip(table_out.slots.par_chunks_mut(mc)).with_min_len(32).for_each(|(o, sl)| write(o, sl));
+        } else {
+            outs.enumerate().with_min_len(32).for_each(|o| write(o, &mut []));
+        }
+    } else {
+        let outs = force.iter_mut().zip(torque.iter_mut()).zip(damping.iter_mut()).zip(count.iter_mut().zip(overflow.iter_mut())).zip(obstacle_force.chunks_mut(MAX_OBSTACLES));
+        if p.static_friction {
+            outs.enumerate().zip(table_out.slots.chunks_mut(mc)).for_each(|(o, sl)| write(o, sl));
+        } else {
+            outs.enumerate().for_each(|o| write(o, &mut []));
+        }
     }
 }

@@ -25,7 +25,7 @@ pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
         gear::correct_second_damped(x, a, dt, p.gear_c0, fv);
         gear::correct_first_damped(w, f.torque[i] / inertia[i], dt, fw);
     };
-    if grains.x.len() >= 4 * super::PARALLEL_MIN {
+    if grains.x.len() >= super::PARALLEL_MIN {
         grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
     } else {
         grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);

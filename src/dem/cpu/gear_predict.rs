@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 /// `gear_predict`: Pascal-triangle Taylor step of positions and angular velocities.
 pub fn gear_predict(grains: &mut Grains) {
-    if grains.len() >= 4 * super::PARALLEL_MIN {
+    if grains.len() >= super::PARALLEL_MIN {
         grains.x.par_iter_mut().for_each(gear::predict);
         grains.w.par_iter_mut().for_each(gear::predict);
     } else {

@@ -5,10 +5,13 @@ pub mod bin;
 pub mod contacts;
 pub mod gear_correct;
 pub mod gear_predict;
-pub mod rolling;
+pub mod neighbours;
+pub mod pairs;
 pub mod verlet_drift;
 pub mod verlet_kick;
 
-/// Below this many grains a pass runs on the calling thread: handing a few hundred grains
-/// to the thread pool costs more than it saves.
-pub const PARALLEL_MIN: usize = 768;
+/// Below this many grains a pass runs on the calling thread. Measured on the settled
+/// column (1275 grains, 2 cores, `granflow-gpu bench`): one thread 181 us/step, two threads
+/// 258-310 us/step, since each parallel stage wakes the other worker and the two cores slow
+/// each other (two single-thread runs side by side: 214 -> 300 us/step each).
+pub const PARALLEL_MIN: usize = 8192;

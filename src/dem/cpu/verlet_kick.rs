@@ -23,7 +23,7 @@ pub fn verlet_kick(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
         };
         verlet::kick(x, w, a, f.torque[i] / inertia[i], dt, fv, fw);
     };
-    if grains.x.len() >= 4 * super::PARALLEL_MIN {
+    if grains.x.len() >= super::PARALLEL_MIN {
         grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
     } else {
         grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);

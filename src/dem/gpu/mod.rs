@@ -34,8 +34,6 @@ pub enum Pass {
     /// `contacts.wgsl` in a corrector iteration before the last: it reads the step's
     /// springs and writes the other table, which is not kept (no swap).
     ContactsIterate,
-    /// `rolling.wgsl`.
-    Rolling,
     /// `gear_correct.wgsl`.
     GearCorrect,
     /// `verlet_drift.wgsl`.
@@ -51,7 +49,6 @@ impl Pass {
             Pass::GearPredict => "gear_predict",
             Pass::Bin => "bin",
             Pass::Contacts | Pass::ContactsIterate => "contacts",
-            Pass::Rolling => "rolling",
             Pass::GearCorrect => "gear_correct",
             Pass::VerletDrift => "verlet_drift",
             Pass::VerletKick => "verlet_kick",
@@ -59,26 +56,18 @@ impl Pass {
     }
 }
 
-/// The passes of one step, in order (rolling only with c > 0): predict, then bin, contacts,
-/// rolling, correct `corrector_iterations` times, the order of `CpuDem::step`; with Verlet
-/// drift, bin, contacts, rolling, kick.
+/// The passes of one step, in order: predict, then bin, contacts, correct
+/// `corrector_iterations` times, the order of `CpuDem::step`; with Verlet drift, bin,
+/// contacts, kick.
 pub fn step_passes(p: &DemParams) -> Vec<Pass> {
     if p.integrator == crate::config::Integrator::Verlet {
-        let mut v = vec![Pass::VerletDrift, Pass::Bin, Pass::Contacts];
-        if p.rolling_on() {
-            v.push(Pass::Rolling);
-        }
-        v.push(Pass::VerletKick);
-        return v;
+        return vec![Pass::VerletDrift, Pass::Bin, Pass::Contacts, Pass::VerletKick];
     }
     let k = p.corrector_iterations.max(1);
     let mut v = vec![Pass::GearPredict];
     for it in 0..k {
         v.push(Pass::Bin);
         v.push(if it + 1 == k { Pass::Contacts } else { Pass::ContactsIterate });
-        if p.rolling_on() {
-            v.push(Pass::Rolling);
-        }
         v.push(Pass::GearCorrect);
     }
     v
@@ -105,14 +94,12 @@ pub struct GpuDem {
     buf_obstacle_force: wgpu::Buffer,
     p_bin: Vec<wgpu::ComputePipeline>,
     p_contacts: wgpu::ComputePipeline,
-    p_rolling: wgpu::ComputePipeline,
     p_predict: wgpu::ComputePipeline,
     p_correct: wgpu::ComputePipeline,
     p_drift: wgpu::ComputePipeline,
     p_kick: wgpu::ComputePipeline,
     bg_bin: wgpu::BindGroup,
     bg_contacts: [wgpu::BindGroup; 2],
-    bg_rolling: wgpu::BindGroup,
     bg_predict: wgpu::BindGroup,
     bg_correct: wgpu::BindGroup,
     parity: usize,
@@ -160,12 +147,10 @@ impl GpuDem {
         use Kind::*;
         let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, Read, ReadWrite, Read, ReadWrite]);
-        let l_rolling = bind_layout(d, "rolling", &[Uniform, Read, ReadWrite, Read, Read, Read]);
         let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
         let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
         let p_bin = pipelines(d, &dem_source, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
         let p_contacts = pipelines(d, &dem_source, "contacts", &l_contacts, &["contacts"]).remove(0);
-        let p_rolling = pipelines(d, &dem_source, "rolling", &l_rolling, &["rolling"]).remove(0);
         let p_predict = pipelines(d, &dem_source, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
         let p_correct = pipelines(d, &dem_source, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
         let p_drift = pipelines(d, &dem_source, "verlet_drift", &l_predict, &["verlet_drift"]).remove(0);
@@ -180,7 +165,6 @@ impl GpuDem {
             )
         };
         let bg_contacts = [contacts_bg(0), contacts_bg(1)];
-        let bg_rolling = bind_group(d, &l_rolling, &[&buf_params, &buf_grains, &buf_forces, &buf_cell_start, &buf_sorted, &buf_spheres]);
         let bg_predict = bind_group(d, &l_predict, &[&buf_params, &buf_grains]);
         let bg_correct = bind_group(d, &l_correct, &[&buf_params, &buf_grains, &buf_forces]);
         Ok(Self {
@@ -200,14 +184,12 @@ impl GpuDem {
             buf_obstacle_force,
             p_bin,
             p_contacts,
-            p_rolling,
             p_predict,
             p_correct,
             p_drift,
             p_kick,
             bg_bin,
             bg_contacts,
-            bg_rolling,
             bg_predict,
             bg_correct,
             parity: 0,
@@ -248,11 +230,6 @@ impl GpuDem {
                 if self.params.static_friction && pass == Pass::Contacts {
                     self.parity = 1 - self.parity;
                 }
-            }
-            Pass::Rolling => {
-                cp.set_pipeline(&self.p_rolling);
-                cp.set_bind_group(0, &self.bg_rolling, &[]);
-                cp.dispatch_workgroups(gx, gy, 1);
             }
             Pass::GearCorrect | Pass::VerletKick => {
                 cp.set_pipeline(if pass == Pass::GearCorrect { &self.p_correct } else { &self.p_kick });
@@ -340,7 +317,7 @@ impl GpuDem {
         })
     }
 
-    /// Read the forces of the last contacts (and rolling) pass.
+    /// Read the forces of the last contacts pass.
     pub fn read_forces(&self) -> Result<GrainForces> {
         let f: Vec<GpuForce> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_forces)?;
         let ob: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_obstacle_force)?;

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The DEM column side by side on this machine: granflow-gpu's CPU path and LIGGGHTS 3.8
+# (Debian package `liggghts`, inputs in ../shared/peers/liggghts/), same grains, contact
+# parameters, critical ratio and core count, LIGGGHTS with the tangential dashpot on and off.
+#
+# Throughput (default): `granflow-gpu bench` on the settled column (gate open) and the first
+# TRUN seconds of LIGGGHTS's collapse (its "Loop time" line), particle-steps per second.
+# FULL=1 adds the time to solution of both: settle + 2 s, whole process, wall clock.
+#
+#   scripts/dem-peer-bench.sh                     # CR=0.05 THREADS=1 STEPS=5000 TRUN=0.05
+#   CR=0.02 THREADS=2 FULL=1 scripts/dem-peer-bench.sh
+#   INTEGRATOR=gear ITERS=2 CR=0.01 scripts/dem-peer-bench.sh   # our other settings
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cr=${CR:-0.05}
+threads=${THREADS:-1}
+steps=${STEPS:-5000}
+trun=${TRUN:-0.05}
+integrator=${INTEGRATOR:-verlet}
+iters=${ITERS:-1}
+peer=$(readlink -f "${PEER:-../shared/peers/liggghts}")
+command -v liggghts >/dev/null || { echo "liggghts not found: apt-get install -y liggghts openmpi-bin" >&2; exit 1; }
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+cargo build --release -q
+bin=$PWD/target/release/granflow-gpu
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+sets=(--set "dem.integrator=\"$integrator\"" --set "dem.critical_ratio=$cr" --set "scene.settle_critical_ratio=$cr" --set "dem.corrector_iterations=$iters")
+
+echo "== granflow-gpu, CPU path, $threads thread(s), $integrator, cr $cr, $iters force evaluation(s) per step"
+RAYON_NUM_THREADS=$threads "$bin" bench configs/column.toml --backend cpu --steps "$steps" "${sets[@]}" 2>&1 | grep -v '^settl'
+
+python3 "$peer/gen_data.py" "$work/column.data" 12345 0.05 >/dev/null
+lig() { # tdamp trun nset tmin log
+    (cd "$work" && mpirun -np "$threads" liggghts -in "$peer/in.column" -var cr "$cr" -var data column.data -var out . \
+        -var tdamp "$1" -var trun "$2" -var nset "$3" -var tmin "$4" -log "$5" >/dev/null 2>&1)
+}
+rate() { # log: particle-steps/s of the last run (the collapse)
+    grep 'Loop time of' "$work/$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $12 * 1275 / $4, $9, $4}'
+}
+for tdamp in on off; do
+    lig "$tdamp" "$trun" 2 0.0 "log.$tdamp"
+    echo "LIGGGHTS, $threads rank(s), cr $cr, tangential dashpot $tdamp: $(rate "log.$tdamp")"
+done
+
+if [ "${FULL:-0}" = 1 ]; then
+    echo "== time to solution: settle + 2 s"
+    out=$work/ours
+    t0=$(date +%s.%N)
+    RAYON_NUM_THREADS=$threads "$bin" run configs/column.toml --backend cpu --quiet --out "$out" "${sets[@]}" \
+        --set "scene.prepared_dir=\"$work/prepared\"" >/dev/null
+    t1=$(date +%s.%N)
+    python3 - "$out/summary.json" "$t0" "$t1" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print(f"granflow-gpu: {float(sys.argv[3]) - float(sys.argv[2]):.1f} s wall (settle {s['settle_wall_s']:.1f} s, run {s['wall_s']:.1f} s), "
+      f"H_i {100*s['h_i']:.2f} cm, H_f {100*s['h_f']:.2f} cm, L_f {100*s['l_f']:.2f} cm")
+PY
+    for tdamp in on off; do
+        t0=$(date +%s.%N)
+        lig "$tdamp" 2.0 100 0.3 "full.$tdamp"
+        t1=$(date +%s.%N)
+        res=$(cd "$work" && python3 "$peer/post.py" final.dump --settled settled.dump 2>/dev/null | tr '\n' ' ')
+        echo "LIGGGHTS, tangential dashpot $tdamp: $(echo "$t1 - $t0" | bc) s wall; $res"
+    done
+fi

@@ -1,0 +1,192 @@
+//! Pair lists with a skin for the CPU path (Verlet lists): every pair of grains that may
+//! touch is listed once, from a cell binning of cells `2 r_max + skin` wide, and the list
+//! serves every step until some grain has moved half the skin since it was built. The GPU
+//! path bins every step (`bin.wgsl`); both find the same contacts
+//! (`tests/neighbours.rs`). Each pair carries its Cundall-Strack spring, and a rebuild
+//! carries the springs of the pairs that stay listed over to the new list.
+
+use glam::DVec3;
+
+use super::bin::bin_particles;
+use crate::dem::grid::{CellBins, Grid};
+use crate::dem::state::Grains;
+
+/// Where the contacts pass looks for the partners of a grain.
+#[derive(Debug, Clone, Copy)]
+pub enum Candidates<'a> {
+    /// The 27 cells around the grain (the GPU's way; every step).
+    Cells {
+        /// Binning grid.
+        grid: &'a Grid,
+        /// Grains binned by cell.
+        bins: &'a CellBins,
+    },
+    /// The partners listed in a pair list.
+    Pairs(&'a PairList),
+}
+
+impl<'a> Candidates<'a> {
+    /// Call `f(j)` for every candidate partner j of grain i at position `pos` (j may be i
+    /// for `Cells`; the caller skips it).
+    #[inline]
+    pub fn for_each(&self, i: usize, pos: DVec3, mut f: impl FnMut(usize)) {
+        match self {
+            Candidates::Cells { grid, bins } => bins.for_each_near(grid, pos, f),
+            Candidates::Pairs(l) => {
+                for &a in l.adjacent(i) {
+                    let [p, q] = l.pairs[(a & PAIR_INDEX) as usize];
+                    f(if a & SECOND != 0 { p } else { q } as usize);
+                }
+            }
+        }
+    }
+}
+
+/// Bit of an adjacency entry set when the grain is the pair's second grain.
+pub const SECOND: u32 = 1 << 31;
+/// Mask of the pair index in an adjacency entry.
+pub const PAIR_INDEX: u32 = SECOND - 1;
+
+/// A pair list: every pair (i, j), i < j, with `|x_j - x_i| < r_i + r_j + skin` when the
+/// list was built, sorted by i; each grain's pairs in both directions (`adjacent`); the
+/// pairs' springs, seen from their first grain.
+#[derive(Debug, Clone)]
+pub struct PairList {
+    /// Skin [m].
+    pub skin: f64,
+    /// Grid of cells `2 r_max + skin` wide.
+    pub grid: Grid,
+    /// Bins over that grid.
+    pub bins: CellBins,
+    /// The pairs (i, j), i < j, sorted by i.
+    pub pairs: Vec<[u32; 2]>,
+    /// First pair of each i, n + 1 entries.
+    pub row_start: Vec<u32>,
+    /// Start of each grain's adjacency, n + 1 entries.
+    pub adj_start: Vec<u32>,
+    /// Pair indices of each grain, with [`SECOND`] set where it is the second grain.
+    pub adj: Vec<u32>,
+    /// Springs eps [m] of each pair, seen from its first grain: `[0]` of the step's start
+    /// (read), `[1]` written by the contacts stage; they swap at the end of a step.
+    pub springs: [Vec<DVec3>; 2],
+    /// Positions at the last build [m].
+    pub built_at: Vec<DVec3>,
+    /// Number of builds so far.
+    pub builds: u64,
+    old_pairs: Vec<[u32; 2]>,
+    old_row_start: Vec<u32>,
+    old_springs: Vec<DVec3>,
+}
+
+impl PairList {
+    /// An empty list with the given skin [m] for grains of radius up to `r_max` [m] in a
+    /// domain of `size` [m].
+    pub fn new(skin: f64, size: [f64; 3], r_max: f64, n: usize) -> Self {
+        Self {
+            skin,
+            grid: Grid::new(size, r_max + 0.5 * skin, n),
+            bins: CellBins::default(),
+            pairs: Vec::new(),
+            row_start: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            springs: [Vec::new(), Vec::new()],
+            built_at: Vec::new(),
+            builds: 0,
+            old_pairs: Vec::new(),
+            old_row_start: Vec::new(),
+            old_springs: Vec::new(),
+        }
+    }
+
+    /// The adjacency entries of grain i.
+    #[inline]
+    pub fn adjacent(&self, i: usize) -> &[u32] {
+        &self.adj[self.adj_start[i] as usize..self.adj_start[i + 1] as usize]
+    }
+
+    /// Whether some grain has moved more than half the skin since the last build (or the
+    /// list was never built).
+    pub fn stale(&self, g: &Grains) -> bool {
+        if self.built_at.len() != g.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        g.x.iter().zip(&self.built_at).any(|(x, b)| (x[0] - *b).length_squared() > lim)
+    }
+
+    /// Rebuild when stale; returns whether it rebuilt.
+    pub fn update(&mut self, g: &Grains) -> bool {
+        if !self.stale(g) {
+            return false;
+        }
+        self.build(g);
+        true
+    }
+
+    /// Build the list from the current positions, carrying the springs of the step's start
+    /// (`springs[0]`) of pairs that stay listed (no allocation once the vectors have grown).
+    pub fn build(&mut self, g: &Grains) {
+        std::mem::swap(&mut self.pairs, &mut self.old_pairs);
+        std::mem::swap(&mut self.row_start, &mut self.old_row_start);
+        std::mem::swap(&mut self.springs[0], &mut self.old_springs);
+        let grid = self.grid;
+        bin_particles(&mut self.bins, &grid, g);
+        let n = g.len();
+        self.pairs.clear();
+        self.row_start.clear();
+        self.built_at.clear();
+        for i in 0..n {
+            self.row_start.push(self.pairs.len() as u32);
+            let xi = g.x[i][0];
+            let ri = g.radius[i];
+            let (pairs, skin) = (&mut self.pairs, self.skin);
+            self.bins.for_each_near(&grid, xi, |j| {
+                if j > i {
+                    let reach = ri + g.radius[j] + skin;
+                    if (g.x[j][0] - xi).length_squared() < reach * reach {
+                        pairs.push([i as u32, j as u32]);
+                    }
+                }
+            });
+            self.built_at.push(xi);
+        }
+        self.row_start.push(self.pairs.len() as u32);
+        // springs of pairs that were listed before
+        self.springs[0].clear();
+        let has_old = self.old_row_start.len() == n + 1;
+        for &[i, j] in &self.pairs {
+            let mut eps = DVec3::ZERO;
+            if has_old {
+                let (a, b) = (self.old_row_start[i as usize] as usize, self.old_row_start[i as usize + 1] as usize);
+                if let Some(k) = self.old_pairs[a..b].iter().position(|q| q[1] == j) {
+                    eps = self.old_springs.get(a + k).copied().unwrap_or(DVec3::ZERO);
+                }
+            }
+            self.springs[0].push(eps);
+        }
+        self.springs[1].clear();
+        self.springs[1].resize(self.pairs.len(), DVec3::ZERO);
+        // adjacency in both directions (counting sort by grain)
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for &[i, j] in &self.pairs {
+            self.adj_start[i as usize + 1] += 1;
+            self.adj_start[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.adj_start[k + 1] += self.adj_start[k];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * self.pairs.len(), 0);
+        let mut fill: Vec<u32> = Vec::new();
+        fill.extend_from_slice(&self.adj_start[..n]);
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            self.adj[fill[i as usize] as usize] = k as u32;
+            fill[i as usize] += 1;
+            self.adj[fill[j as usize] as usize] = k as u32 | SECOND;
+            fill[j as usize] += 1;
+        }
+        self.builds += 1;
+    }
+}
