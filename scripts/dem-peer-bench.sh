@@ -36,7 +36,7 @@ lig() { # tdamp trun nset tmin log
         -var tdamp "$1" -var trun "$2" -var nset "$3" -var tmin "$4" -log "$5" >/dev/null 2>&1)
 }
 rate() { # log: particle-steps/s of the last run (the collapse)
-    grep 'Loop time of' "$work/$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $12 * 1275 / $4, $9, $4}'
+    grep 'Loop time of' "$work/$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $9 * $12 / $4, $9, $4}'
 }
 for tdamp in on off; do
     lig "$tdamp" "$trun" 2 0.0 "log.$tdamp"

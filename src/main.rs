@@ -143,6 +143,15 @@ fn main() -> ExitCode {
             println!("estimated GPU memory: {:.2} MiB", d.gpu_bytes as f64 / 1048576.0);
             println!("passes per step: {}", d.passes.join(", "));
             println!(
+                "GPU dispatches per step: {} (steps_per_submit = {} steps in one compute pass per submission)",
+                d.dispatches, l.config.run.steps_per_submit
+            );
+            println!(
+                "integrator: {:?}, implicit damping {} (dem.integrator, dem.implicit_damping)",
+                p.integrator,
+                if p.implicit_damping { "on" } else { "off" }
+            );
+            println!(
                 "corrector: P(EC)^{k}, {k} force evaluation(s) per step (dem.corrector_iterations)",
                 k = p.corrector_iterations
             );

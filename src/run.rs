@@ -63,6 +63,8 @@ pub struct Derived {
     pub gpu_bytes: u64,
     /// Passes of one step.
     pub passes: Vec<&'static str>,
+    /// GPU compute dispatches of one step.
+    pub dispatches: usize,
 }
 
 fn params_for(l: &LoadedConfig, g: &Grains, critical_ratio: f64) -> DemParams {
@@ -88,8 +90,10 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     }
     let n = sc.grains.len();
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
-    let passes = crate::dem::gpu::step_passes(&params).into_iter().map(|p| p.name()).collect();
-    let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes };
+    let step_passes = crate::dem::gpu::step_passes(&params);
+    let passes = step_passes.iter().map(|p| p.name()).collect();
+    let dispatches = step_passes.iter().map(|p| p.dispatches()).sum();
+    let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes, dispatches };
     Ok((sc, d))
 }
 
@@ -147,6 +151,17 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
         let snap = b.snapshot()?;
         check_finite(&snap, t)?;
         let m = measure(&snap.grains, gravity, gap, l.config.domain.size);
+        // progress: one line per 0.05 s of settling (its end is not known in advance)
+        if !opts.quiet && ((t / 0.05).round() - t / 0.05).abs() < 0.5 * chunk as f64 * dt / 0.05 {
+            eprintln!(
+                "  settling t = {t:.2} s of at most {:.2} s: H = {:.4} m, E_kin / E_pot = {:.2e} (target {:.1e}), {:.0} s elapsed",
+                s.settle_max_time,
+                m.height,
+                m.kinetic() / m.potential,
+                s.settle_energy_ratio,
+                t0.elapsed().as_secs_f64()
+            );
+        }
         if (t > 0.05 && m.kinetic() < s.settle_energy_ratio * m.potential) || t >= s.settle_max_time {
             if !opts.quiet {
                 eprintln!("settled at t = {t:.3} s: H_i = {:.4} m, E_kin / E_pot = {:.2e}", m.height, m.kinetic() / m.potential);

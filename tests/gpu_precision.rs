@@ -14,7 +14,7 @@ use granflow::dem::step::DemBackend;
 fn slow_grain_moves_the_right_distance_on_the_gpu() {
     let Some(ctx) = gpu() else { return };
     let mut p = params([0.0; 3], 1e-3, |c| c.rolling_coefficient = 0.0);
-    p.dt = 5e-8;
+    p.set_dt(5e-8);
     let size = [0.2, 0.01, 0.2];
     let v = 1e-3;
     let g = grains(&[(DVec3::new(0.1, 0.005, 0.1), 1e-3, DVec3::new(v, 0.0, -v), DVec3::ZERO)]);

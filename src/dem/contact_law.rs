@@ -51,18 +51,23 @@ pub fn normal_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
 /// Normal force magnitude, clamped at zero (a contact never pulls):
 /// `F_n = max(0, k_n xi + 2 alpha_n sqrt(k_n m~) xi_dot)`.
 pub fn normal_force(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64) -> f64 {
-    let k = normal_stiffness(p, xi, r_eff);
-    (k * xi + 2.0 * p.alpha_n * (k * m_eff).sqrt() * xi_dot).max(0.0)
+    normal_force_and_damping(p, xi, xi_dot, m_eff, r_eff).0
 }
 
-/// Coefficient of the normal dashpot `2 alpha_n sqrt(k_n m~)` [kg/s], or zero where the
-/// clamp holds the force at zero (then the force does not depend on the velocity).
-/// Summed into the grain's damping rate for the implicit corrector (`gear::implicit_factor`).
-pub fn normal_damping(p: &DemParams, xi: f64, m_eff: f64, r_eff: f64, f_n: f64) -> f64 {
-    if f_n <= 0.0 {
-        return 0.0;
+/// [`normal_force`] and the coefficient of its dashpot `2 alpha_n sqrt(k_n m~)` [kg/s], or
+/// zero where the clamp holds the force at zero (then the force does not depend on the
+/// velocity). The coefficient is summed into the grain's damping rate for the implicit
+/// corrector (`gear::implicit_factor`).
+#[inline]
+pub fn normal_force_and_damping(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64) -> (f64, f64) {
+    let k = normal_stiffness(p, xi, r_eff);
+    let c_n = 2.0 * p.alpha_n * (k * m_eff).sqrt();
+    let f_n = k * xi + c_n * xi_dot;
+    if f_n > 0.0 {
+        (f_n, c_n)
+    } else {
+        (0.0, 0.0)
     }
-    2.0 * p.alpha_n * (normal_stiffness(p, xi, r_eff) * m_eff).sqrt()
 }
 
 /// Tangential stiffness: `k_t = ratio k_n` (linear) or Mindlin-Tsuji
@@ -107,11 +112,11 @@ pub fn cundall_strack(
     k_t: f64,
     m_eff: f64,
 ) -> (DVec3, DVec3, f64) {
-    let len = eps_old.length();
+    let len2 = eps_old.length_squared();
     let mut eps = eps_old - n * eps_old.dot(n);
-    let l2 = eps.length();
+    let l2 = eps.length_squared();
     if l2 > 0.0 {
-        eps *= len / l2;
+        eps *= (len2 / l2).sqrt();
     }
     eps += u_t * p.dt;
     let c_t = 2.0 * p.alpha_t * (k_t * m_eff).sqrt();

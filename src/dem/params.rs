@@ -28,6 +28,8 @@ pub enum NormalLaw {
 pub struct DemParams {
     /// Time step [s], `dt = critical_ratio * t_coll`.
     pub dt: f64,
+    /// 1 / dt [1/s] (velocities are `x1 / dt`).
+    pub inv_dt: f64,
     /// Contact duration used to fix the step [s].
     pub t_coll: f64,
     /// `criticalRatio`.
@@ -89,6 +91,7 @@ impl DemParams {
         };
         Self {
             dt: c.critical_ratio * t_coll,
+            inv_dt: 1.0 / (c.critical_ratio * t_coll),
             t_coll,
             critical_ratio: c.critical_ratio,
             normal_law,
@@ -110,7 +113,13 @@ impl DemParams {
         }
     }
 
-    /// Whether the rolling pass runs (only when c > 0, physics.md section 3).
+    /// Change the time step (and `inv_dt` with it).
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+        self.inv_dt = 1.0 / dt;
+    }
+
+    /// Whether the rolling moment is evaluated (only when c > 0, physics.md section 3).
     pub fn rolling_on(&self) -> bool {
         self.rolling_coefficient > 0.0
     }

@@ -170,7 +170,8 @@ impl DemBackend for CpuDem {
         "cpu"
     }
     fn adapter(&self) -> String {
-        format!("CPU reference, f64, {} threads", rayon::current_num_threads())
+        let threads = if self.grains.len() >= super::cpu::PARALLEL_MIN { rayon::current_num_threads() } else { 1 };
+        format!("CPU reference, f64, {threads} thread{}", if threads == 1 { "" } else { "s" })
     }
     fn advance(&mut self, steps: u64) -> Result<()> {
         // on a worker of the thread pool, so that the parallel stages of each step fork and

@@ -7,7 +7,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::dem::contact_law::{cundall_strack, normal_damping, normal_force, rolling_moment, tangential_stiffness, viscous_friction};
+use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_moment, tangential_stiffness, viscous_friction};
 use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::params::DemParams;
 use super::neighbours::Candidates;
@@ -55,7 +55,7 @@ pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Co
     }
     let dist = dist2.sqrt();
     let xi = reach - dist;
-    let n = d / dist;
+    let n = d * (1.0 / dist);
     let (mi, mj) = (g.mass[i], g.mass[j]);
     let w_j = g.w[j][0];
     let r_eff = ri * rj / reach;
@@ -66,7 +66,7 @@ pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Co
         m_eff: mi * mj / (mi + mj),
         r_eff,
         a_r: r_eff,
-        u_partner: g.x[j][1] / p.dt + w_j.cross(-rj * n),
+        u_partner: g.x[j][1] * p.inv_dt + w_j.cross(-rj * n),
         w_partner: w_j,
         inv_j_partner: 1.0 / g.inertia[j],
         mu: p.mu_p,
@@ -155,10 +155,10 @@ pub struct ContactForce {
 /// Force on grain i from one contact, with the spring read for it (`eps_old`).
 pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: DVec3) -> ContactForce {
     let ri = g.radius[i];
-    let u_i = g.x[i][1] / p.dt + g.w[i][0].cross(ri * c.n);
+    let u_i = g.x[i][1] * p.inv_dt + g.w[i][0].cross(ri * c.n);
     let u_rel = c.u_partner - u_i;
     let un = u_rel.dot(c.n);
-    let f_n = normal_force(p, c.xi, -un, c.m_eff, c.r_eff);
+    let (f_n, c_n) = normal_force_and_damping(p, c.xi, -un, c.m_eff, c.r_eff);
     let u_t = u_rel - c.n * un;
     let k_t = tangential_stiffness(p, c.xi, c.r_eff);
     let (f_t, spring, c_t) = if p.static_friction {
@@ -172,7 +172,7 @@ pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: 
         moment: (ri * c.n).cross(f_t),
         f_n,
         spring,
-        c_n: normal_damping(p, c.xi, c.m_eff, c.r_eff, f_n),
+        c_n,
         c_t,
     }
 }

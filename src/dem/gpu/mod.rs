@@ -54,6 +54,14 @@ impl Pass {
             Pass::VerletKick => "verlet_kick",
         }
     }
+
+    /// Compute dispatches this pass encodes (`bin`: clear, count, three-pass scan, scatter).
+    pub fn dispatches(self) -> usize {
+        match self {
+            Pass::Bin => 6,
+            _ => 1,
+        }
+    }
 }
 
 /// The passes of one step, in order: predict, then bin, contacts, correct
