@@ -1,0 +1,58 @@
+//! The settled column is an input: settling with the cheap setting of the column configs
+//! (velocity Verlet with implicit damping at critical_ratio 0.05) gives the packing of the
+//! reference setting (Gear at 0.01 with two corrector iterations) within the scatter over
+//! seeds: height and contacts per grain (scenes.md section 1, preparation).
+
+use std::path::Path;
+
+use granflow::config::{load_str, ParticleFormat};
+use granflow::run::{run, Backend, RunOptions};
+use granflow::scene::particle_file;
+
+/// Settle a 6 x 14 column behind its gate with `sets`; returns (H_i [m], contacts per grain).
+fn settle(dir: &Path, seed: u64, sets: &[&str]) -> (f64, f64) {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column.toml")).unwrap();
+    let mut o: Vec<String> = ["scene.columns=6", "scene.rows=14", "scene.gate_x=0.0135", "scene.settle_max_time=0.3", "run.max_time=1e-5"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(sets.iter().map(|s| s.to_string()))
+        .collect();
+    o.push(format!("scene.seed={seed}"));
+    let tag = format!("{seed}_{}", sets.join("_").replace(['"', '=', '.'], ""));
+    o.push(format!("scene.prepared_dir=\"{}\"", dir.join(format!("prepared_{tag}")).display()));
+    let l = load_str(&text, &dir.join("column.toml"), &o).unwrap();
+    let out = dir.join(format!("run_{tag}"));
+    let s = run(&l, &RunOptions { backend: Backend::Cpu, out: out.clone(), adapter: None, quiet: true }).unwrap();
+    let g = particle_file::read(&out.join("final.particles"), ParticleFormat::Granflow, 3750.0, [0.0; 3], 1.0).unwrap();
+    let mut contacts = 0usize;
+    for i in 0..g.len() {
+        for j in i + 1..g.len() {
+            contacts += ((g.pos(j) - g.pos(i)).length() < g.radius[i] + g.radius[j]) as usize;
+        }
+    }
+    (s.h_i, 2.0 * contacts as f64 / g.len() as f64)
+}
+
+#[test]
+fn cheap_settling_gives_the_reference_packing() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = ["dem.integrator=\"gear\"", "dem.critical_ratio=0.01", "scene.settle_critical_ratio=0.01", "dem.corrector_iterations=2"];
+    let cheap = ["dem.integrator=\"verlet\"", "dem.critical_ratio=0.05", "scene.settle_critical_ratio=0.05"];
+    let (mut h_ref, mut c_ref, mut h_cheap, mut c_cheap) = (vec![], vec![], vec![], vec![]);
+    for seed in [1, 2, 3] {
+        let (h, c) = settle(dir.path(), seed, &reference);
+        h_ref.push(h);
+        c_ref.push(c);
+        let (h, c) = settle(dir.path(), seed, &cheap);
+        h_cheap.push(h);
+        c_cheap.push(c);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let spread = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min);
+    eprintln!("H_i [m]: reference {h_ref:?}, cheap {h_cheap:?}");
+    eprintln!("contacts per grain: reference {c_ref:?}, cheap {c_cheap:?}");
+    let h_scatter = spread(&h_ref).max(spread(&h_cheap)).max(0.1e-3);
+    let c_scatter = spread(&c_ref).max(spread(&c_cheap)).max(0.1);
+    assert!((mean(&h_ref) - mean(&h_cheap)).abs() <= h_scatter, "height: {} against {} (scatter {h_scatter})", mean(&h_cheap), mean(&h_ref));
+    assert!((mean(&c_ref) - mean(&c_cheap)).abs() <= c_scatter, "contacts: {} against {} (scatter {c_scatter})", mean(&c_cheap), mean(&c_ref));
+}
