@@ -147,3 +147,37 @@ fn springs_survive_a_rebuild() {
     }
     assert_eq!(list.builds, 2);
 }
+
+/// The team of threads in lockstep (`cpu::team`) gives the serial step's results bit for
+/// bit (same arithmetic in the same order per grain and per pair), with Verlet and with
+/// Gear at two corrector iterations, through pair-list rebuilds.
+#[test]
+fn team_steps_equal_serial_steps() {
+    use granflow::config::Integrator;
+    use granflow::dem::step::CpuDem;
+    for (integrator, iters) in [(Integrator::Verlet, 1), (Integrator::Gear, 2)] {
+        let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+            c.integrator = integrator;
+            c.corrector_iterations = iters;
+            c.critical_ratio = 0.02;
+        });
+        let (g, geom) = scene();
+        let (_, r_max) = g.radius_range();
+        let grid = Grid::new(SIZE, r_max, g.len());
+        let mut serial = CpuDem::new(p.clone(), geom.clone(), grid, g.clone());
+        let mut team = CpuDem::new(p, geom, grid, g);
+        for _ in 0..400 {
+            serial.step();
+        }
+        granflow::dem::cpu::team::advance(&mut team, 150, 2);
+        granflow::dem::cpu::team::advance(&mut team, 250, 3);
+        assert!(serial.pairs.builds > 2, "the steps must rebuild the pair list ({} builds)", serial.pairs.builds);
+        assert_eq!(team.pairs.builds, serial.pairs.builds, "{integrator:?}: builds");
+        for i in 0..serial.grains.len() {
+            assert_eq!(team.grains.x[i], serial.grains.x[i], "{integrator:?}: grain {i}");
+            assert_eq!(team.grains.w[i], serial.grains.w[i], "{integrator:?}: grain {i}");
+        }
+        assert_eq!(team.forces.force, serial.forces.force);
+        assert_eq!(team.forces.contacts, serial.forces.contacts);
+    }
+}

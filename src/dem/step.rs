@@ -159,6 +159,22 @@ impl CpuDem {
         lap(2, &mut self.times);
     }
 
+    /// Threads a step uses: the pool's (`RAYON_NUM_THREADS`) from `cpu::TEAM_MIN` grains, else 1.
+    pub fn threads(&self) -> usize {
+        if self.grains.len() >= super::cpu::TEAM_MIN {
+            rayon::current_num_threads()
+        } else {
+            1
+        }
+    }
+
+    /// Add seconds per stage measured outside `step` (the team's thread 0).
+    pub fn add_stage_seconds(&mut self, s: &[f64; 4]) {
+        for (t, v) in self.times.iter_mut().zip(s) {
+            *t += v;
+        }
+    }
+
     /// The binning of the GPU's `bin` pass on the current state (for comparisons).
     pub fn bin(&mut self) {
         bin_particles(&mut self.bins, &self.grid, &self.grains);
@@ -170,10 +186,17 @@ impl DemBackend for CpuDem {
         "cpu"
     }
     fn adapter(&self) -> String {
-        let threads = if self.grains.len() >= super::cpu::PARALLEL_MIN { rayon::current_num_threads() } else { 1 };
-        format!("CPU reference, f64, {threads} thread{}", if threads == 1 { "" } else { "s" })
+        let threads = self.threads();
+        let how = if threads < 2 { "" } else if self.grains.len() < super::cpu::PARALLEL_MIN { " in lockstep" } else { " (pool)" };
+        format!("CPU reference, f64, {threads} thread{}{how}", if threads == 1 { "" } else { "s" })
     }
     fn advance(&mut self, steps: u64) -> Result<()> {
+        let n = self.grains.len();
+        let threads = self.threads();
+        if threads >= 2 && n < super::cpu::PARALLEL_MIN {
+            super::cpu::team::advance(self, steps, threads);
+            return Ok(());
+        }
         // on a worker of the thread pool, so that the parallel stages of each step fork and
         // join there instead of waking the pool from outside twice per stage
         rayon::scope(|_| {

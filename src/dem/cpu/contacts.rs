@@ -212,9 +212,8 @@ pub fn contacts(
 }
 
 /// The per-grain gather of `contacts`: `partners(i, each)` calls `each` for the grain
-/// contacts of grain i (or sums them into the grain itself, see `pairs::contacts_from_pairs`
-/// which passes a closure that adds nothing here); walls and obstacles follow. Writes `out`
-/// and, with static friction on, `table_out`, without allocating.
+/// contacts of grain i; walls and obstacles follow ([`gather_grain`]). Writes `out` and,
+/// with static friction on, `table_out`, without allocating.
 pub(crate) fn gather(
     p: &DemParams,
     geom: &Geometry,
@@ -225,6 +224,65 @@ pub(crate) fn gather(
     partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
 ) {
     gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, partners)
+}
+
+/// The sum of grain i's contacts: `pre(i, sum)` first (precomputed pair results), then the
+/// grain contacts `partners` enumerates, then walls and obstacles; with static friction on
+/// their springs are read from `table_in` and written to `slots` (grain i's slots of the
+/// output table), which end with an empty slot where there is room.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gather_grain(
+    p: &DemParams,
+    geom: &Geometry,
+    g: &Grains,
+    table_in: &ContactTable,
+    i: usize,
+    slots: &mut [ContactSlot],
+    pre: &impl Fn(usize, &mut GrainSum),
+    partners: &impl Fn(usize, &mut dyn FnMut(&Contact)),
+) -> GrainSum {
+    let rolling_on = p.rolling_on();
+    let mut s = GrainSum::default();
+    pre(i, &mut s);
+    let inv_m = 1.0 / g.mass[i];
+    let inv_j = 1.0 / g.inertia[i];
+    let r2_over_j = g.radius[i] * g.radius[i] * inv_j;
+    let w_i = g.w[i][0];
+    let mut stored = 0usize;
+    let mut apply = |c: &Contact| {
+        let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
+        let cf = contact_force(p, g, i, c, eps_old);
+        let (f, eps) = (cf.force, cf.spring);
+        s.force += f;
+        s.torque += cf.moment;
+        s.damping[0] += cf.c_n.max(cf.c_t) * inv_m;
+        s.damping[1] += cf.c_t * r2_over_j;
+        if rolling_on {
+            let (m, c_r) = rolling_moment(p, w_i - c.w_partner, cf.f_n, c.a_r, inv_j, c.inv_j_partner);
+            s.torque += m;
+            s.damping[1] += c_r * inv_j;
+        }
+        s.count += 1;
+        if let Some(k) = c.obstacle {
+            s.obstacle[k] -= f;
+        }
+        if p.static_friction {
+            if stored < slots.len() {
+                slots[stored] = ContactSlot { partner: c.partner, spring: eps };
+                stored += 1;
+            } else {
+                s.overflow += 1;
+            }
+        }
+    };
+    partners(i, &mut apply);
+    for_each_fixed_contact(p, geom, g, i, &mut apply);
+    // the list ends at the first empty slot (`ContactTable::active`)
+    if let Some(slot) = slots.get_mut(stored) {
+        *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };
+    }
+    s
 }
 
 /// [`gather`] with `pre(i, sum)` run first for each grain (to add precomputed pair results).
@@ -238,49 +296,10 @@ pub(crate) fn gather_with(
     pre: impl Fn(usize, &mut GrainSum) + Sync,
     partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
 ) {
-    let rolling_on = p.rolling_on();
     // without obstacles their forces stay zero and are not written
     let obstacles = geom.n_obstacles() > 0;
     let write = |(i, ((((force, torque), damping), (count, overflow)), obstacle)): (usize, ((((&mut DVec3, &mut DVec3), &mut [f64; 2]), (&mut u32, &mut u32)), &mut [DVec3])), slots: &mut [ContactSlot]| {
-        let mut s = GrainSum::default();
-        pre(i, &mut s);
-        let inv_m = 1.0 / g.mass[i];
-        let inv_j = 1.0 / g.inertia[i];
-        let r2_over_j = g.radius[i] * g.radius[i] * inv_j;
-        let w_i = g.w[i][0];
-        let mut stored = 0usize;
-        let mut apply = |c: &Contact| {
-            let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
-            let cf = contact_force(p, g, i, c, eps_old);
-            let (f, eps) = (cf.force, cf.spring);
-            s.force += f;
-            s.torque += cf.moment;
-            s.damping[0] += cf.c_n.max(cf.c_t) * inv_m;
-            s.damping[1] += cf.c_t * r2_over_j;
-            if rolling_on {
-                let (m, c_r) = rolling_moment(p, w_i - c.w_partner, cf.f_n, c.a_r, inv_j, c.inv_j_partner);
-                s.torque += m;
-                s.damping[1] += c_r * inv_j;
-            }
-            s.count += 1;
-            if let Some(k) = c.obstacle {
-                s.obstacle[k] -= f;
-            }
-            if p.static_friction {
-                if stored < slots.len() {
-                    slots[stored] = ContactSlot { partner: c.partner, spring: eps };
-                    stored += 1;
-                } else {
-                    s.overflow += 1;
-                }
-            }
-        };
-        partners(i, &mut apply);
-        for_each_fixed_contact(p, geom, g, i, &mut apply);
-        // the list ends at the first empty slot (`ContactTable::active`)
-        if let Some(slot) = slots.get_mut(stored) {
-            *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };
-        }
+        let s = gather_grain(p, geom, g, table_in, i, slots, &pre, &partners);
         *force = s.force;
         *torque = s.torque;
         *damping = s.damping;

@@ -1,5 +1,7 @@
 //! CPU twin of `shaders/dem/gear_correct.wgsl`: Gear corrector for every grain.
 
+use glam::DVec3;
+
 use crate::dem::gear;
 use crate::dem::params::DemParams;
 use crate::dem::state::{GrainForces, Grains};
@@ -10,24 +12,29 @@ use rayon::prelude::*;
 /// `dem.implicit_damping` each `Delta` is scaled by `gear::implicit_factor` of the grain's
 /// damping rates.
 pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
-    let dt = p.dt;
     let (radius, mass, inertia) = (&grains.radius, &grains.mass, &grains.inertia);
-    let body = |(i, (x, w)): (usize, (&mut [glam::DVec3; 6], &mut [glam::DVec3; 6]))| {
-        let vel = x[1] / dt;
-        let drag = vel * (p.drag * 2.0 * radius[i]);
-        let a = (f.force[i] - drag) / mass[i] + p.gravity;
-        let (fv, fw) = if p.implicit_damping {
-            let [lv, lw] = f.damping[i];
-            (gear::implicit_factor(gear::IMPLICIT_WEIGHT_VELOCITY, dt, lv), gear::implicit_factor(gear::IMPLICIT_WEIGHT_ANGULAR, dt, lw))
-        } else {
-            (1.0, 1.0)
-        };
-        gear::correct_second_damped(x, a, dt, p.gear_c0, fv);
-        gear::correct_first_damped(w, f.torque[i] / inertia[i], dt, fw);
-    };
+    let body = |(i, (x, w)): (usize, (&mut [DVec3; 6], &mut [DVec3; 6]))| gear_correct_grain(p, radius[i], mass[i], inertia[i], f, i, x, w);
     if grains.x.len() >= super::PARALLEL_MIN {
         grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
     } else {
         grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);
     }
+}
+
+/// `gear_correct` of grain i (radius [m], mass [kg], moment of inertia [kg m^2]).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn gear_correct_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f: &GrainForces, i: usize, x: &mut [DVec3; 6], w: &mut [DVec3; 6]) {
+    let dt = p.dt;
+    let vel = x[1] * p.inv_dt;
+    let drag = vel * (p.drag * 2.0 * radius);
+    let a = (f.force[i] - drag) / mass + p.gravity;
+    let (fv, fw) = if p.implicit_damping {
+        let [lv, lw] = f.damping[i];
+        (gear::implicit_factor(gear::IMPLICIT_WEIGHT_VELOCITY, dt, lv), gear::implicit_factor(gear::IMPLICIT_WEIGHT_ANGULAR, dt, lw))
+    } else {
+        (1.0, 1.0)
+    };
+    gear::correct_second_damped(x, a, dt, p.gear_c0, fv);
+    gear::correct_first_damped(w, f.torque[i] / inertia, dt, fw);
 }

@@ -8,7 +8,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::contacts::{contact_force, gather_with, grain_contact};
+use super::contacts::{contact_force, gather_with, grain_contact, GrainSum};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
 use super::PARALLEL_MIN;
 use crate::dem::contact_law::rolling_moment;
@@ -39,31 +39,29 @@ pub struct PairForce {
 /// and writing `list.springs[1]`.
 pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut Vec<PairForce>) {
     results.resize(list.pairs.len(), PairForce::default());
-    let rolling_on = p.rolling_on();
     let [old, new] = &mut list.springs;
     let pairs = &list.pairs;
-    let one = |(k, (r, eps_new)): (usize, (&mut PairForce, &mut DVec3))| {
-        let [i, j] = pairs[k];
-        let (i, j) = (i as usize, j as usize);
-        match grain_contact(p, g, i, j) {
-            None => {
-                *r = PairForce::default();
-                *eps_new = DVec3::ZERO;
-            }
-            Some(c) => {
-                let cf = contact_force(p, g, i, &c, old[k]);
-                let f_t = cf.force + c.n * cf.f_n;
-                let (rolling, c_r) =
-                    if rolling_on { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
-                *r = PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r, touching: true };
-                *eps_new = cf.spring;
-            }
-        }
-    };
+    let one = |(k, (r, eps_new)): (usize, (&mut PairForce, &mut DVec3))| (*r, *eps_new) = pair_force(p, g, pairs[k], old[k]);
     if g.len() >= PARALLEL_MIN {
         results.par_iter_mut().zip(new.par_iter_mut()).enumerate().with_min_len(64).for_each(one);
     } else {
         results.iter_mut().zip(new.iter_mut()).enumerate().for_each(one);
+    }
+}
+
+/// The result and the new spring of one pair (i, j), i < j, with its spring `eps_old`.
+#[inline]
+pub fn pair_force(p: &DemParams, g: &Grains, pair: [u32; 2], eps_old: DVec3) -> (PairForce, DVec3) {
+    let (i, j) = (pair[0] as usize, pair[1] as usize);
+    match grain_contact(p, g, i, j) {
+        None => (PairForce::default(), DVec3::ZERO),
+        Some(c) => {
+            let cf = contact_force(p, g, i, &c, eps_old);
+            let f_t = cf.force + c.n * cf.f_n;
+            let (rolling, c_r) =
+                if p.rolling_on() { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
+            (PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r, touching: true }, cf.spring)
+        }
     }
 }
 
@@ -79,22 +77,26 @@ pub fn contacts_from_pairs(
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    let pre = |i: usize, s: &mut super::contacts::GrainSum| {
-        let ri = g.radius[i];
-        let inv_m = 1.0 / g.mass[i];
-        let inv_j = 1.0 / g.inertia[i];
-        for &a in list.adjacent(i) {
-            let r = &results[(a & PAIR_INDEX) as usize];
-            if !r.touching {
-                continue;
-            }
-            let sign = if a & SECOND != 0 { -1.0 } else { 1.0 };
-            s.force += r.force * sign;
-            s.torque += r.moment_arm * ri + r.rolling * sign;
-            s.damping[0] += r.c_v * inv_m;
-            s.damping[1] += (r.c_t * ri * ri + r.c_r) * inv_j;
-            s.count += 1;
+    gather_with(p, geom, g, table_in, table_out, out, |i, s| add_pairs(g, list, results, i, s), |_, _| {});
+}
+
+/// Add to grain i's sum what its listed pairs do to it (the first grain of a pair gets the
+/// pair's force and rolling moment, the second their negatives; both `r n x F_t`).
+#[inline]
+pub(crate) fn add_pairs(g: &Grains, list: &PairList, results: &[PairForce], i: usize, s: &mut GrainSum) {
+    let ri = g.radius[i];
+    let inv_m = 1.0 / g.mass[i];
+    let inv_j = 1.0 / g.inertia[i];
+    for &a in list.adjacent(i) {
+        let r = &results[(a & PAIR_INDEX) as usize];
+        if !r.touching {
+            continue;
         }
-    };
-    gather_with(p, geom, g, table_in, table_out, out, pre, |_, _| {});
+        let sign = if a & SECOND != 0 { -1.0 } else { 1.0 };
+        s.force += r.force * sign;
+        s.torque += r.moment_arm * ri + r.rolling * sign;
+        s.damping[0] += r.c_v * inv_m;
+        s.damping[1] += (r.c_t * ri * ri + r.c_r) * inv_j;
+        s.count += 1;
+    }
 }

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Every GPU benchmark of the project in one call, for a machine with a GPU; never in tests
+# or CI. Prints each `granflow-gpu bench` line (GPU path, and the CPU path on the same
+# machine beside it) and writes them to $OUT/gpu-bench.txt when OUT is set.
+#
+#   scripts/gpu-bench.sh                 # builds target/release/granflow-gpu if missing
+#   BIN=path/to/granflow-gpu scripts/gpu-bench.sh
+#
+# DEM: the settled a = 4 column (1275 grains; settled on the GPU first when prepared/ has
+# no state for it), the config's setting (Verlet, cr 0.05) and the Gear reference
+# (cr 0.01, two corrector iterations): us per step and particle-steps/s.
+# LBM: the column (configs/column_lbm.toml), MLUPS on all and on fluid nodes.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+bin=${BIN:-target/release/granflow-gpu}
+[ -x "$bin" ] || cargo build --release || exit 1
+log=${OUT:+$OUT/gpu-bench.txt}
+say() { if [ -n "$log" ]; then tee -a "$log"; else cat; fi; }
+{
+    echo "== $(date -u +%FT%TZ) $(uname -m)"
+    "$bin" info
+    nvidia-smi --query-gpu=name,memory.total,clocks.max.sm --format=csv,noheader 2>/dev/null || true
+} 2>&1 | say
+run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
+{
+    run configs/column.toml --backend gpu cpu --steps 20000
+    run configs/column.toml --backend gpu --steps 5000 --set 'dem.integrator="gear"' --set dem.critical_ratio=0.01 \
+        --set scene.settle_critical_ratio=0.01 --set dem.corrector_iterations=2
+    run configs/column_lbm.toml --backend gpu cpu --steps 2000
+} 2>&1 | say

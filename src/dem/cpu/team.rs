@@ -1,0 +1,252 @@
+//! A team of threads stepping the CPU solver in lockstep: each thread owns a range of grains
+//! (predict or drift, gather, correct or kick) and the pairs of those grains' rows (pair
+//! forces); spin barriers separate the phases, and one thread rebuilds the pair list while
+//! the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
+//! for every parallel stage was slower than one thread for the 1275-grain column
+//! (`PARALLEL_MIN`); the team's threads never sleep between phases.
+//!
+//! The same stages and arithmetic as `CpuDem::step`, in the same order per grain and per
+//! pair, so both give identical results (`tests/neighbours.rs`, `team_steps_equal_serial_steps`).
+
+use std::hint::spin_loop;
+use std::ops::Range;
+use std::sync::atomic::{AtomicPtr, AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::contacts::{gather_grain, Contact, GrainSum};
+use super::gear_correct::gear_correct_grain;
+use super::pairs::{add_pairs, pair_force, PairForce};
+use super::verlet_kick::verlet_kick_grain;
+use crate::config::Integrator;
+use crate::dem::geometry::MAX_OBSTACLES;
+use crate::dem::state::ContactSlot;
+use crate::dem::step::CpuDem;
+use crate::dem::{gear, verlet};
+
+/// A barrier for a fixed number of threads that spins (with `spin_loop`) instead of sleeping.
+pub struct SpinBarrier {
+    threads: usize,
+    arrived: AtomicUsize,
+    generation: AtomicUsize,
+}
+
+impl SpinBarrier {
+    /// A barrier for `threads` threads.
+    pub fn new(threads: usize) -> Self {
+        Self { threads, arrived: AtomicUsize::new(0), generation: AtomicUsize::new(0) }
+    }
+
+    /// Wait until all threads have arrived.
+    pub fn wait(&self) {
+        let generation = self.generation.load(Ordering::Acquire);
+        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
+            self.arrived.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::Release);
+        } else {
+            let mut spins = 0u32;
+            while self.generation.load(Ordering::Acquire) == generation {
+                spin_loop();
+                spins += 1;
+                if spins > 1 << 12 {
+                    std::thread::yield_now();
+                }
+            }
+        }
+    }
+}
+
+/// Raw pointers to the solver's buffers, shared by the team. In every phase below each
+/// buffer is either only read (through shared references) or only written (through these
+/// pointers, at the indices of the writing thread's own grains or pairs); phases that read
+/// what another writes are separated by a barrier. The pair list is rebuilt, the ping-pong
+/// buffers swapped and the pair-sized pointers republished by thread 0 alone, while no
+/// other thread touches them.
+struct Shared {
+    dem: *mut CpuDem,
+    x: *mut [DVec3; 6],
+    w: *mut [DVec3; 6],
+    force: *mut DVec3,
+    torque: *mut DVec3,
+    damping: *mut [f64; 2],
+    count: *mut u32,
+    overflow: *mut u32,
+    obstacle: *mut DVec3,
+    /// Slots of the two contact tables as they were at the start (tables swap every step).
+    slots: [*mut ContactSlot; 2],
+    /// Pair results and the two spring buffers, republished after each rebuild.
+    results: AtomicPtr<PairForce>,
+    springs: [AtomicPtr<DVec3>; 2],
+}
+
+// SAFETY: see the phase discipline above; the buffers outlive the scoped threads.
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
+impl Shared {
+    /// Publish the pair-sized buffers (thread 0, while no other thread touches them).
+    unsafe fn publish_pairs(&self) {
+        let d = self.dem;
+        self.results.store((*d).pair_results.as_mut_ptr(), Ordering::Release);
+        for k in 0..2 {
+            self.springs[k].store((*d).pairs.springs[k].as_mut_ptr(), Ordering::Release);
+        }
+    }
+}
+
+/// Advance `steps` steps with `threads` threads (the calling thread is thread 0).
+pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
+    let barrier = SpinBarrier::new(threads);
+    // the step-and-iteration tag of the last check that found the pair list stale
+    let stale = AtomicU64::new(0);
+    if dem.pairs.stale(&dem.grains) {
+        dem.pairs.build(&dem.grains);
+    }
+    dem.pair_results.resize(dem.pairs.pairs.len(), PairForce::default());
+    let f = &mut dem.forces;
+    let shared = Shared {
+        x: dem.grains.x.as_mut_ptr(),
+        w: dem.grains.w.as_mut_ptr(),
+        force: f.force.as_mut_ptr(),
+        torque: f.torque.as_mut_ptr(),
+        damping: f.damping.as_mut_ptr(),
+        count: f.contacts.as_mut_ptr(),
+        overflow: f.overflow.as_mut_ptr(),
+        obstacle: f.obstacle_force.as_mut_ptr(),
+        slots: [dem.tables[0].slots.as_mut_ptr(), dem.tables[1].slots.as_mut_ptr()],
+        results: AtomicPtr::new(std::ptr::null_mut()),
+        springs: [AtomicPtr::new(std::ptr::null_mut()), AtomicPtr::new(std::ptr::null_mut())],
+        dem: dem as *mut CpuDem,
+    };
+    unsafe { shared.publish_pairs() };
+    std::thread::scope(|scope| {
+        for t in 1..threads {
+            let (b, s, sh) = (&barrier, &stale, &shared);
+            scope.spawn(move || worker(sh, t, threads, steps, b, s));
+        }
+        worker(&shared, 0, threads, steps, &barrier, &stale);
+    });
+}
+
+fn own(n: usize, t: usize, threads: usize) -> Range<usize> {
+    n * t / threads..n * (t + 1) / threads
+}
+
+fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64) {
+    let d = sh.dem;
+    // SAFETY (every block below): the phase discipline of `Shared`.
+    let (n, k, verlet_on, mc, obstacles) = unsafe {
+        let dem = &*d;
+        let v = dem.params.integrator == Integrator::Verlet;
+        (dem.grains.len(), if v { 1 } else { dem.params.corrector_iterations.max(1) as u64 }, v, dem.tables[0].max_contacts, dem.geom.n_obstacles() > 0)
+    };
+    let (skin2, mine) = (unsafe { 0.25 * (*d).pairs.skin * (*d).pairs.skin }, own(n, t, threads));
+    let mut parity = 0usize;
+    let mut lap = Instant::now();
+    let mut times = [0.0f64; 4];
+    let mut mark = |stage: usize, times: &mut [f64; 4]| {
+        let now = Instant::now();
+        times[stage] += (now - lap).as_secs_f64();
+        lap = now;
+    };
+    for step in 0..steps {
+        // predict or drift, own grains
+        for i in mine.clone() {
+            unsafe {
+                if verlet_on {
+                    verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i));
+                } else {
+                    gear::predict(&mut *sh.x.add(i));
+                    gear::predict(&mut *sh.w.add(i));
+                }
+            }
+        }
+        mark(0, &mut times);
+        for it in 0..k {
+            // stale check of own grains; rebuild by thread 0 when any was stale
+            let tag = step * 16 + it + 1;
+            let moved = unsafe {
+                let built = &(*d).pairs.built_at;
+                mine.clone().any(|i| ((*sh.x.add(i))[0] - built[i]).length_squared() > skin2)
+            };
+            if moved {
+                stale.store(tag, Ordering::Relaxed);
+            }
+            barrier.wait();
+            if stale.load(Ordering::Relaxed) == tag {
+                if t == 0 {
+                    unsafe {
+                        (*d).pairs.build(&(*d).grains);
+                        (*d).pair_results.resize((*d).pairs.pairs.len(), PairForce::default());
+                        sh.publish_pairs();
+                    }
+                }
+                barrier.wait();
+            }
+            mark(1, &mut times);
+            // pair forces of the rows of own grains
+            unsafe {
+                let (p, g, l) = (&(*d).params, &(*d).grains, &(*d).pairs);
+                let (res, new) = (sh.results.load(Ordering::Acquire), sh.springs[1].load(Ordering::Acquire));
+                let old = sh.springs[0].load(Ordering::Acquire);
+                for kp in l.row_start[mine.start] as usize..l.row_start[mine.end] as usize {
+                    let (r, eps) = pair_force(p, g, l.pairs[kp], *old.add(kp));
+                    *res.add(kp) = r;
+                    *new.add(kp) = eps;
+                }
+            }
+            barrier.wait();
+            // gather own grains: pairs, walls, obstacles
+            unsafe {
+                let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[0]);
+                let res = sh.results.load(Ordering::Acquire);
+                let results = std::slice::from_raw_parts(res, l.pairs.len());
+                let pre = |i: usize, s: &mut GrainSum| add_pairs(g, l, results, i, s);
+                let none = |_: usize, _: &mut dyn FnMut(&Contact)| {};
+                for i in mine.clone() {
+                    let slots = std::slice::from_raw_parts_mut(sh.slots[1 - parity].add(i * mc), mc);
+                    let s = gather_grain(p, geom, g, t_in, i, slots, &pre, &none);
+                    *sh.force.add(i) = s.force;
+                    *sh.torque.add(i) = s.torque;
+                    *sh.damping.add(i) = s.damping;
+                    *sh.count.add(i) = s.count;
+                    *sh.overflow.add(i) = s.overflow;
+                    if obstacles {
+                        std::slice::from_raw_parts_mut(sh.obstacle.add(i * MAX_OBSTACLES), MAX_OBSTACLES).copy_from_slice(&s.obstacle);
+                    }
+                }
+            }
+            mark(2, &mut times);
+            barrier.wait();
+            if it + 1 == k {
+                // the step's springs become the next step's (thread 0; the others only
+                // touch grains now)
+                if t == 0 {
+                    unsafe {
+                        (*d).tables.swap(0, 1);
+                        (*d).pairs.springs.swap(0, 1);
+                        sh.publish_pairs();
+                    }
+                }
+                parity = 1 - parity;
+            }
+            // correct or kick own grains
+            unsafe {
+                let (p, g, f) = (&(*d).params, &(*d).grains, &(*d).forces);
+                for i in mine.clone() {
+                    let (r, m, j) = (g.radius[i], g.mass[i], g.inertia[i]);
+                    if verlet_on {
+                        verlet_kick_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
+                    } else {
+                        gear_correct_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
+                    }
+                }
+            }
+            mark(3, &mut times);
+        }
+    }
+    if t == 0 {
+        unsafe { (*d).add_stage_seconds(&times) };
+    }
+}
