@@ -14,41 +14,13 @@ use granflow::dem::cpu::{
     bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
     verlet_kick::verlet_kick,
 };
-use granflow::dem::geometry::{BoxObstacle, Geometry, ObstacleSphere};
 use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
 use granflow::dem::gpu::{GpuDem, Pass};
 use granflow::dem::grid::Grid;
 use granflow::dem::state::{ContactTable, GrainForces, Grains};
 use granflow::dem::step::{CpuDem, DemBackend};
-use rand::{Rng, SeedableRng};
 
-const SIZE: [f64; 3] = [0.02, 0.0024, 0.02];
-
-/// A loose pile of 150 grains with random velocities and spins, slight overlaps, against
-/// walls, a box and a fixed sphere.
-fn scene(seed: u64) -> (Grains, Geometry) {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut g = Grains::default();
-    let d = 2.0e-3;
-    for k in 0..15 {
-        for i in 0..10 {
-            let r = 0.5 * d * (1.0 + 0.05 * rng.random_range(-1.0..1.0));
-            let p = DVec3::new(
-                0.0011 + i as f64 * 0.00199 + rng.random_range(-1e-5..1e-5),
-                0.0012 + rng.random_range(-1e-4..1e-4),
-                0.0011 + k as f64 * 0.00199,
-            );
-            let v = DVec3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.01..0.01), rng.random_range(-0.1..0.1));
-            let w = DVec3::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
-            g.push(p, r, RHO, v, w);
-        }
-    }
-    let mut geom = Geometry::domain_box(SIZE, [true, true, true, true, true, false], 0.35);
-    geom.obstacle_names = vec!["box".into(), "spheres".into()];
-    geom.boxes.push(BoxObstacle { min: DVec3::new(0.0195, 0.0, 0.0), max: DVec3::new(0.03, 0.0024, 0.01), friction: 0.4, obstacle: 0 });
-    geom.spheres.push(ObstacleSphere { centre: DVec3::new(0.0105, 0.0012, 0.031), radius: 0.001, friction: 0.3, obstacle: 1 });
-    (g, geom)
-}
+const SIZE: [f64; 3] = PILE_BOX;
 
 /// The state as the GPU holds it (f32 hi + lo), back in f64, so both paths start equal.
 fn as_gpu_sees(g: &Grains, dt: f64) -> Grains {
@@ -108,7 +80,7 @@ fn pair_iterated(static_friction: bool, rolling_c: f64, iters: u32, critical_rat
 /// Both paths on the scene of seed 7 with the reference parameters changed by `f`.
 fn pair_with(f: impl FnOnce(&mut DemConfig)) -> Option<Pair> {
     let ctx = gpu()?;
-    let (g, geom) = scene(7);
+    let (g, geom) = loose_pile(7);
     let p = params([0.0, 0.0, -9.81], 0.95e-3, f);
     let g = as_gpu_sees(&g, p.dt);
     let (_, r_max) = g.radius_range();
@@ -184,6 +156,29 @@ fn compare_tables(gpu: &ContactTable, cpu: &ContactTable) {
         pa.sort();
         pb.sort();
         assert_eq!(pa, pb, "partners of grain {i}");
+    }
+}
+
+#[test]
+fn contacts_gpu_matches_cpu_with_and_without_history() {
+    for static_friction in [true, false] {
+        let Some(mut s) = pair(static_friction, 0.0) else { return };
+        let mc = if static_friction { s.cpu.params.max_contacts } else { 0 };
+        let empty = ContactTable::new(s.cpu.grains.len(), mc);
+        let (cf, ct) = cpu_forces(&mut s, &empty);
+        s.gpu.run_pass(Pass::Bin).unwrap();
+        s.gpu.run_pass(Pass::Contacts).unwrap();
+        compare_forces(&s.gpu.read_forces().unwrap(), &cf);
+        if static_friction {
+            let gt = s.gpu.read_table().unwrap();
+            compare_tables(&gt, &ct);
+            // second evaluation: springs read back from the table written by the first
+            let (cf2, ct2) = cpu_forces(&mut s, &ct);
+            s.gpu.run_pass(Pass::Contacts).unwrap();
+            compare_forces(&s.gpu.read_forces().unwrap(), &cf2);
+            compare_tables(&s.gpu.read_table().unwrap(), &ct2);
+            assert!(ct2.slots.iter().any(|x| x.spring.length() > 0.0));
+        }
     }
 }
 

@@ -9,31 +9,14 @@ use granflow::dem::cpu::bin::bin_particles;
 use granflow::dem::cpu::contacts::contacts;
 use granflow::dem::cpu::neighbours::{Candidates, PairList};
 use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, PairForce};
-use granflow::dem::geometry::{BoxObstacle, Geometry, ObstacleSphere};
+use granflow::dem::geometry::Geometry;
 use granflow::dem::grid::{CellBins, Grid};
 use granflow::dem::state::{ContactTable, GrainForces, Grains};
-use rand::{Rng, SeedableRng};
 
-const SIZE: [f64; 3] = [0.02, 0.0024, 0.02];
+const SIZE: [f64; 3] = PILE_BOX;
 
-/// 150 grains with random velocities and spins, slightly overlapping, walls, a box and a sphere.
 fn scene() -> (Grains, Geometry) {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let mut g = Grains::default();
-    for k in 0..15 {
-        for i in 0..10 {
-            let r = 1e-3 * (1.0 + 0.05 * rng.random_range(-1.0..1.0));
-            let p = DVec3::new(0.0011 + i as f64 * 0.00199 + rng.random_range(-1e-5..1e-5), 0.0012 + rng.random_range(-1e-4..1e-4), 0.0011 + k as f64 * 0.00199);
-            let v = DVec3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.01..0.01), rng.random_range(-0.1..0.1));
-            let w = DVec3::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
-            g.push(p, r, RHO, v, w);
-        }
-    }
-    let mut geom = Geometry::domain_box(SIZE, [true, true, true, true, true, false], 0.35);
-    geom.obstacle_names = vec!["box".into(), "spheres".into()];
-    geom.boxes.push(BoxObstacle { min: DVec3::new(0.0195, 0.0, 0.0), max: DVec3::new(0.03, 0.0024, 0.01), friction: 0.4, obstacle: 0 });
-    geom.spheres.push(ObstacleSphere { centre: DVec3::new(0.0105, 0.0012, 0.031), radius: 0.001, friction: 0.3, obstacle: 1 });
-    (g, geom)
+    loose_pile(11)
 }
 
 fn close(name: &str, a: &[DVec3], b: &[DVec3]) {

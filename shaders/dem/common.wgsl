@@ -285,3 +285,19 @@ fn fix_add(g: ptr<function, Grain>, d: vec3<f32>) {
     (*g).pos_lo = vec4<u32>(select(up_lo, dn_lo, neg), 0u);
     (*g).pos_hi = vec4<i32>(select(up_hi, dn_hi, neg), 0);
 }
+
+// a = (F - 3 pi eta d u) / m + g, with x1 = dt u (the grain's g.x[0]); CPU twin:
+// src/dem/cpu/mod.rs, acceleration. Shared by gear_correct and verlet_kick.
+fn grain_acceleration(g: Grain, force: vec3<f32>) -> vec3<f32> {
+    let vel = g.x[0].xyz / params.dt;
+    return (force - vel * (params.drag * 2.0 * g.shape.x)) / g.shape.y + vec3<f32>(params.gx, params.gy, params.gz);
+}
+
+// 1 / (1 + c dt Lambda) of translation and rotation with the integrator's weights c, or 1
+// with implicit damping off (src/dem/cpu/mod.rs, damping_factors)
+fn damping_factors(weights: vec2<f32>, rates: vec2<f32>) -> vec2<f32> {
+    if (params.implicit_damping == 0u) {
+        return vec2<f32>(1.0);
+    }
+    return vec2<f32>(1.0) / (vec2<f32>(1.0) + weights * params.dt * rates);
+}

@@ -16,18 +16,12 @@ fn gear_correct(@builtin(global_invocation_id) gid: vec3<u32>) {
     var g = grains[i];
     let f = forces[i];
     let dt = params.dt;
-    let r = g.shape.x;
-    let m = g.shape.y;
     let inertia = g.shape.z;
-    let vel = g.x[0].xyz / dt;
-    let a = (f.force.xyz - vel * (params.drag * 2.0 * r)) / m + vec3<f32>(params.gx, params.gy, params.gz);
+    let a = grain_acceleration(g, f.force.xyz);
     // implicit damping (src/dem/gear.rs, implicit_factor): Delta / (1 + c dt Lambda)
-    var fv = 1.0;
-    var fw = 1.0;
-    if (params.implicit_damping != 0u) {
-        fv = 1.0 / (1.0 + (251.0 / 720.0) * dt * f.damping.x);
-        fw = 1.0 / (1.0 + (95.0 / 288.0) * dt * f.damping.y);
-    }
+    let fac = damping_factors(vec2<f32>(251.0 / 720.0, 95.0 / 288.0), f.damping.xy);
+    let fv = fac.x;
+    let fw = fac.y;
     let delta = (a * (0.5 * dt * dt) - g.x[1].xyz) * fv;
     fix_add(&g, delta * params.gear_c0);
     g.x[0] = vec4<f32>(g.x[0].xyz + delta * (251.0 / 360.0), 0.0);

@@ -15,17 +15,11 @@ fn verlet_kick(@builtin(global_invocation_id) gid: vec3<u32>) {
     var g = grains[i];
     let f = forces[i];
     let dt = params.dt;
-    let r = g.shape.x;
-    let m = g.shape.y;
     let inertia = g.shape.z;
-    let vel = g.x[0].xyz / dt;
-    let a = (f.force.xyz - vel * (params.drag * 2.0 * r)) / m + vec3<f32>(params.gx, params.gy, params.gz);
-    var fv = 1.0;
-    var fw = 1.0;
-    if (params.implicit_damping != 0u) {
-        fv = 1.0 / (1.0 + 0.5 * dt * f.damping.x);
-        fw = 1.0 / (1.0 + 0.5 * dt * f.damping.y);
-    }
+    let a = grain_acceleration(g, f.force.xyz);
+    let fac = damping_factors(vec2<f32>(0.5), f.damping.xy);
+    let fv = fac.x;
+    let fw = fac.y;
     let x2 = a * (0.5 * dt * dt * fv);
     g.x[1] = vec4<f32>(x2, 0.0);
     g.x[0] = vec4<f32>(g.x[0].xyz + x2, 0.0);

@@ -4,8 +4,9 @@
 use std::sync::Arc;
 
 use glam::DVec3;
+use rand::{Rng, SeedableRng};
 use granflow::config::DemConfig;
-use granflow::dem::geometry::Geometry;
+use granflow::dem::geometry::{BoxObstacle, Geometry, ObstacleSphere};
 use granflow::dem::grid::Grid;
 use granflow::dem::params::DemParams;
 use granflow::dem::state::Grains;
@@ -70,3 +71,33 @@ pub fn has(msg: &str, parts: &[&str]) {
         assert!(msg.contains(p), "message `{msg}` lacks `{p}`");
     }
 }
+
+/// Box of [`loose_pile`] [m].
+pub const PILE_BOX: [f64; 3] = [0.02, 0.0024, 0.02];
+
+/// A loose pile of 150 grains with random velocities and spins, slight overlaps, against
+/// walls, a box and a fixed sphere.
+pub fn loose_pile(seed: u64) -> (Grains, Geometry) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut g = Grains::default();
+    let d = 2.0e-3;
+    for k in 0..15 {
+        for i in 0..10 {
+            let r = 0.5 * d * (1.0 + 0.05 * rng.random_range(-1.0..1.0));
+            let p = DVec3::new(
+                0.0011 + i as f64 * 0.00199 + rng.random_range(-1e-5..1e-5),
+                0.0012 + rng.random_range(-1e-4..1e-4),
+                0.0011 + k as f64 * 0.00199,
+            );
+            let v = DVec3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.01..0.01), rng.random_range(-0.1..0.1));
+            let w = DVec3::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            g.push(p, r, RHO, v, w);
+        }
+    }
+    let mut geom = Geometry::domain_box(PILE_BOX, [true, true, true, true, true, false], 0.35);
+    geom.obstacle_names = vec!["box".into(), "spheres".into()];
+    geom.boxes.push(BoxObstacle { min: DVec3::new(0.0195, 0.0, 0.0), max: DVec3::new(0.03, 0.0024, 0.01), friction: 0.4, obstacle: 0 });
+    geom.spheres.push(ObstacleSphere { centre: DVec3::new(0.0105, 0.0012, 0.031), radius: 0.001, friction: 0.3, obstacle: 1 });
+    (g, geom)
+}
+

@@ -200,7 +200,7 @@ pub fn contacts(
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    gather(p, geom, g, table_in, table_out, out, |i, each| {
+    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, |i, each| {
         cand.for_each(i, g.x[i][0], |j| {
             if j != i {
                 if let Some(c) = grain_contact(p, g, i, j) {
@@ -209,21 +209,6 @@ pub fn contacts(
             }
         });
     })
-}
-
-/// The per-grain gather of `contacts`: `partners(i, each)` calls `each` for the grain
-/// contacts of grain i; walls and obstacles follow ([`gather_grain`]). Writes `out` and,
-/// with static friction on, `table_out`, without allocating.
-pub(crate) fn gather(
-    p: &DemParams,
-    geom: &Geometry,
-    g: &Grains,
-    table_in: &ContactTable,
-    table_out: &mut ContactTable,
-    out: &mut GrainForces,
-    partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
-) {
-    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, partners)
 }
 
 /// The sum of grain i's contacts: `pre(i, sum)` first (precomputed pair results), then the
@@ -285,7 +270,10 @@ pub(crate) fn gather_grain(
     s
 }
 
-/// [`gather`] with `pre(i, sum)` run first for each grain (to add precomputed pair results).
+/// The per-grain gather of `contacts` ([`gather_grain`] for every grain): `pre(i, sum)`
+/// adds precomputed pair results, `partners(i, each)` calls `each` for the grain contacts
+/// to evaluate here; walls and obstacles follow. Writes `out` and, with static friction
+/// on, `table_out`, without allocating.
 pub(crate) fn gather_with(
     p: &DemParams,
     geom: &Geometry,

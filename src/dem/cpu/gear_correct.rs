@@ -25,16 +25,8 @@ pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn gear_correct_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f: &GrainForces, i: usize, x: &mut [DVec3; 6], w: &mut [DVec3; 6]) {
-    let dt = p.dt;
-    let vel = x[1] * p.inv_dt;
-    let drag = vel * (p.drag * 2.0 * radius);
-    let a = (f.force[i] - drag) / mass + p.gravity;
-    let (fv, fw) = if p.implicit_damping {
-        let [lv, lw] = f.damping[i];
-        (gear::implicit_factor(gear::IMPLICIT_WEIGHT_VELOCITY, dt, lv), gear::implicit_factor(gear::IMPLICIT_WEIGHT_ANGULAR, dt, lw))
-    } else {
-        (1.0, 1.0)
-    };
-    gear::correct_second_damped(x, a, dt, p.gear_c0, fv);
-    gear::correct_first_damped(w, f.torque[i] / inertia, dt, fw);
+    let a = super::acceleration(p, radius, mass, f.force[i], x[1]);
+    let (fv, fw) = super::damping_factors(p, [gear::IMPLICIT_WEIGHT_VELOCITY, gear::IMPLICIT_WEIGHT_ANGULAR], f.damping[i]);
+    gear::correct_second_damped(x, a, p.dt, p.gear_c0, fv);
+    gear::correct_first_damped(w, f.torque[i] / inertia, p.dt, fw);
 }

@@ -20,3 +20,25 @@ pub const PARALLEL_MIN: usize = 8192;
 /// From this many grains, with two or more threads, the CPU solver steps with a team of
 /// threads in lockstep (`team`) below [`PARALLEL_MIN`].
 pub const TEAM_MIN: usize = 512;
+
+/// Translational acceleration of a grain of radius [m] and mass [kg] under its contact
+/// force [N], gravity and the Stokes drag `3 pi eta d u` (`dem.numerical_viscosity`), with
+/// `x1 = dt u`: `a = (F - 3 pi eta d u) / m + g`. Shared by `gear_correct` and
+/// `verlet_kick` (WGSL twin: `grain_acceleration` in `shaders/dem/common.wgsl`).
+#[inline]
+pub fn acceleration(p: &crate::dem::params::DemParams, radius: f64, mass: f64, force: glam::DVec3, x1: glam::DVec3) -> glam::DVec3 {
+    let drag = x1 * (p.inv_dt * p.drag * 2.0 * radius);
+    (force - drag) / mass + p.gravity
+}
+
+/// The implicit factors `1 / (1 + c dt Lambda)` of translation and rotation for the
+/// grain's damping rates (`gear::implicit_factor`) with the weights `c` of the integrator,
+/// or 1 with `dem.implicit_damping` off.
+#[inline]
+pub fn damping_factors(p: &crate::dem::params::DemParams, weights: [f64; 2], rates: [f64; 2]) -> (f64, f64) {
+    if p.implicit_damping {
+        (crate::dem::gear::implicit_factor(weights[0], p.dt, rates[0]), crate::dem::gear::implicit_factor(weights[1], p.dt, rates[1]))
+    } else {
+        (1.0, 1.0)
+    }
+}

@@ -2,7 +2,6 @@
 
 use glam::DVec3;
 
-use crate::dem::gear::implicit_factor;
 use crate::dem::params::DemParams;
 use crate::dem::state::{GrainForces, Grains};
 use crate::dem::verlet::{self, IMPLICIT_WEIGHT};
@@ -24,15 +23,7 @@ pub fn verlet_kick(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn verlet_kick_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f: &GrainForces, i: usize, x: &mut [DVec3; 6], w: &mut [DVec3; 6]) {
-    let dt = p.dt;
-    let vel = x[1] * p.inv_dt;
-    let drag = vel * (p.drag * 2.0 * radius);
-    let a = (f.force[i] - drag) / mass + p.gravity;
-    let (fv, fw) = if p.implicit_damping {
-        let [lv, lw] = f.damping[i];
-        (implicit_factor(IMPLICIT_WEIGHT, dt, lv), implicit_factor(IMPLICIT_WEIGHT, dt, lw))
-    } else {
-        (1.0, 1.0)
-    };
-    verlet::kick(x, w, a, f.torque[i] / inertia, dt, fv, fw);
+    let a = super::acceleration(p, radius, mass, f.force[i], x[1]);
+    let (fv, fw) = super::damping_factors(p, [IMPLICIT_WEIGHT; 2], f.damping[i]);
+    verlet::kick(x, w, a, f.torque[i] / inertia, p.dt, fv, fw);
 }
