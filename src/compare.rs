@@ -2,7 +2,7 @@
 //! one scene at different settings, and tabulate and plot their final deposits and
 //! histories against the finest setting.
 //!
-//! A setting is `critical_ratio` and `corrector_iterations` for the DEM, `unit_length` and
+//! A setting is the integrator, `critical_ratio` and `corrector_iterations` for the DEM, `unit_length` and
 //! `unit_time` for the LBM. Runs of one setting with different preparation seeds are
 //! summarised as mean and spread (the runs are chaotic). Histories H(t)/H_i and L(t)/L_i
 //! are compared with the run of the same seed at the finest setting (the most force
@@ -31,6 +31,8 @@ pub struct RunRecord {
     pub critical_ratio: f64,
     /// Corrector iterations (DEM; 1 for runs written before the key existed) or 0.
     pub corrector_iterations: u64,
+    /// Integrator (DEM: "gear" for runs written before the key existed; empty for the LBM).
+    pub integrator: String,
     /// Lattice spacing [m] (LBM) or 0.
     pub unit_length: f64,
     /// Initial height H_i [m].
@@ -52,12 +54,13 @@ pub struct RunRecord {
 }
 
 impl RunRecord {
-    /// The setting as printed: `cr 0.01 x2` (DEM) or `dx 1.6 mm, dt 2 us` (LBM).
+    /// The setting as printed: `gear cr 0.01 x2`, `verlet cr 0.05 x1` (DEM) or
+    /// `dx 1.6 mm, dt 2 us` (LBM).
     pub fn setting(&self) -> String {
         if self.solver == "lbm" {
             format!("dx {:.2} mm, dt {:.3} us", self.unit_length * 1e3, self.dt * 1e6)
         } else {
-            format!("cr {} x{}", self.critical_ratio, self.corrector_iterations)
+            format!("{} cr {} x{}", self.integrator, self.critical_ratio, self.corrector_iterations)
         }
     }
 
@@ -101,6 +104,7 @@ pub fn read_run(dir: &Path) -> Result<RunRecord> {
         critical_ratio: number(&s, "critical_ratio").unwrap_or(0.0),
         corrector_iterations: if solver == "lbm" { 0 } else { s.get("corrector_iterations").and_then(Value::as_u64).unwrap_or(1) },
         unit_length: number(&s, "unit_length").unwrap_or(0.0),
+        integrator: if solver == "lbm" { String::new() } else { s.get("integrator").and_then(Value::as_str).unwrap_or("gear").to_string() },
         h_i: need("H_i")?,
         h_f: need("H_f")?,
         l_f: need("L_f")?,

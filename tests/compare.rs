@@ -36,13 +36,13 @@ fn compare_tabulates_runs_and_settings_against_the_finest() {
     assert!(dh.abs() < 1e-12 && (dl - 0.5).abs() < 1e-9, "differences {dh} {dl}");
     let t = table(&runs);
     eprintln!("{t}");
-    assert!(t.contains("| fine | cr 0.01 x2 | 1 | 14.00 | 6.50 | 19.00 |"), "{t}");
+    assert!(t.contains("| fine | gear cr 0.01 x2 | 1 | 14.00 | 6.50 | 19.00 |"), "{t}");
     assert!(t.contains("(reference)"));
     assert!(t.contains("| 0.000 | 0.500 |"), "coarse seed 1 against fine seed 1: {t}");
     // seed 2 has no finer run: it is its own reference
     assert_eq!(t.matches("(reference)").count(), 4, "{t}");
-    // the setting cr 0.02 x2 over seeds 1 and 2: H_f 6.0 and 7.0 cm -> 6.50 +- 0.50
-    assert!(t.contains("| cr 0.02 x2 | 2 | 14.00 | 6.50 +- 0.50 |"), "{t}");
+    // the setting gear cr 0.02 x2 (runs written without `integrator` are Gear) over seeds 1 and 2: H_f 6.0 and 7.0 cm -> 6.50 +- 0.50
+    assert!(t.contains("| gear cr 0.02 x2 | 2 | 14.00 | 6.50 +- 0.50 |"), "{t}");
     let svg = tmp.path().join("plot.svg");
     plot(&runs, &svg).unwrap();
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));

@@ -47,6 +47,10 @@ pub struct Summary {
     pub critical_ratio: f64,
     /// Corrector iterations per step (force evaluations per step).
     pub corrector_iterations: u32,
+    /// Time integrator ("gear" or "verlet").
+    pub integrator: String,
+    /// Damping implicit in the update (`dem.implicit_damping`).
+    pub implicit_damping: bool,
     /// Wall-clock time of the main run [s].
     pub wall_s: f64,
     /// Wall-clock time of the preparation (settling) [s], 0 when loaded.
