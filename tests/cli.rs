@@ -55,12 +55,14 @@ fn check_prints_the_derived_quantities() {
     let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &small_sets(dir.path())));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text} {}", String::from_utf8_lossy(&out.stderr));
-    for k in ["grains: 12", "contact time t_coll", "dt = ", "steps:", "estimated GPU memory", "passes per step: gear_predict, bin, contacts, rolling, gear_correct"] {
+    for k in ["grains: 12", "contact time t_coll", "dt = ", "steps:", "estimated GPU memory", "passes per step: verlet_drift, bin, contacts, verlet_kick", "GPU dispatches per step: 9", "integrator: Verlet, implicit damping on"] {
         assert!(text.contains(k), "check output lacks `{k}`:\n{text}");
     }
-    let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &[small_sets(dir.path()), vec!["dem.rolling_coefficient=0".into(), "dem.static_friction=false".into()]].concat()));
+    let gear = ["dem.rolling_coefficient=0".into(), "dem.static_friction=false".into(), "dem.integrator=\"gear\"".into(), "dem.corrector_iterations=2".into()];
+    let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &[small_sets(dir.path()), gear.to_vec()].concat()));
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("passes per step: gear_predict, bin, contacts, gear_correct"), "{text}");
+    assert!(text.contains("passes per step: gear_predict, bin, contacts, gear_correct, bin, contacts, gear_correct"), "{text}");
+    assert!(text.contains("GPU dispatches per step: 17"), "{text}");
     assert!(text.contains("no contact table"), "{text}");
 }
 
@@ -124,6 +126,9 @@ fn a_diverging_run_stops_with_its_cause_and_keeps_its_output() {
     let out_dir = dir.path().join("out");
     let mut sets = small_sets(dir.path());
     sets.retain(|s| !s.starts_with("dem.critical_ratio") && !s.starts_with("run.max_time"));
+    // Gear far beyond its limits (Verlet with implicit damping holds up to about the
+    // normal spring's w dt = 3.9 cr < 2, near the config's upper bound of 0.5)
+    sets.push("dem.integrator=\"gear\"".into());
     sets.push("dem.critical_ratio=0.45".into());
     sets.push("run.max_time=0.2".into());
     let args = with_sets(vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &sets);

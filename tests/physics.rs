@@ -268,12 +268,20 @@ fn pile_energy(cr: f64, iters: u32, implicit: bool, t1: f64) -> (f64, f64) {
 
 /// [`pile_energy`] with the given integrator.
 fn pile_energy_with(integrator: granflow::config::Integrator, cr: f64, iters: u32, implicit: bool, t1: f64) -> (f64, f64) {
-    let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
-        c.integrator = integrator;
-        c.critical_ratio = cr;
-        c.corrector_iterations = iters;
-        c.implicit_damping = implicit;
-    });
+    pile_energy_cfg(
+        |c| {
+            c.integrator = integrator;
+            c.critical_ratio = cr;
+            c.corrector_iterations = iters;
+            c.implicit_damping = implicit;
+        },
+        t1,
+    )
+}
+
+/// [`pile_energy`] with the reference parameters changed by `f`.
+fn pile_energy_cfg(f: impl FnOnce(&mut granflow::config::DemConfig), t1: f64) -> (f64, f64) {
+    let p = params([0.0, 0.0, -9.81], 0.95e-3, f);
     let size = [0.0132, 0.0024, 0.03];
     let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
     let mut list = Vec::new();
@@ -322,28 +330,29 @@ fn pile_comes_to_rest_with_two_corrector_iterations() {
 }
 
 /// The column configs' setting: velocity Verlet with implicit damping at critical_ratio
-/// 0.05 brings the pile to rest (kinetic energy 4e-9 of the potential energy at 0.25 s and
-/// 0.3 s) (one force evaluation per step, 1/10 of those of Gear at
-/// cr 0.01 with two iterations). Explicit Verlet creeps there, as LIGGGHTS's does on the
-/// column with the dashpot on (../shared/peers/liggghts), and Gear with implicit damping
-/// and one correction is unstable (its first-order set holds only to lambda dt < 1,
-/// `tests/gear.rs`).
+/// 0.03 brings the pile to rest (kinetic energy 2e-14 of the potential energy at 0.45 s and
+/// 0.5 s; one force evaluation per step, 1/6 of those of Gear at cr 0.01 with two
+/// iterations). Explicit Verlet creeps there, as LIGGGHTS's does on the column with the
+/// dashpot on (../shared/peers/liggghts), and Gear with implicit damping and one
+/// correction is unstable (its first-order set holds only to lambda dt < 1,
+/// `tests/gear.rs`). At cr 0.04 a floor of ~4e-9 remains, at 0.05 ~4e-8 with bursts to
+/// 1e-4 (README, "Speed against accuracy"): the tangential spring-dashpot of k_t = k_n,
+/// whose slip mode the per-grain damping rates see only in part (with k_t = 2/7 k_n the
+/// pile rests at 0.05, 1.3e-11).
 #[test]
-fn pile_at_cr_0_05_rests_with_verlet_not_with_gear() {
+fn pile_rests_with_verlet_at_cr_0_03_not_with_gear() {
     use granflow::config::Integrator::{Gear, Verlet};
-    let verlet = pile_energy_with(Verlet, 0.05, 1, true, 0.25);
-    let explicit = pile_energy_with(Verlet, 0.05, 1, false, 0.25);
-    let gear = pile_energy_with(Gear, 0.05, 1, true, 0.25);
+    let verlet = pile_energy_with(Verlet, 0.03, 1, true, 0.45);
+    let explicit = pile_energy_with(Verlet, 0.03, 1, false, 0.45);
+    let gear = pile_energy_with(Gear, 0.03, 1, true, 0.45);
     eprintln!(
-        "kinetic / potential energy at 0.25 and 0.3 s, cr = 0.05: Verlet implicit {:.2e} {:.2e}; Verlet explicit {:.2e} {:.2e}; Gear implicit {:.2e} {:.2e}",
+        "kinetic / potential energy at 0.45 and 0.5 s, cr = 0.03: Verlet implicit {:.2e} {:.2e}; Verlet explicit {:.2e} {:.2e}; Gear implicit {:.2e} {:.2e}",
         verlet.0, verlet.1, explicit.0, explicit.1, gear.0, gear.1
     );
-    // a floor of ~4e-9 remains (8e-10 at cr 0.02): grain speeds of ~1e-5 m/s; the column's
-    // settling criterion is 1e-6 (scene.settle_energy_ratio)
-    assert!(verlet.1 < 1e-8, "Verlet with implicit damping: the pile must be at rest, {:e}", verlet.1);
-    assert!(verlet.1 < 2.0 * verlet.0 + 1e-12, "Verlet: the energy must not grow at rest: {verlet:?}");
-    assert!(explicit.1 > 100.0 * verlet.1, "explicit Verlet was expected to creep: {explicit:?}");
-    assert!(gear.1 > 1e-6, "Gear with one correction was expected unstable at cr 0.05: {gear:?}");
+    assert!(verlet.1 < 1e-12, "Verlet with implicit damping: the pile must be at rest, {:e}", verlet.1);
+    assert!(verlet.1 < 2.0 * verlet.0 + 1e-15, "Verlet: the energy must not grow at rest: {verlet:?}");
+    assert!(explicit.1 > 1e3 * verlet.1, "explicit Verlet was expected to creep: {explicit:?}");
+    assert!(gear.1 > 1e-6, "Gear with one correction was expected unstable at cr 0.03: {gear:?}");
 }
 
 /// The force on an obstacle is the sum of what the grains exert on it: a grain resting on

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use super::cpu::{
-    bin::bin_particles, gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
+    gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
     verlet_kick::verlet_kick,
 };
 use crate::config::Integrator;
@@ -73,7 +73,8 @@ pub struct CpuDem {
     pub grains: Grains,
     /// Forces of the last evaluation.
     pub forces: GrainForces,
-    /// Cell bins.
+    /// Cell bins of the GPU's `bin` pass (for the comparisons of `tests/gpu_vs_cpu.rs`; the
+    /// CPU step finds contacts through `pairs`).
     pub bins: CellBins,
     /// Contact tables (ping-pong: read [0], write [1]).
     pub tables: [ContactTable; 2],
@@ -112,38 +113,29 @@ impl CpuDem {
     /// One step: the stages of [`STAGES`] in order, the evaluate-correct part
     /// `corrector_iterations` times; with Verlet those of [`VERLET_STAGES`], once.
     pub fn step(&mut self) {
-        if self.params.integrator == Integrator::Verlet {
-            return self.step_verlet();
-        }
         let mut t = Instant::now();
         let mut lap = |k: usize, times: &mut [f64; 4]| {
             let now = Instant::now();
             times[k] += (now - t).as_secs_f64();
             t = now;
         };
-        gear_predict(&mut self.grains);
+        let verlet = self.params.integrator == Integrator::Verlet;
+        if verlet {
+            verlet_drift(&mut self.grains);
+        } else {
+            gear_predict(&mut self.grains);
+        }
         lap(0, &mut self.times);
-        for _ in 0..self.params.corrector_iterations.max(1) {
+        let k = if verlet { 1 } else { self.params.corrector_iterations.max(1) };
+        for _ in 0..k {
             self.evaluate(&mut lap);
-            gear_correct(&self.params, &mut self.grains, &self.forces);
+            if verlet {
+                verlet_kick(&self.params, &mut self.grains, &self.forces);
+            } else {
+                gear_correct(&self.params, &mut self.grains, &self.forces);
+            }
             lap(3, &mut self.times);
         }
-        self.tables.swap(0, 1);
-        self.pairs.springs.swap(0, 1);
-    }
-
-    fn step_verlet(&mut self) {
-        let mut t = Instant::now();
-        let mut lap = |k: usize, times: &mut [f64; 4]| {
-            let now = Instant::now();
-            times[k] += (now - t).as_secs_f64();
-            t = now;
-        };
-        verlet_drift(&mut self.grains);
-        lap(0, &mut self.times);
-        self.evaluate(&mut lap);
-        verlet_kick(&self.params, &mut self.grains, &self.forces);
-        lap(3, &mut self.times);
         self.tables.swap(0, 1);
         self.pairs.springs.swap(0, 1);
     }
@@ -175,10 +167,6 @@ impl CpuDem {
         }
     }
 
-    /// The binning of the GPU's `bin` pass on the current state (for comparisons).
-    pub fn bin(&mut self) {
-        bin_particles(&mut self.bins, &self.grid, &self.grains);
-    }
 }
 
 impl DemBackend for CpuDem {
