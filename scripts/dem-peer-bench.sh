@@ -7,12 +7,13 @@
 # TRUN seconds of LIGGGHTS's collapse (its "Loop time" line), particle-steps per second.
 # FULL=1 adds the time to solution of both: settle + 2 s, whole process, wall clock.
 #
-#   scripts/dem-peer-bench.sh                     # CR=0.05 THREADS=1 STEPS=5000 TRUN=0.05
+#   scripts/dem-peer-bench.sh                     # CR=0.03 THREADS=1 STEPS=5000 TRUN=0.05
 #   CR=0.02 THREADS=2 FULL=1 scripts/dem-peer-bench.sh
 #   INTEGRATOR=gear ITERS=2 CR=0.01 scripts/dem-peer-bench.sh   # our other settings
+#   PEER_RUNS=0 FULL=1 scripts/dem-peer-bench.sh                 # ours alone
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cr=${CR:-0.05}
+cr=${CR:-0.03}
 threads=${THREADS:-1}
 steps=${STEPS:-5000}
 trun=${TRUN:-0.05}
@@ -38,7 +39,9 @@ lig() { # tdamp trun nset tmin log
 rate() { # log: particle-steps/s of the last run (the collapse)
     grep 'Loop time of' "$work/$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $9 * $12 / $4, $9, $4}'
 }
+peer_runs=${PEER_RUNS:-1}
 for tdamp in on off; do
+    [ "$peer_runs" = 1 ] || break
     lig "$tdamp" "$trun" 2 0.0 "log.$tdamp"
     echo "LIGGGHTS, $threads rank(s), cr $cr, tangential dashpot $tdamp: $(rate "log.$tdamp")"
 done
@@ -57,6 +60,7 @@ print(f"granflow-gpu: {float(sys.argv[3]) - float(sys.argv[2]):.1f} s wall (sett
       f"H_i {100*s['h_i']:.2f} cm, H_f {100*s['h_f']:.2f} cm, L_f {100*s['l_f']:.2f} cm")
 PY
     for tdamp in on off; do
+        [ "$peer_runs" = 1 ] || break
         t0=$(date +%s.%N)
         lig "$tdamp" 2.0 100 0.3 "full.$tdamp"
         t1=$(date +%s.%N)
