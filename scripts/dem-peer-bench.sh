@@ -4,8 +4,9 @@
 # parameters, critical ratio and core count, LIGGGHTS with the tangential dashpot on and off.
 #
 # Throughput (default): `granflow-gpu bench` on the settled column (gate open) and the first
-# TRUN seconds of LIGGGHTS's collapse (its "Loop time" line), particle-steps per second.
-# FULL=1 adds the time to solution of both: settle + 2 s, whole process, wall clock.
+# TRUN seconds of LIGGGHTS's collapse after it has settled (its last "Loop time" line),
+# particle-steps per second. FULL=1 adds the time to solution of both (settle + 2 s, whole
+# process, wall clock) and the throughput over the whole 2 s collapse of each.
 #
 #   scripts/dem-peer-bench.sh                     # CR=0.03 THREADS=1 STEPS=5000 TRUN=0.05
 #   CR=0.02 THREADS=2 FULL=1 scripts/dem-peer-bench.sh
@@ -42,7 +43,7 @@ rate() { # log: particle-steps/s of the last run (the collapse)
 peer_runs=${PEER_RUNS:-1}
 for tdamp in on off; do
     [ "$peer_runs" = 1 ] || break
-    lig "$tdamp" "$trun" 2 0.0 "log.$tdamp"
+    lig "$tdamp" "$trun" 100 0.3 "log.$tdamp"
     echo "LIGGGHTS, $threads rank(s), cr $cr, tangential dashpot $tdamp: $(rate "log.$tdamp")"
 done
 
@@ -56,8 +57,9 @@ if [ "${FULL:-0}" = 1 ]; then
     python3 - "$out/summary.json" "$t0" "$t1" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
-print(f"granflow-gpu: {float(sys.argv[3]) - float(sys.argv[2]):.1f} s wall (settle {s['settle_wall_s']:.1f} s, run {s['wall_s']:.1f} s), "
-      f"H_i {100*s['h_i']:.2f} cm, H_f {100*s['h_f']:.2f} cm, L_f {100*s['l_f']:.2f} cm")
+print(f"granflow-gpu: {float(sys.argv[3]) - float(sys.argv[2]):.1f} s wall (settle {s['settle_wall_s']:.1f} s, run {s['wall_s']:.1f} s, "
+      f"{s['particle_steps_per_s']:.3e} particle-steps/s over the collapse), "
+      f"H_i {100*s['H_i']:.2f} cm, H_f {100*s['H_f']:.2f} cm, L_f {100*s['L_f']:.2f} cm")
 PY
     for tdamp in on off; do
         [ "$peer_runs" = 1 ] || break
@@ -65,6 +67,6 @@ PY
         lig "$tdamp" 2.0 100 0.3 "full.$tdamp"
         t1=$(date +%s.%N)
         res=$(cd "$work" && python3 "$peer/post.py" final.dump --settled settled.dump 2>/dev/null | tr '\n' ' ')
-        echo "LIGGGHTS, tangential dashpot $tdamp: $(echo "$t1 - $t0" | bc) s wall; $res"
+        echo "LIGGGHTS, tangential dashpot $tdamp: $(echo "$t1 - $t0" | bc) s wall, collapse $(rate "full.$tdamp"); $res"
     done
 fi

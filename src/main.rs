@@ -16,15 +16,49 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// `--backend` of `run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BackendChoice {
+    /// A hardware GPU adapter if there is one, else the CPU path.
+    Auto,
+    /// WGSL compute shaders through wgpu.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// The backend `choice` names; `auto` looks for a hardware adapter (matching `adapter`).
+fn resolve_backend(choice: BackendChoice, adapter: &Option<String>, quiet: bool) -> Backend {
+    match choice {
+        BackendChoice::Gpu => Backend::Gpu,
+        BackendChoice::Cpu => Backend::Cpu,
+        BackendChoice::Auto => {
+            let hardware = granflow::gpu::context::list_adapters()
+                .into_iter()
+                .any(|(info, _)| info.device_type != wgpu::DeviceType::Cpu && adapter.as_ref().is_none_or(|n| info.name.contains(n.as_str())));
+            if !quiet && !hardware {
+                eprintln!("backend: cpu (no hardware GPU adapter found; --backend gpu runs the software adapter)");
+            }
+            if hardware {
+                Backend::Gpu
+            } else {
+                Backend::Cpu
+            }
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scene and write its output folder.
     Run {
         /// Scene config (TOML).
         config: PathBuf,
-        /// Solver path.
-        #[arg(long, value_enum, default_value = "gpu")]
-        backend: Backend,
+        /// Solver path: `auto` takes a hardware GPU adapter when there is one, else the CPU
+        /// path (a software adapter such as lavapipe is a correctness check, about 20x slower
+        /// than the CPU path on the DEM column; `--backend gpu` still picks it).
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
         /// Output folder (new or empty; default runs/<config name>[-N]).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -97,6 +131,7 @@ fn main() -> ExitCode {
         Cmd::Run { config, backend, out, set, adapter, quiet } => (|| {
             let l = config::load(&config, &set)?;
             let out = out.unwrap_or_else(|| default_out(&config));
+            let backend = resolve_backend(backend, &adapter, quiet);
             let opts = RunOptions { backend, out: out.clone(), adapter, quiet };
             let s = match run::run_scene(&l, &opts)? {
                 run::RunSummary::Dem(s) => s,

@@ -162,6 +162,24 @@ fn a_bad_config_writes_nothing_and_names_the_key() {
     assert_eq!(std::fs::read_to_string(out_dir.join("summary.json")).unwrap(), "keep");
 }
 
+/// Without `--backend` a run takes a hardware GPU adapter when there is one and the CPU
+/// path otherwise (a software adapter such as lavapipe only with `--backend gpu`), and says so.
+#[test]
+fn run_without_backend_takes_the_cpu_path_unless_a_hardware_gpu_is_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = small_config(dir.path());
+    let out_dir = dir.path().join("auto");
+    let out = run(&with_sets(vec!["run".into(), cfg.display().to_string(), "--out".into(), out_dir.display().to_string()], &small_sets(dir.path())));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let hardware = granflow::gpu::context::list_adapters().iter().any(|(i, _)| i.device_type != wgpu::DeviceType::Cpu);
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["backend"], if hardware { "gpu" } else { "cpu" }, "{err}");
+    if !hardware {
+        assert!(err.contains("backend: cpu (no hardware GPU adapter found"), "{err}");
+    }
+}
+
 /// The LBM column on a coarse lattice (dx = 8 mm), 0.05 s, with the 2.5 cm obstacle.
 fn small_lbm_sets() -> Vec<String> {
     ["lbm.unit_length=8e-3", "lbm.unit_time=1e-5", "run.max_time=0.05", "run.fluid_output_interval=0.02", "run.series_interval=0.005"]

@@ -152,6 +152,7 @@ fn team_steps_equal_serial_steps() {
         for _ in 0..400 {
             serial.step();
         }
+        // from a never-built list, then in two calls with another team size
         granflow::dem::cpu::team::advance(&mut team, 150, 2);
         granflow::dem::cpu::team::advance(&mut team, 250, 3);
         assert!(serial.pairs.builds > 2, "the steps must rebuild the pair list ({} builds)", serial.pairs.builds);

@@ -100,9 +100,8 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
     let barrier = SpinBarrier::new(threads);
     // the step-and-iteration tag of the last check that found the pair list stale
     let stale = AtomicU64::new(0);
-    if dem.pairs.stale(&dem.grains) {
-        dem.pairs.build(&dem.grains);
-    }
+    // the list is rebuilt where the serial step rebuilds it (after the predictor or drift),
+    // so that both paths build it at the same steps
     dem.pair_results.resize(dem.pairs.pairs.len(), PairForce::default());
     let f = &mut dem.forces;
     let shared = Shared {
@@ -168,7 +167,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
             let tag = step * 16 + it + 1;
             let moved = unsafe {
                 let built = &(*d).pairs.built_at;
-                mine.clone().any(|i| ((*sh.x.add(i))[0] - built[i]).length_squared() > skin2)
+                built.len() != n || mine.clone().any(|i| ((*sh.x.add(i))[0] - built[i]).length_squared() > skin2)
             };
             if moved {
                 stale.store(tag, Ordering::Relaxed);
