@@ -202,16 +202,24 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     assert_damping(&gf, &cf);
 }
 
+/// Gear's corrector with implicit damping and without (the factor 1 branch of both twins).
 #[test]
 fn gear_correct_gpu_matches_cpu() {
-    let Some(mut s) = pair(true, 0.02) else { return };
-    s.gpu.run_pass(Pass::Bin).unwrap();
-    s.gpu.run_pass(Pass::Contacts).unwrap();
-    // correct both from the same (GPU) forces, so the comparison isolates the corrector
-    let f = s.gpu.read_forces().unwrap();
-    gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
-    s.gpu.run_pass(Pass::GearCorrect).unwrap();
-    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+    for implicit in [true, false] {
+        let Some(mut s) = pair_with(|c| {
+            c.critical_ratio = 0.005;
+            c.implicit_damping = implicit;
+        }) else {
+            return;
+        };
+        s.gpu.run_pass(Pass::Bin).unwrap();
+        s.gpu.run_pass(Pass::Contacts).unwrap();
+        // correct both from the same (GPU) forces, so the comparison isolates the corrector
+        let f = s.gpu.read_forces().unwrap();
+        gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
+        s.gpu.run_pass(Pass::GearCorrect).unwrap();
+        assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+    }
 }
 
 #[test]
@@ -238,18 +246,6 @@ fn verlet_kick_gpu_matches_cpu() {
         s.gpu.run_pass(Pass::VerletKick).unwrap();
         assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
     }
-}
-
-/// The Gear corrector without implicit damping (the factor 1 branch of both twins).
-#[test]
-fn gear_correct_explicit_gpu_matches_cpu() {
-    let Some(mut s) = pair_with(|c| c.implicit_damping = false) else { return };
-    s.gpu.run_pass(Pass::Bin).unwrap();
-    s.gpu.run_pass(Pass::Contacts).unwrap();
-    let f = s.gpu.read_forces().unwrap();
-    gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
-    s.gpu.run_pass(Pass::GearCorrect).unwrap();
-    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
 }
 
 /// 1000 velocity Verlet steps of the small pile at critical_ratio 0.005 on both paths.
