@@ -202,26 +202,6 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     assert_damping(&gf, &cf);
 }
 
-/// Gear's corrector with implicit damping and without (the factor 1 branch of both twins).
-#[test]
-fn gear_correct_gpu_matches_cpu() {
-    for implicit in [true, false] {
-        let Some(mut s) = pair_with(|c| {
-            c.critical_ratio = 0.005;
-            c.implicit_damping = implicit;
-        }) else {
-            return;
-        };
-        s.gpu.run_pass(Pass::Bin).unwrap();
-        s.gpu.run_pass(Pass::Contacts).unwrap();
-        // correct both from the same (GPU) forces, so the comparison isolates the corrector
-        let f = s.gpu.read_forces().unwrap();
-        gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
-        s.gpu.run_pass(Pass::GearCorrect).unwrap();
-        assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
-    }
-}
-
 #[test]
 fn verlet_drift_gpu_matches_cpu() {
     let Some(mut s) = pair_with(|c| c.integrator = Integrator::Verlet) else { return };
@@ -230,21 +210,31 @@ fn verlet_drift_gpu_matches_cpu() {
     assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-6);
 }
 
+/// Gear's corrector and Verlet's kick, with implicit damping and without (the factor 1
+/// branch of both twins), from the same (GPU) forces, so the comparison isolates the pass.
 #[test]
-fn verlet_kick_gpu_matches_cpu() {
-    for implicit in [true, false] {
-        let Some(mut s) = pair_with(|c| {
-            c.integrator = Integrator::Verlet;
-            c.implicit_damping = implicit;
-        }) else {
-            return;
-        };
-        s.gpu.run_pass(Pass::Bin).unwrap();
-        s.gpu.run_pass(Pass::Contacts).unwrap();
-        let f = s.gpu.read_forces().unwrap();
-        verlet_kick(&s.cpu.params, &mut s.cpu.grains, &f);
-        s.gpu.run_pass(Pass::VerletKick).unwrap();
-        assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+fn gear_correct_and_verlet_kick_gpu_match_cpu() {
+    for integrator in [Integrator::Gear, Integrator::Verlet] {
+        for implicit in [true, false] {
+            let Some(mut s) = pair_with(|c| {
+                c.integrator = integrator;
+                c.critical_ratio = 0.005;
+                c.implicit_damping = implicit;
+            }) else {
+                return;
+            };
+            s.gpu.run_pass(Pass::Bin).unwrap();
+            s.gpu.run_pass(Pass::Contacts).unwrap();
+            let f = s.gpu.read_forces().unwrap();
+            if integrator == Integrator::Gear {
+                gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
+                s.gpu.run_pass(Pass::GearCorrect).unwrap();
+            } else {
+                verlet_kick(&s.cpu.params, &mut s.cpu.grains, &f);
+                s.gpu.run_pass(Pass::VerletKick).unwrap();
+            }
+            assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+        }
     }
 }
 

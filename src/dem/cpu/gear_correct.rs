@@ -5,20 +5,14 @@ use glam::DVec3;
 use crate::dem::gear;
 use crate::dem::params::DemParams;
 use crate::dem::state::{GrainForces, Grains};
-use rayon::prelude::*;
 
 /// `gear_correct`: `a = F/m + g - 3 pi eta d u / m`, `w' = M / J`, then the second-order
 /// corrector on positions and the first-order corrector on angular velocities; with
 /// `dem.implicit_damping` each `Delta` is scaled by `gear::implicit_factor` of the grain's
 /// damping rates.
 pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
-    let (radius, mass, inertia) = (&grains.radius, &grains.mass, &grains.inertia);
-    let body = |(i, (x, w)): (usize, (&mut [DVec3; 6], &mut [DVec3; 6]))| gear_correct_grain(p, radius[i], mass[i], inertia[i], f, i, x, w);
-    if grains.x.len() >= super::PARALLEL_MIN {
-        grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
-    } else {
-        grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);
-    }
+    let Grains { radius, mass, inertia, x, w, .. } = grains;
+    super::for_each_grain(x, w, |i, x, w| gear_correct_grain(p, radius[i], mass[i], inertia[i], f, i, x, w));
 }
 
 /// `gear_correct` of grain i (radius [m], mass [kg], moment of inertia [kg m^2]).

@@ -42,3 +42,18 @@ pub fn damping_factors(p: &crate::dem::params::DemParams, weights: [f64; 2], rat
         (1.0, 1.0)
     }
 }
+
+/// Run `f(i, x_i, w_i)` for every grain (its Gear values of position and angular velocity),
+/// on the thread pool from [`PARALLEL_MIN`] grains: the loop of the per-grain passes
+/// (`gear_predict`, `gear_correct`, `verlet_drift`, `verlet_kick`).
+/// `x` and `w` are `Grains::x` and `Grains::w`, borrowed apart from the grains' other fields
+/// so that `f` may read those.
+pub fn for_each_grain(x: &mut [[glam::DVec3; 6]], w: &mut [[glam::DVec3; 6]], f: impl Fn(usize, &mut [glam::DVec3; 6], &mut [glam::DVec3; 6]) + Sync + Send) {
+    use rayon::prelude::*;
+    let body = |(i, (x, w)): (usize, (&mut [glam::DVec3; 6], &mut [glam::DVec3; 6]))| f(i, x, w);
+    if x.len() >= PARALLEL_MIN {
+        x.par_iter_mut().zip(w.par_iter_mut()).enumerate().for_each(body);
+    } else {
+        x.iter_mut().zip(w.iter_mut()).enumerate().for_each(body);
+    }
+}

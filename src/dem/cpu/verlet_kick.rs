@@ -5,18 +5,12 @@ use glam::DVec3;
 use crate::dem::params::DemParams;
 use crate::dem::state::{GrainForces, Grains};
 use crate::dem::verlet::{self, IMPLICIT_WEIGHT};
-use rayon::prelude::*;
 
 /// `verlet_kick`: `a = F/m + g - 3 pi eta d u / m`, `w' = M / J`, then `u += dt/2 a`,
 /// `w += dt/2 w'`, each scaled by `1 / (1 + dt/2 Lambda)` with `dem.implicit_damping`.
 pub fn verlet_kick(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
-    let (radius, mass, inertia) = (&grains.radius, &grains.mass, &grains.inertia);
-    let body = |(i, (x, w)): (usize, (&mut [DVec3; 6], &mut [DVec3; 6]))| verlet_kick_grain(p, radius[i], mass[i], inertia[i], f, i, x, w);
-    if grains.x.len() >= super::PARALLEL_MIN {
-        grains.x.par_iter_mut().zip(grains.w.par_iter_mut()).enumerate().for_each(body);
-    } else {
-        grains.x.iter_mut().zip(grains.w.iter_mut()).enumerate().for_each(body);
-    }
+    let Grains { radius, mass, inertia, x, w, .. } = grains;
+    super::for_each_grain(x, w, |i, x, w| verlet_kick_grain(p, radius[i], mass[i], inertia[i], f, i, x, w));
 }
 
 /// `verlet_kick` of grain i (radius [m], mass [kg], moment of inertia [kg m^2]).
