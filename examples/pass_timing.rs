@@ -1,7 +1,6 @@
 //! Time each DEM pass on the default adapter and on the CPU for the a = 4 column's grid
 //! grains: `cargo run --release --example pass_timing [repeats]`.
 
-use granflow::dem::cpu::neighbours::Candidates;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -53,7 +52,7 @@ fn main() {
     println!("cpu bin: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();
     for _ in 0..reps {
-        contacts(&c.params, &c.geom, &Candidates::Cells { grid: &c.grid, bins: &c.bins }, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
+        contacts(&c.params, &c.geom, &c.grid, &c.bins, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
     }
     println!("cpu contacts: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();

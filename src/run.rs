@@ -473,6 +473,6 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
         wall_s,
         particle_steps_per_s: sc.grains.len() as f64 * steps as f64 / wall_s,
         stage_seconds,
-        settled: sc.prepared_path.is_some(),
+        settled: l.config.scene.kind == crate::config::SceneKind::Column,
     })
 }

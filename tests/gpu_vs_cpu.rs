@@ -5,7 +5,6 @@
 
 mod common;
 
-use granflow::dem::cpu::neighbours::Candidates;
 
 use common::*;
 use glam::DVec3;
@@ -120,7 +119,7 @@ fn cpu_forces(s: &mut Pair, table_in: &ContactTable) -> (GrainForces, ContactTab
     bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
     let mut out = GrainForces::new(s.cpu.grains.len());
     let mut t_out = ContactTable::new(s.cpu.grains.len(), table_in.max_contacts);
-    contacts(&s.cpu.params, &s.cpu.geom, &Candidates::Cells { grid: &s.cpu.grid, bins: &s.cpu.bins }, &s.cpu.grains, table_in, &mut t_out, &mut out);
+    contacts(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, table_in, &mut t_out, &mut out);
     (out, t_out)
 }
 
@@ -193,7 +192,7 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     no_rolling.rolling_coefficient = 0.0;
     let mut out = GrainForces::new(s.cpu.grains.len());
     let mut t_out = ContactTable::new(s.cpu.grains.len(), empty.max_contacts);
-    contacts(&no_rolling, &s.cpu.geom, &Candidates::Cells { grid: &s.cpu.grid, bins: &s.cpu.bins }, &s.cpu.grains, &empty, &mut t_out, &mut out);
+    contacts(&no_rolling, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, &empty, &mut t_out, &mut out);
     assert!(cf.torque.iter().zip(&out.torque).any(|(a, b)| (*a - *b).length() > 0.0), "rolling must change moments");
     s.gpu.run_pass(Pass::Bin).unwrap();
     s.gpu.run_pass(Pass::Contacts).unwrap();

@@ -2,7 +2,6 @@
 
 mod common;
 
-use granflow::dem::cpu::neighbours::Candidates;
 
 use common::*;
 use glam::DVec3;
@@ -91,7 +90,7 @@ fn friction_opposes_slip() {
         bin_particles(&mut bins, &s.grid, &s.grains);
         for (i, sign) in [(0usize, 1.0), (1usize, -1.0)] {
             let mut seen = false;
-            for_each_contact(&p, &s.geom, &Candidates::Cells { grid: &s.grid, bins: &bins }, &s.grains, i, |c| {
+            for_each_contact(&p, &s.geom, &s.grid, &bins, &s.grains, i, |c| {
                 let cf = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
                 let (f, m, f_n) = (cf.force, cf.moment, cf.f_n);
                 let f_t = f + c.n * f_n;

@@ -48,16 +48,12 @@ pub fn normal_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
     }
 }
 
-/// Normal force magnitude, clamped at zero (a contact never pulls):
-/// `F_n = max(0, k_n xi + 2 alpha_n sqrt(k_n m~) xi_dot)`.
-pub fn normal_force(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64) -> f64 {
-    normal_force_and_damping(p, xi, xi_dot, m_eff, r_eff).0
-}
-
-/// [`normal_force`] and the coefficient of its dashpot `2 alpha_n sqrt(k_n m~)` [kg/s], or
-/// zero where the clamp holds the force at zero (then the force does not depend on the
-/// velocity). The coefficient is summed into the grain's damping rate for the implicit
-/// corrector (`gear::implicit_factor`).
+/// Normal force magnitude, clamped at zero (a contact never pulls),
+/// `F_n = max(0, k_n xi + 2 alpha_n sqrt(k_n m~) xi_dot)`, and the coefficient of its
+/// dashpot `2 alpha_n sqrt(k_n m~)` [kg/s], or zero where the clamp holds the force at zero
+/// (then the force does not depend on the velocity). The coefficient is summed into the
+/// grain's damping rate for the implicit update (`gear::implicit_factor`). WGSL twins:
+/// `normal_force` and `normal_damping`.
 #[inline]
 pub fn normal_force_and_damping(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64) -> (f64, f64) {
     let k = normal_stiffness(p, xi, r_eff);

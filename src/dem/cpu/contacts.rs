@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_moment, tangential_stiffness, viscous_friction};
 use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
+use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
-use super::neighbours::Candidates;
 use super::PARALLEL_MIN;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
 
@@ -74,25 +74,29 @@ pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Co
     })
 }
 
-/// Enumerate the contacts of grain i: grains among its candidates (the 27 cells around it,
-/// or its neighbour list), then walls, obstacle spheres and boxes, in that order (the GPU
-/// kernels use the same order).
+/// Enumerate the contacts of grain i: grains in the 27 cells around it, then walls, obstacle
+/// spheres and boxes, in that order (the GPU kernels use the same order).
 #[inline]
-pub fn for_each_contact(p: &DemParams, geom: &Geometry, cand: &Candidates, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
-    cand.for_each(i, g.x[i][0], |j| {
+pub fn for_each_contact(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    for_each_grain_contact(p, grid, bins, g, i, &mut f);
+    for_each_fixed_contact(geom, g, i, f);
+}
+
+/// The contacts of grain i with the grains in the 27 cells around it.
+#[inline]
+pub fn for_each_grain_contact(p: &DemParams, grid: &Grid, bins: &CellBins, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    bins.for_each_near(grid, g.x[i][0], |j| {
         if j != i {
             if let Some(c) = grain_contact(p, g, i, j) {
                 f(&c);
             }
         }
     });
-    for_each_fixed_contact(p, geom, g, i, f);
 }
 
 /// The contacts of grain i with walls, obstacle spheres and boxes, in that order.
 #[inline]
-pub fn for_each_fixed_contact(p: &DemParams, geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
-    let _ = p;
+pub fn for_each_fixed_contact(geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
     let xi_pos = g.x[i][0];
     let ri = g.radius[i];
     let mi = g.mass[i];
@@ -194,21 +198,14 @@ pub(crate) struct GrainSum {
 pub fn contacts(
     p: &DemParams,
     geom: &Geometry,
-    cand: &Candidates,
+    grid: &Grid,
+    bins: &CellBins,
     g: &Grains,
     table_in: &ContactTable,
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, |i, each| {
-        cand.for_each(i, g.x[i][0], |j| {
-            if j != i {
-                if let Some(c) = grain_contact(p, g, i, j) {
-                    each(&c);
-                }
-            }
-        });
-    })
+    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, |i, each| for_each_grain_contact(p, grid, bins, g, i, each))
 }
 
 /// The sum of grain i's contacts: `pre(i, sum)` first (precomputed pair results), then the
@@ -262,7 +259,7 @@ pub(crate) fn gather_grain(
         }
     };
     partners(i, &mut apply);
-    for_each_fixed_contact(p, geom, g, i, &mut apply);
+    for_each_fixed_contact(geom, g, i, &mut apply);
     // the list ends at the first empty slot (`ContactTable::active`)
     if let Some(slot) = slots.get_mut(stored) {
         *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };

@@ -11,37 +11,6 @@ use super::bin::bin_particles;
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::state::Grains;
 
-/// Where the contacts pass looks for the partners of a grain.
-#[derive(Debug, Clone, Copy)]
-pub enum Candidates<'a> {
-    /// The 27 cells around the grain (the GPU's way; every step).
-    Cells {
-        /// Binning grid.
-        grid: &'a Grid,
-        /// Grains binned by cell.
-        bins: &'a CellBins,
-    },
-    /// The partners listed in a pair list.
-    Pairs(&'a PairList),
-}
-
-impl<'a> Candidates<'a> {
-    /// Call `f(j)` for every candidate partner j of grain i at position `pos` (j may be i
-    /// for `Cells`; the caller skips it).
-    #[inline]
-    pub fn for_each(&self, i: usize, pos: DVec3, mut f: impl FnMut(usize)) {
-        match self {
-            Candidates::Cells { grid, bins } => bins.for_each_near(grid, pos, f),
-            Candidates::Pairs(l) => {
-                for &a in l.adjacent(i) {
-                    let [p, q] = l.pairs[(a & PAIR_INDEX) as usize];
-                    f(if a & SECOND != 0 { p } else { q } as usize);
-                }
-            }
-        }
-    }
-}
-
 /// Bit of an adjacency entry set when the grain is the pair's second grain.
 pub const SECOND: u32 = 1 << 31;
 /// Mask of the pair index in an adjacency entry.
@@ -76,6 +45,7 @@ pub struct PairList {
     old_pairs: Vec<[u32; 2]>,
     old_row_start: Vec<u32>,
     old_springs: Vec<DVec3>,
+    fill: Vec<u32>,
 }
 
 impl PairList {
@@ -96,6 +66,7 @@ impl PairList {
             old_pairs: Vec::new(),
             old_row_start: Vec::new(),
             old_springs: Vec::new(),
+            fill: Vec::new(),
         }
     }
 
@@ -108,11 +79,14 @@ impl PairList {
     /// Whether some grain has moved more than half the skin since the last build (or the
     /// list was never built).
     pub fn stale(&self, g: &Grains) -> bool {
-        if self.built_at.len() != g.len() {
-            return true;
-        }
-        let lim = 0.25 * self.skin * self.skin;
-        g.x.iter().zip(&self.built_at).any(|(x, b)| (x[0] - *b).length_squared() > lim)
+        self.built_at.len() != g.len() || g.x.iter().enumerate().any(|(i, x)| self.moved(i, x[0]))
+    }
+
+    /// Whether grain i, now at `pos` [m], has moved more than half the skin since the list
+    /// was built (the list must have been built for this many grains).
+    #[inline]
+    pub fn moved(&self, i: usize, pos: DVec3) -> bool {
+        (pos - self.built_at[i]).length_squared() > 0.25 * self.skin * self.skin
     }
 
     /// Rebuild when stale; returns whether it rebuilt.
@@ -179,7 +153,8 @@ impl PairList {
         }
         self.adj.clear();
         self.adj.resize(2 * self.pairs.len(), 0);
-        let mut fill: Vec<u32> = Vec::new();
+        let fill = &mut self.fill;
+        fill.clear();
         fill.extend_from_slice(&self.adj_start[..n]);
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             self.adj[fill[i as usize] as usize] = k as u32;

@@ -140,7 +140,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
         let v = dem.params.integrator == Integrator::Verlet;
         (dem.grains.len(), if v { 1 } else { dem.params.corrector_iterations.max(1) as u64 }, v, dem.tables[0].max_contacts, dem.geom.n_obstacles() > 0)
     };
-    let (skin2, mine) = (unsafe { 0.25 * (*d).pairs.skin * (*d).pairs.skin }, own(n, t, threads));
+    let mine = own(n, t, threads);
     let mut parity = 0usize;
     let mut lap = Instant::now();
     let mut times = [0.0f64; 4];
@@ -166,8 +166,8 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
             // stale check of own grains; rebuild by thread 0 when any was stale
             let tag = step * 16 + it + 1;
             let moved = unsafe {
-                let built = &(*d).pairs.built_at;
-                built.len() != n || mine.clone().any(|i| ((*sh.x.add(i))[0] - built[i]).length_squared() > skin2)
+                let l = &(*d).pairs;
+                l.built_at.len() != n || mine.clone().any(|i| l.moved(i, (*sh.x.add(i))[0]))
             };
             if moved {
                 stale.store(tag, Ordering::Relaxed);
