@@ -27,6 +27,30 @@ fn every_lbm_shader_validates_with_naga() {
 }
 
 #[test]
+fn every_generated_plain_kernel_validates_with_naga() {
+    use granflow::config::BoundaryKind::{Periodic, Wall};
+    use granflow::lbm::cpu::stream_collide_plain::PlainParams;
+    use granflow::lbm::gpu::plain::{plain_source, PlainLayout};
+    use granflow::lbm::state::Topology;
+    let faces = [[Periodic; 6], [Wall; 6], [Periodic, Periodic, Wall, Wall, Periodic, Periodic]];
+    for boundaries in faces {
+        for gravity in [[0.0; 3], [1e-5, 0.0, -2e-5]] {
+            for dirs_per_buffer in [19, 5, 1] {
+                let topo = Topology { dims: [7, 5, 3], boundaries };
+                let p = PlainParams { tau: 0.6, gravity };
+                let layout = PlainLayout { nodes: topo.len(), dirs_per_buffer };
+                let src = plain_source(&topo, &p, &layout);
+                let (module, _) = validate(&src).unwrap_or_else(|e| panic!("plain kernel {boundaries:?} {gravity:?} {dirs_per_buffer}: {e}"));
+                for e in ["stream_collide_plain_even", "stream_collide_plain_odd"] {
+                    assert!(module.entry_points.iter().any(|ep| ep.name == e));
+                }
+                assert_eq!(module.global_variables.len(), layout.buffers());
+            }
+        }
+    }
+}
+
+#[test]
 fn every_lbm_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();

@@ -51,6 +51,13 @@ impl GpuContext {
     /// one) and request a device with the limits in `needs`; fails with a clear message when
     /// none exists or the scene does not fit.
     pub fn new(name: Option<&str>, needs: Needs) -> Result<Self> {
+        Self::open(name, &mut |_| Ok(needs))
+    }
+
+    /// As [`GpuContext::new`], with what the scene needs decided from the chosen adapter's
+    /// limits (e.g. how to split a lattice over buffers); `needs_of` may refuse with a
+    /// message.
+    pub fn open(name: Option<&str>, needs_of: &mut dyn FnMut(&wgpu::Limits) -> Result<Needs>) -> Result<Self> {
         let inst = instance();
         let adapter = match name {
             Some(n) => pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN))
@@ -71,6 +78,7 @@ impl GpuContext {
         };
         let info = adapter.get_info();
         let have = adapter.limits();
+        let needs = needs_of(&have)?;
         let mut limits = wgpu::Limits::default();
         if needs.max_binding_bytes > limits.max_storage_buffer_binding_size as u64 {
             if needs.max_binding_bytes > have.max_storage_buffer_binding_size as u64 || needs.max_binding_bytes > have.max_buffer_size {

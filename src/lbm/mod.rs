@@ -3,6 +3,7 @@
 //!
 //! - [`lattice`]: velocities, weights, equilibrium, forcing, strain rate;
 //! - [`rheology`]: Newtonian, Bingham, frictional, Voellmy, mu(I), Smagorinsky;
+//! - [`features`]: the parts a scene switches on and the kernel that runs them;
 //! - [`params`]: lattice-unit parameters and the config checks (tau, Mach);
 //! - [`state`]: cell types, topology, the f64 state;
 //! - [`cpu`]: the CPU reference, one function per GPU pass;
@@ -12,6 +13,7 @@
 //! - [`run`]: the run loop of an LBM scene.
 
 pub mod cpu;
+pub mod features;
 pub mod gpu;
 pub mod lattice;
 pub mod measure;

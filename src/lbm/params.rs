@@ -33,6 +33,8 @@ pub struct LbmParams {
     pub initial_velocity: [f64; 3],
     /// Mach limit u / c_s.
     pub mach_limit: f64,
+    /// The scene has obstacles (solid nodes with bounce-back links).
+    pub obstacles: bool,
 }
 
 impl LbmParams {
@@ -56,6 +58,7 @@ impl LbmParams {
             mass_margin: l.mass_margin,
             initial_velocity: l.initial_velocity.map(|u| units.velocity_to_lattice(u)),
             mach_limit: l.mach_limit,
+            obstacles: !c.obstacles.is_empty(),
         }
     }
 

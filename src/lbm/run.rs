@@ -13,7 +13,8 @@ use super::gpu::GpuLbm;
 use super::measure::{measure, surface_slope_deg, topography, LbmMeasures};
 use super::params::{expected_mach, expected_speed, LbmParams};
 use super::state::{obstacle_of, Lattice, Source, Topology, SOLID, TYPE_MASK};
-use super::step::{passes, CpuLbm, LbmBackend};
+use super::features::{Features, Kernel};
+use super::step::{passes, CpuLbm, LbmBackend, PlainCpuLbm};
 use crate::config::LoadedConfig;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
@@ -83,6 +84,11 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
         format!("steps: {} (run.max_time = {} s)", d.steps, l.config.run.max_time),
         format!("estimated GPU memory: {:.1} MiB", d.gpu_bytes as f64 / 1048576.0),
         format!("passes per step: {}", passes(p).join(", ")),
+        format!(
+            "switched on: {}",
+            if Features::of(p).names().is_empty() { "nothing beyond BGK with constant tau".to_string() } else { Features::of(p).names().join(", ") }
+        ),
+        format!("stream-collide kernel: {}", Features::of(p).kernel().describe()),
         format!("boundaries (-x +x -y +y -z +z): {:?}", p.boundaries.map(String::from)),
     ];
     if r.is_constant() {
@@ -194,7 +200,13 @@ pub const ENERGY_GROWTH_TOLERANCE: f64 = 0.01;
 
 fn make_backend(opts: &RunOptions, params: &LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Box<dyn LbmBackend>> {
     Ok(match opts.backend {
-        Backend::Cpu => Box::new(CpuLbm::new(params.clone(), lattice)),
+        Backend::Cpu => match Features::of(params).kernel() {
+            Kernel::Plain { .. } => Box::new(PlainCpuLbm::new(params.clone(), lattice)),
+            Kernel::General => Box::new(CpuLbm::new(params.clone(), lattice)),
+        },
+        Backend::Gpu if matches!(Features::of(params).kernel(), Kernel::Plain { .. }) => {
+            Box::new(super::gpu::plain::GpuPlainLbm::open(opts.adapter.as_deref(), params.clone(), lattice, steps_per_submit)?)
+        }
         Backend::Gpu => {
             let ctx = Arc::new(GpuContext::new(opts.adapter.as_deref(), super::gpu::needs(params))?);
             Box::new(GpuLbm::new(ctx, params.clone(), lattice, steps_per_submit)?)
@@ -512,9 +524,9 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<LbmBench>
     let mut b = make_backend(&opts, &d.params, lattice, l.config.run.steps_per_submit)?;
     b.advance(10)?;
     b.fields()?;
+    // the stepping alone (GPU advance waits for its last submission)
     let t = Instant::now();
     b.advance(steps)?;
-    b.fields()?;
     let wall_s = t.elapsed().as_secs_f64();
     Ok(LbmBench { backend: b.backend(), adapter: b.adapter(), nodes, fluid_nodes, steps, wall_s, mlups: nodes as f64 * steps as f64 / wall_s / 1e6 })
 }

@@ -6,9 +6,11 @@ use std::time::Instant;
 use super::cpu::macroscopic::{macroscopic, NodeFields};
 use super::cpu::overburden::{self, overburden};
 use super::cpu::stream_collide::{stream_collide, StreamInput};
+use super::cpu::stream_collide_plain::{stream_collide_plain, PlainLattice, PlainParams};
 use super::cpu::surface_convert::surface_convert;
 use super::cpu::surface_finalize::surface_finalize;
 use super::cpu::surface_mark::surface_mark;
+use super::features::{Features, Kernel};
 use super::lattice::Q;
 use super::params::LbmParams;
 use super::state::Lattice;
@@ -23,6 +25,9 @@ pub const OVERBURDEN: &str = "overburden";
 
 /// The passes a scene runs per step.
 pub fn passes(p: &LbmParams) -> Vec<&'static str> {
+    if let Kernel::Plain { .. } = Features::of(p).kernel() {
+        return vec![PLAIN_STAGE];
+    }
     let mut v = if overburden::runs(p) { vec![OVERBURDEN] } else { vec![] };
     if p.free_surface {
         v.extend(STAGES);
@@ -201,3 +206,78 @@ impl LbmBackend for CpuLbm {
         v
     }
 }
+
+/// The CPU path of a plain scene ([`super::features::Kernel::Plain`]): one population copy,
+/// `stream_collide_plain` only. The node state of [`Lattice`] is rebuilt from the
+/// populations when asked for.
+pub struct PlainCpuLbm {
+    /// Parameters.
+    pub params: LbmParams,
+    /// The populations.
+    pub state: PlainLattice,
+    plain: PlainParams,
+    flags: Vec<u32>,
+    surface: Vec<super::state::Surface>,
+    seconds: f64,
+}
+
+impl PlainCpuLbm {
+    /// A solver starting from the post-collision populations of `lattice` (every node
+    /// liquid; the caller checked [`super::features::Features::kernel`]).
+    pub fn new(params: LbmParams, lattice: Lattice) -> Self {
+        let plain = PlainParams { tau: params.rheology.newtonian_tau(), gravity: params.gravity };
+        let state = PlainLattice::from_post_collision(lattice.topo, &lattice.f);
+        Self { params, state, plain, flags: lattice.flags, surface: lattice.surface, seconds: 0.0 }
+    }
+
+    /// One step.
+    pub fn step(&mut self) {
+        let t = Instant::now();
+        stream_collide_plain(&self.plain, &mut self.state);
+        self.seconds += t.elapsed().as_secs_f64();
+    }
+}
+
+impl LbmBackend for PlainCpuLbm {
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step();
+        }
+        Ok(())
+    }
+    fn lattice(&mut self) -> Result<Lattice> {
+        let topo = self.state.topo;
+        let n = topo.len();
+        let (f, cell) = self.state.post_collision_and_cells(&self.plain);
+        Ok(Lattice {
+            topo,
+            f,
+            flags: self.flags.clone(),
+            cell,
+            surface: self.surface.clone(),
+            force: vec![[0.0; 6]; n],
+        })
+    }
+    fn fields(&mut self) -> Result<Vec<NodeFields>> {
+        let l = self.lattice()?;
+        Ok(macroscopic(&self.params, &l.topo, &l.flags, &l.cell, &l.surface))
+    }
+    fn link_forces(&mut self) -> Result<Vec<[f64; 6]>> {
+        Ok(vec![[0.0; 6]; self.state.topo.len()])
+    }
+    fn reset_force_sums(&mut self) -> Result<()> {
+        Ok(())
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn adapter(&self) -> String {
+        format!("CPU reference, f64, {} threads, plain kernel", rayon::current_num_threads())
+    }
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        vec![(PLAIN_STAGE, self.seconds)]
+    }
+}
+
+/// The one pass of a plain step.
+pub const PLAIN_STAGE: &str = "stream_collide_plain";

@@ -2,6 +2,8 @@
 //! groups for the ping-pong of populations and cell types, many steps per submission,
 //! readback only for output and measurements.
 
+pub mod plain;
+
 use std::sync::Arc;
 use std::time::Instant;
 

@@ -1,0 +1,419 @@
+//! CPU twin of the generated `stream_collide_plain` kernel ([`crate::lbm::gpu::plain`]): the
+//! step of a lattice full of fluid with a constant relaxation time and none of the other
+//! parts of the model (physics.md 2.2: BGK, Guo's forcing when a body force is on; faces
+//! periodic or walls with half-way bounce-back).
+//!
+//! One copy of the populations, structure of arrays (`f[i * nodes + n]`), streamed in place
+//! by the AA pattern (Bailey et al. 2009):
+//! - even step: node n reads `f_i` from its own slot i and writes the collided `f_i*` to its
+//!   own slot opp(i);
+//! - odd step: node n reads `f_i` from slot opp(i) of node `n - c_i` and writes `f_i*` to
+//!   slot i of node `n + c_i`; a link that leaves through a wall reads (writes) the node's
+//!   own slot i (opp(i)) instead, which is half-way bounce-back.
+//!
+//! Every slot is read and written by one node only in a step, so nodes run in any order
+//! and in parallel on a single copy. Rows along x are processed in blocks of [`LANES`]
+//! nodes: gathered into a local block, collided lane by lane (vectorised), scattered.
+
+use rayon::prelude::*;
+
+use crate::config::BoundaryKind;
+use crate::lbm::lattice::{opp, C, Q, W};
+use crate::lbm::state::{CellState, Topology};
+
+/// Nodes of a row collided together.
+pub const LANES: usize = 16;
+
+/// The parameters of the plain step (lattice units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlainParams {
+    /// The constant relaxation time tau.
+    pub tau: f64,
+    /// Body acceleration g; the force density is rho g (physics.md 2.2).
+    pub gravity: [f64; 3],
+}
+
+impl PlainParams {
+    /// Whether a body force acts (selects the forced variant).
+    pub fn forced(&self) -> bool {
+        self.gravity != [0.0; 3]
+    }
+}
+
+/// The one-copy population store of the plain step, f64.
+#[derive(Debug, Clone)]
+pub struct PlainLattice {
+    /// Nodes and faces (no slip faces: those take the general kernel).
+    pub topo: Topology,
+    /// Population deviations f_i - w_i, `f[i * nodes + n]`, in the order of the AA pattern
+    /// after [`PlainLattice::steps`] steps ([`PlainLattice::post_collision_slot`]).
+    pub f: Vec<f64>,
+    /// Steps done; its parity says where each population lies.
+    pub steps: u64,
+}
+
+/// An index shifted by `d` along an axis of `n` nodes whose faces are periodic or not
+/// (`periodic` = [low face, high face]): wrapped across a periodic face, None across a wall.
+#[inline(always)]
+fn shifted(v: usize, d: i32, n: usize, periodic: [bool; 2]) -> Option<usize> {
+    let s = v as i64 + d as i64;
+    if s >= 0 && s < n as i64 {
+        Some(s as usize)
+    } else if periodic[usize::from(s >= n as i64)] {
+        Some(s.rem_euclid(n as i64) as usize)
+    } else {
+        None
+    }
+}
+
+/// Per axis, whether its low and high faces are periodic.
+fn periodic_faces(topo: &Topology) -> [[bool; 2]; 3] {
+    std::array::from_fn(|a| [0, 1].map(|s| topo.boundaries[2 * a + s] == BoundaryKind::Periodic))
+}
+
+impl PlainLattice {
+    /// Load the post-collision populations of a general lattice (`Lattice::f`) as the state
+    /// before an even step.
+    pub fn from_post_collision(topo: Topology, post: &[[f64; Q]]) -> Self {
+        let nodes = topo.len();
+        let mut s = Self { topo, f: vec![0.0; Q * nodes], steps: 0 };
+        for (n, fp) in post.iter().enumerate() {
+            for (i, &v) in fp.iter().enumerate() {
+                let k = s.post_collision_slot(n, i);
+                s.f[k] = v;
+            }
+        }
+        s
+    }
+
+    /// The slot that holds the post-collision population `f_i*` of node `n` of the last
+    /// step: after an even step its own slot opp(i); after an odd step (and before the
+    /// first step) slot i of `n + c_i`, or its own slot opp(i) where `n + c_i` lies across
+    /// a wall.
+    pub fn post_collision_slot(&self, n: usize, i: usize) -> usize {
+        let nodes = self.topo.len();
+        let o = opp(i);
+        if i == 0 {
+            return n;
+        }
+        if self.steps % 2 == 1 {
+            return o * nodes + n;
+        }
+        match self.topo.downstream(self.topo.coords(n), i) {
+            Some(m) => i * nodes + m,
+            None => o * nodes + n,
+        }
+    }
+
+    /// The post-collision populations of every node (the layout of `Lattice::f`).
+    pub fn post_collision(&self) -> Vec<[f64; Q]> {
+        (0..self.topo.len()).into_par_iter().map(|n| std::array::from_fn(|i| self.f[self.post_collision_slot(n, i)])).collect()
+    }
+
+    /// The post-collision populations of every node and the state of its last collision:
+    /// rho = 1 + sum f_i*, rho u = sum f_i* c_i - F/2 (Guo's scheme leaves rho u + F/2 in
+    /// the collided populations), F = rho g; mass = rho, tau constant.
+    pub fn post_collision_and_cells(&self, p: &PlainParams) -> (Vec<[f64; Q]>, Vec<CellState>) {
+        let post = self.post_collision();
+        let cells = post
+            .iter()
+            .map(|fp| {
+                let rho = 1.0 + fp.iter().sum::<f64>();
+                let mut j = [0.0; 3];
+                for i in 0..Q {
+                    for a in 0..3 {
+                        j[a] += fp[i] * C[i][a] as f64;
+                    }
+                }
+                let u = std::array::from_fn(|a| (j[a] - 0.5 * rho * p.gravity[a]) / rho);
+                CellState { mass: rho, tau: p.tau, rho, u }
+            })
+            .collect();
+        (post, cells)
+    }
+}
+
+/// One plain step of every node (the AA pattern's even or odd step by the parity of
+/// `lat.steps`), in parallel over rows.
+pub fn stream_collide_plain(p: &PlainParams, lat: &mut PlainLattice) {
+    let even = lat.steps % 2 == 0;
+    let forced = p.forced();
+    let kernel: fn(&PlainParams, &Topology, Store, usize) = match (even, forced) {
+        (true, false) => rows::<true, false>,
+        (true, true) => rows::<true, true>,
+        (false, false) => rows::<false, false>,
+        (false, true) => rows::<false, true>,
+    };
+    let topo = lat.topo;
+    let store = Store(lat.f.as_mut_ptr(), topo.len());
+    let rows_total = topo.dims[1] * topo.dims[2];
+    let min_rows = (4096 / topo.dims[0]).max(1);
+    (0..rows_total).into_par_iter().with_min_len(min_rows).for_each(|r| kernel(p, &topo, store, r));
+    lat.steps += 1;
+}
+
+/// The population store shared by the threads of a step: its pointer and the node count.
+/// SAFETY of the shared writes: in either step of the AA pattern each slot is read and then
+/// written by exactly one node, and every node belongs to exactly one row.
+#[derive(Clone, Copy)]
+struct Store(*mut f64, usize);
+unsafe impl Send for Store {}
+unsafe impl Sync for Store {}
+
+/// One row, dispatched to the widest vector unit the processor has (the arithmetic is the
+/// same; only the vector width changes).
+fn rows<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { row_avx512::<EVEN, FORCED>(p, topo, s, r) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the feature was detected at run time.
+            return unsafe { row_avx2::<EVEN, FORCED>(p, topo, s, r) };
+        }
+    }
+    row::<EVEN, FORCED>(p, topo, s, r)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn row_avx512<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+    row::<EVEN, FORCED>(p, topo, s, r)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn row_avx2<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+    row::<EVEN, FORCED>(p, topo, s, r)
+}
+
+/// Where a link of a row goes: the row it reaches and its x shift, or a wall (the node's
+/// own slot, bounce-back).
+#[derive(Clone, Copy)]
+enum Link {
+    Row(usize, i32),
+    Wall,
+}
+
+#[inline(always)]
+fn link(topo: &Topology, y: usize, z: usize, d: [i32; 3]) -> Link {
+    let [_, ny, nz] = topo.dims;
+    let pf = periodic_faces(topo);
+    let ys = shifted(y, d[1], ny, pf[1]);
+    let zs = shifted(z, d[2], nz, pf[2]);
+    match (ys, zs) {
+        (Some(ys), Some(zs)) => Link::Row(ys + ny * zs, d[0]),
+        _ => Link::Wall,
+    }
+}
+
+#[inline(always)]
+fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+    let nx = topo.dims[0];
+    let ny = topo.dims[1];
+    let (y, z) = (r % ny, r / ny);
+    let x_periodic = periodic_faces(topo)[0];
+    let nodes = s.1;
+    let base = r * nx;
+    // the links of the row: upstream (read) and downstream (write) of every direction
+    let up: [Link; Q] = std::array::from_fn(|i| link(topo, y, z, [-C[i][0], -C[i][1], -C[i][2]]));
+    let down: [Link; Q] = std::array::from_fn(|i| link(topo, y, z, C[i]));
+    let mut fin = [[0.0f64; LANES]; Q];
+    let mut fout = [[0.0f64; LANES]; Q];
+    let f = s.0;
+    let mut x0 = 0;
+    while x0 < nx {
+        let len = LANES.min(nx - x0);
+        // gather
+        for i in 0..Q {
+            let dst = &mut fin[i];
+            if EVEN || i == 0 {
+                // SAFETY: slot i of this row's nodes x0..x0+len (one node's slots, see Store)
+                unsafe { read(f, i * nodes + base + x0, dst, len) };
+                continue;
+            }
+            match up[i] {
+                Link::Wall => unsafe { read(f, i * nodes + base + x0, dst, len) },
+                Link::Row(sr, dx) => {
+                    let o = opp(i);
+                    let start = x0 as i64 + dx as i64;
+                    if start >= 0 && start + len as i64 <= nx as i64 {
+                        unsafe { read(f, o * nodes + sr * nx + start as usize, dst, len) };
+                    } else {
+                        for (l, v) in dst.iter_mut().enumerate().take(len) {
+                            let k = match shifted(x0 + l, dx, nx, x_periodic) {
+                                Some(xs) => o * nodes + sr * nx + xs,
+                                None => i * nodes + base + x0 + l,
+                            };
+                            *v = unsafe { *f.add(k) };
+                        }
+                    }
+                }
+            }
+        }
+        collide::<FORCED>(p, &fin, &mut fout);
+        // scatter
+        for i in 0..Q {
+            let src = &fout[i];
+            let o = opp(i);
+            if EVEN || i == 0 {
+                unsafe { write(f, o * nodes + base + x0, src, len) };
+                continue;
+            }
+            match down[i] {
+                Link::Wall => unsafe { write(f, o * nodes + base + x0, src, len) },
+                Link::Row(dr, dx) => {
+                    let start = x0 as i64 + dx as i64;
+                    if start >= 0 && start + len as i64 <= nx as i64 {
+                        unsafe { write(f, i * nodes + dr * nx + start as usize, src, len) };
+                    } else {
+                        for (l, v) in src.iter().enumerate().take(len) {
+                            let k = match shifted(x0 + l, dx, nx, x_periodic) {
+                                Some(xd) => i * nodes + dr * nx + xd,
+                                None => o * nodes + base + x0 + l,
+                            };
+                            unsafe { *f.add(k) = *v };
+                        }
+                    }
+                }
+            }
+        }
+        x0 += len;
+    }
+}
+
+/// Load the `len` values of a block from slot offset `k`: a whole block as one fixed-size
+/// move, a shorter one (the end of a row) value by value.
+/// SAFETY: the range lies in the store and belongs to the calling row's nodes (Store).
+#[inline(always)]
+unsafe fn read(f: *const f64, k: usize, dst: &mut [f64; LANES], len: usize) {
+    if len == LANES {
+        *dst = std::ptr::read_unaligned(f.add(k) as *const [f64; LANES]);
+    } else {
+        for (l, v) in dst.iter_mut().enumerate().take(len) {
+            *v = *f.add(k + l);
+        }
+    }
+}
+
+/// Store the `len` values of a block at slot offset `k` (SAFETY as [`read`]).
+#[inline(always)]
+unsafe fn write(f: *mut f64, k: usize, src: &[f64; LANES], len: usize) {
+    if len == LANES {
+        std::ptr::write_unaligned(f.add(k) as *mut [f64; LANES], *src);
+    } else {
+        for (l, v) in src.iter().enumerate().take(len) {
+            *f.add(k + l) = *v;
+        }
+    }
+}
+
+/// Run `$body` for each pair of opposite directions (`$i`, `$o` = opp(`$i`)) of D3Q19, as
+/// constants: the velocity components fold away and every direction is written out.
+macro_rules! for_pairs {
+    ($i:ident, $o:ident, $body:block) => {
+        for_pairs!(@ $i, $o, $body, (1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14), (15, 16), (17, 18))
+    };
+    (@ $i:ident, $o:ident, $body:block, $(($a:literal, $b:literal)),*) => {
+        $({
+            const $i: usize = $a;
+            const $o: usize = $b;
+            $body
+        })*
+    };
+}
+
+/// c_ia * v for a lattice velocity component (-1, 0 or 1) known at compile time: exact,
+/// and no arithmetic for a zero component.
+#[inline(always)]
+fn times(c: i32, v: f64) -> f64 {
+    match c {
+        1 => v,
+        -1 => -v,
+        _ => 0.0,
+    }
+}
+
+/// c_i . a without the zero components.
+#[inline(always)]
+fn dot(c: [i32; 3], a: [f64; 3]) -> f64 {
+    let mut s = 0.0;
+    let mut first = true;
+    for k in 0..3 {
+        if c[k] != 0 {
+            s = if first { times(c[k], a[k]) } else { s + times(c[k], a[k]) };
+            first = false;
+        }
+    }
+    s
+}
+
+/// BGK with Guo's forcing on a block of nodes (physics.md 2.2), lane by lane, each pair of
+/// opposite directions together:
+/// rho = 1 + sum fd_i, u = (sum fd_i c_i + F/2) / rho, F = rho g,
+/// f_i* = (1 - 1/tau) fd_i + feq_i / tau + S_i, with
+/// feq_i = w_i [(rho - 1) + rho (3 c.u + 9/2 (c.u)^2 - 3/2 u.u)] (deviation) and
+/// S_i = w_i (1 - 1/(2 tau)) [3 (c_i - u) . F + 9 (c_i . u)(c_i . F)]; a pair shares the
+/// parts even in c_i and has opposite odd parts.
+#[inline(always)]
+fn collide<const FORCED: bool>(p: &PlainParams, fin: &[[f64; LANES]; Q], fout: &mut [[f64; LANES]; Q]) {
+    // rho - 1, summed from the deviations directly (as the f32 kernel must)
+    let mut drho = [0.0f64; LANES];
+    let mut j = [[0.0f64; LANES]; 3];
+    for l in 0..LANES {
+        drho[l] += fin[0][l];
+    }
+    for_pairs!(I, O, {
+        for l in 0..LANES {
+            let (a, b) = (fin[I][l], fin[O][l]);
+            drho[l] += a + b;
+            let d = a - b;
+            for k in 0..3 {
+                if C[I][k] != 0 {
+                    j[k][l] += times(C[I][k], d);
+                }
+            }
+        }
+    });
+    let g = p.gravity;
+    let omega = 1.0 / p.tau;
+    let keep = 1.0 - omega;
+    let guo = 1.0 - 0.5 / p.tau;
+    for l in 0..LANES {
+        let r = 1.0 + drho[l];
+        let inv = 1.0 / r;
+        let mut u = [j[0][l] * inv, j[1][l] * inv, j[2][l] * inv];
+        if FORCED {
+            for k in 0..3 {
+                u[k] += 0.5 * g[k];
+            }
+        }
+        let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+        let base = drho[l] - 1.5 * r * usq;
+        let force = [r * g[0], r * g[1], r * g[2]];
+        let uf = u[0] * force[0] + u[1] * force[1] + u[2] * force[2];
+        let mut rest = keep * fin[0][l] + omega * W[0] * base;
+        if FORCED {
+            rest += W[0] * guo * (-3.0 * uf);
+        }
+        fout[0][l] = rest;
+        for_pairs!(I, O, {
+            let w = W[I];
+            let cu = dot(C[I], u);
+            let even = w * (base + 4.5 * r * cu * cu);
+            let odd = 3.0 * w * r * cu;
+            let (mut si, mut so) = (keep * fin[I][l] + omega * (even + odd), keep * fin[O][l] + omega * (even - odd));
+            if FORCED {
+                let cf = dot(C[I], force);
+                let s_even = w * guo * (9.0 * cu * cf - 3.0 * uf);
+                let s_odd = 3.0 * w * guo * cf;
+                si += s_even + s_odd;
+                so += s_even - s_odd;
+            }
+            fout[I][l] = si;
+            fout[O][l] = so;
+        });
+    }
+}
