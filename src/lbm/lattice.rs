@@ -29,6 +29,17 @@ pub const C: [[i32; 3]; Q] = [
     [-1, 0, 1],
 ];
 
+/// The velocities as f64 (the same numbers as [`C`], without a conversion in the loops).
+pub const CF: [[f64; 3]; Q] = {
+    let mut t = [[0.0; 3]; Q];
+    let mut i = 0;
+    while i < Q {
+        t[i] = [C[i][0] as f64, C[i][1] as f64, C[i][2] as f64];
+        i += 1;
+    }
+    t
+};
+
 /// Weights w_i: 1/3 rest, 1/18 faces, 1/36 edges.
 pub const W: [f64; Q] = [
     1.0 / 3.0,
@@ -66,7 +77,7 @@ pub const fn opp(i: usize) -> usize {
 /// c_i . u
 #[inline]
 pub fn cu(i: usize, u: [f64; 3]) -> f64 {
-    C[i][0] as f64 * u[0] + C[i][1] as f64 * u[1] + C[i][2] as f64 * u[2]
+    CF[i][0] * u[0] + CF[i][1] * u[1] + CF[i][2] * u[2]
 }
 
 /// Equilibrium deviation f_i^eq - w_i = w_i [(rho - 1) + rho (3 c.u + 9/2 (c.u)^2 - 3/2 u.u)].
@@ -84,7 +95,7 @@ pub fn guo_source(i: usize, tau: f64, u: [f64; 3], f: [f64; 3]) -> f64 {
     let c = cu(i, u);
     let mut s = 0.0;
     for a in 0..3 {
-        let ca = C[i][a] as f64;
+        let ca = CF[i][a];
         s += (3.0 * (ca - u[a]) + 9.0 * c * ca) * f[a];
     }
     W[i] * (1.0 - 0.5 / tau) * s
@@ -99,7 +110,7 @@ pub fn moments(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3]) {
     for i in 0..Q {
         rho += fd[i];
         for a in 0..3 {
-            j[a] += fd[i] * C[i][a] as f64;
+            j[a] += fd[i] * CF[i][a];
         }
     }
     (rho, [j[0] / rho, j[1] / rho, j[2] / rho])
@@ -108,16 +119,21 @@ pub fn moments(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3]) {
 /// The non-equilibrium momentum flux Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq), as
 /// (xx, yy, zz, xy, yz, xz).
 pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
+    neq_flux_with(fd, &std::array::from_fn(|i| feq_dev(i, rho, u)))
+}
+
+/// [`neq_flux`] with the equilibrium deviations `eq` already at hand.
+pub fn neq_flux_with(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
     let mut p = [0.0; 6];
     for i in 1..Q {
-        let n = fd[i] - feq_dev(i, rho, u);
-        let c = C[i];
-        p[0] += n * (c[0] * c[0]) as f64;
-        p[1] += n * (c[1] * c[1]) as f64;
-        p[2] += n * (c[2] * c[2]) as f64;
-        p[3] += n * (c[0] * c[1]) as f64;
-        p[4] += n * (c[1] * c[2]) as f64;
-        p[5] += n * (c[0] * c[2]) as f64;
+        let n = fd[i] - eq[i];
+        let c = CF[i];
+        p[0] += n * (c[0] * c[0]);
+        p[1] += n * (c[1] * c[1]);
+        p[2] += n * (c[2] * c[2]);
+        p[3] += n * (c[0] * c[1]);
+        p[4] += n * (c[1] * c[2]);
+        p[5] += n * (c[0] * c[2]);
     }
     p
 }
@@ -125,7 +141,7 @@ pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
 /// c_i c_i : Pi for a flux (xx, yy, zz, xy, yz, xz).
 #[inline]
 fn cc_contract(i: usize, pi: &[f64; 6]) -> f64 {
-    let c = C[i].map(|v| v as f64);
+    let c = CF[i];
     c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5])
 }
 
@@ -145,7 +161,7 @@ pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
 /// With tau_b = tau and j_neq = 0 this is (1 - 1/tau) [`regularized_neq`].
 #[inline]
 pub fn regularized_neq_post(i: usize, pi: &[f64; 6], j_neq: [f64; 3], tau: f64, tau_b: f64) -> f64 {
-    let c = C[i].map(|v| v as f64);
+    let c = CF[i];
     let qpi = cc_contract(i, pi);
     let t = (pi[0] + pi[1] + pi[2]) / 3.0;
     let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];

@@ -8,6 +8,7 @@
 //! - [`state`]: cell types, topology, the f64 state;
 //! - [`cpu`]: the CPU reference, one function per GPU pass;
 //! - [`gpu`]: the WGSL driver;
+//! - [`tiles`]: the active tiles a free-surface step visits;
 //! - [`step`]: a step as a list of passes, the backend interface;
 //! - [`measure`]: H, L, mass, energies from the fields;
 //! - [`run`]: the run loop of an LBM scene.
@@ -22,3 +23,4 @@ pub mod rheology;
 pub mod run;
 pub mod state;
 pub mod step;
+pub mod tiles;

@@ -122,9 +122,46 @@ impl Topology {
     pub fn is_empty(&self) -> bool {
         false
     }
+    /// The neighbourhood of node `n`, for its neighbours one step away.
+    #[inline]
+    pub fn around(&self, n: usize) -> Around {
+        let pos = self.coords(n);
+        let mut strides = [1isize, self.dims[0] as isize, (self.dims[0] * self.dims[1]) as isize];
+        let mut interior = true;
+        for a in 0..3 {
+            let periodic = self.boundaries[2 * a] == BoundaryKind::Periodic;
+            if self.dims[a] == 1 && periodic {
+                // a periodic axis one node wide: the neighbour along it is the node itself
+                strides[a] = 0;
+            } else {
+                interior &= pos[a] >= 1 && pos[a] + 1 < self.dims[a];
+            }
+        }
+        Around { n, pos, interior, strides }
+    }
+
     /// The node at `p + d`, wrapping across periodic faces, or the face it leaves through.
     #[inline]
     pub fn step(&self, p: [usize; 3], d: [i32; 3]) -> Source {
+        // a node inside, or across a periodic face one lattice length away at most
+        let mut q = [0usize; 3];
+        for a in 0..3 {
+            let n = self.dims[a] as isize;
+            let v = p[a] as isize + d[a] as isize;
+            q[a] = if v >= 0 && v < n {
+                v as usize
+            } else if self.boundaries[2 * a + usize::from(v >= n)] == BoundaryKind::Periodic && v >= -n && v < 2 * n {
+                (if v < 0 { v + n } else { v - n }) as usize
+            } else {
+                return self.step_across(p, d);
+            };
+        }
+        Source::Node(self.index(q))
+    }
+
+    /// [`Topology::step`] for a step that leaves the domain through a wall or slip face.
+    #[cold]
+    fn step_across(&self, p: [usize; 3], d: [i32; 3]) -> Source {
         let mut q = [0usize; 3];
         let mut out = [false; 3];
         let mut any = false;
@@ -163,6 +200,37 @@ impl Topology {
             Source::Node(n) => Some(n),
             Source::Face { .. } => None,
         }
+    }
+}
+
+/// Node `n` and how to reach its neighbours one step away (`|d_a| <= 1`): by a fixed index
+/// offset when it lies away from every wall and periodic seam, by [`Topology::step`]
+/// otherwise (the same nodes).
+#[derive(Debug, Clone, Copy)]
+pub struct Around {
+    /// The node.
+    pub n: usize,
+    /// Its coordinates.
+    pub pos: [usize; 3],
+    interior: bool,
+    strides: [isize; 3],
+}
+
+impl Around {
+    /// The node at `n + d` or the face the step leaves through.
+    #[inline]
+    pub fn step(&self, topo: &Topology, d: [i32; 3]) -> Source {
+        if self.interior {
+            let s = self.strides;
+            Source::Node((self.n as isize + d[0] as isize * s[0] + d[1] as isize * s[1] + d[2] as isize * s[2]) as usize)
+        } else {
+            topo.step(self.pos, d)
+        }
+    }
+    /// Where the population of direction `i` arriving here was streamed from: `n - c_i`.
+    #[inline]
+    pub fn upstream(&self, topo: &Topology, i: usize) -> Source {
+        self.step(topo, [-C[i][0], -C[i][1], -C[i][2]])
     }
 }
 
@@ -224,6 +292,6 @@ pub fn node_mass(topo: &Topology, flags: &[u32], cell: &[CellState], surface: &[
 /// `flags` is liquid or interface. `surface_finalize` splits the excess over them (with the
 /// new types) and `stream_collide` gathers over the same 18 directions.
 pub fn receivers(topo: &Topology, flags: &[u32], n: usize) -> usize {
-    let pos = topo.coords(n);
-    (1..Q).filter(|&i| matches!(topo.step(pos, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count()
+    let here = topo.around(n);
+    (1..Q).filter(|&i| matches!(here.step(topo, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count()
 }

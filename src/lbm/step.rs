@@ -14,6 +14,7 @@ use super::features::{Features, Kernel};
 use super::lattice::Q;
 use super::params::LbmParams;
 use super::state::Lattice;
+use super::tiles::Tiles;
 use crate::error::Result;
 
 /// The passes of one step, in order. Without a free surface only `stream_collide` runs.
@@ -84,17 +85,31 @@ pub struct CpuLbm {
     mark: Vec<std::sync::atomic::AtomicU32>,
     /// Overburden pressure of every node (empty unless the `overburden` pass runs).
     pressure: Vec<f64>,
+    /// The nodes a step visits.
+    tiles: Tiles,
     seconds: [f64; 5],
 }
 
 impl CpuLbm {
-    /// A solver starting from `state`.
+    /// A solver starting from `state`; with a free surface a step visits the active tiles
+    /// only ([`Tiles`]).
     pub fn new(params: LbmParams, state: Lattice) -> Self {
+        let dense = !params.free_surface;
+        Self::with_tiles(params, state, dense)
+    }
+
+    /// A solver that visits every node in every step (the reference of the active tiles).
+    pub fn dense(params: LbmParams, state: Lattice) -> Self {
+        Self::with_tiles(params, state, true)
+    }
+
+    fn with_tiles(params: LbmParams, state: Lattice, dense: bool) -> Self {
+        let tiles = Tiles::new(state.topo, &state.flags, dense);
         let f_next = state.f.clone();
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, seconds: [0.0; 5] }
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, seconds: [0.0; 5] }
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
@@ -112,28 +127,29 @@ impl CpuLbm {
             self.seconds[i] += t.elapsed().as_secs_f64();
         };
         let pressure = &mut self.pressure;
+        let nodes = self.tiles.nodes();
         if k >= 1 && !pressure.is_empty() {
             timed(4, &mut || overburden(p, &topo, &s.flags, &s.surface, pressure));
         }
         if k >= 1 {
             let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
             let mark = p.free_surface.then_some(&self.mark[..]);
-            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark }, &mut self.f_next, &mut s.cell, &mut s.force));
+            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark }, nodes, &mut self.f_next, &mut s.cell, &mut s.force));
         }
         if !p.free_surface {
             return marks;
         }
         if k >= 2 {
-            timed(1, &mut || surface_mark(p, &topo, &s.flags, &s.cell, &self.mark));
+            timed(1, &mut || surface_mark(p, &topo, &s.flags, &s.cell, nodes, &self.mark));
         }
         if keep_marks {
             marks = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
         }
         if k >= 3 {
-            timed(2, &mut || surface_convert(&topo, &s.flags, &self.mark, &mut self.flags_next, &mut self.f_next, &mut s.cell));
+            timed(2, &mut || surface_convert(&topo, &s.flags, &self.mark, nodes, &mut self.flags_next, &mut self.f_next, &mut s.cell));
         }
         if k >= 4 {
-            timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, &mut s.cell, &mut s.surface));
+            timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, nodes, &mut s.cell, &mut s.surface));
         }
         marks
     }
@@ -158,12 +174,28 @@ impl CpuLbm {
     }
 
     /// One step: the passes of [`STAGES`] in order, then the new state becomes current.
+    ///
+    /// The new types are copied over the active nodes (not swapped), so that both type
+    /// arrays agree everywhere else; the active tiles then follow the material.
     pub fn step(&mut self) {
         self.run_stages(STAGES.len(), false);
         if self.params.free_surface {
-            std::mem::swap(&mut self.state.flags, &mut self.flags_next);
+            for &n in self.tiles.nodes() {
+                self.state.flags[n as usize] = self.flags_next[n as usize];
+            }
+            self.tiles.rebuild(&self.state.flags);
         }
         std::mem::swap(&mut self.state.f, &mut self.f_next);
+    }
+
+    /// Active tiles and all tiles.
+    pub fn tile_counts(&self) -> (usize, usize) {
+        self.tiles.counts()
+    }
+
+    /// Active nodes.
+    pub fn active_nodes(&self) -> usize {
+        self.tiles.nodes().len()
     }
 }
 

@@ -4,11 +4,10 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use rayon::prelude::*;
-
-use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux, norm_of_flux, opp, regularized_neq_post, C, Q};
+use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux_with, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
+use crate::lbm::tiles::{for_each_node, NodeSlice};
 use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, FRAGMENT_CORE, FRAGMENT_FILL, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
 /// What one node needs to read from the previous step.
@@ -33,14 +32,11 @@ pub struct StreamInput<'a> {
 /// tau: from the non-equilibrium momentum flux of the streamed populations, solved exactly
 /// for the Bingham, frictional and Voellmy laws; mu(I) and Smagorinsky take the shear rate
 /// with the node's tau of the previous step ([`crate::lbm::rheology::Rheology::relaxation_time_of_flux`]).
-pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
-    f_out
-        .par_iter_mut()
-        .zip(cell.par_iter_mut())
-        .zip(force.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(n, ((fo, c), fl))| stream_collide_node(p, topo, input, n, fo, c, fl));
+/// Visits the active nodes `nodes` only ([`crate::lbm::tiles`]).
+pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
+    let (fo, c, fl) = (NodeSlice::new(f_out), NodeSlice::new(cell), NodeSlice::new(force));
+    // SAFETY: each node of the list is visited once (NodeSlice)
+    for_each_node(nodes, |n| unsafe { stream_collide_node(p, topo, input, n, fo.at(n), c.at(n), fl.at(n)) });
 }
 
 /// Weight of the mass exchange of an interface cell with a neighbour of type `st`
@@ -61,7 +57,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     if ty == GAS || ty == SOLID {
         return;
     }
-    let pos = topo.coords(n);
+    let here = topo.around(n);
     let own = &input.f[n];
     let fill_self = input.surface[n].fill;
     let mut fd = [0.0; Q];
@@ -76,7 +72,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     fd[0] = own[0];
     for i in 1..Q {
         let o = opp(i);
-        match topo.upstream(pos, i) {
+        match here.upstream(topo, i) {
             Source::Node(s) => {
                 let st = input.flags[s] & TYPE_MASK;
                 excess += input.surface[s].massex;
@@ -119,7 +115,7 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
                             d[a] = 0;
                         }
                     }
-                    if let Source::Node(s) = topo.step(pos, d) {
+                    if let Source::Node(s) = here.step(topo, d) {
                         let st = input.flags[s] & TYPE_MASK;
                         if st == LIQUID || st == INTERFACE {
                             let sc = p.slip_coefficient;
@@ -149,7 +145,8 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let (rho, u) = moments(&fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
-    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux(&fd, rho, u) };
+    let eq: [f64; Q] = std::array::from_fn(|i| feq_dev(i, rho, u));
+    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux_with(&fd, &eq) };
     let tau = if r.is_constant() {
         r.newtonian_tau()
     } else {
@@ -162,9 +159,8 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let tau_b = p.bulk_tau.unwrap_or(tau);
     let j_neq = force_density.map(|f| -0.5 * f);
     for i in 0..Q {
-        let eq = feq_dev(i, rho, u);
-        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { (1.0 - 1.0 / tau) * (fd[i] - eq) };
-        fo[i] = eq + neq_post + guo_source(i, tau, u, force_density);
+        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { (1.0 - 1.0 / tau) * (fd[i] - eq[i]) };
+        fo[i] = eq[i] + neq_post + guo_source(i, tau, u, force_density);
     }
     c.mass = if ty == LIQUID { rho + excess } else { mass };
     c.tau = tau;

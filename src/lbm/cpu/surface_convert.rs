@@ -5,6 +5,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
+use crate::lbm::tiles::{for_each_node, NodeSlice, PARALLEL_NODES};
+
 use crate::lbm::lattice::{feq_dev, C, Q};
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, MARK_MASK, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
@@ -25,8 +27,8 @@ pub fn converted_type(topo: &Topology, flag: u32, n: usize, mark: &[AtomicU32]) 
         INTERFACE if w & MARK_MASK == MARK_FILL => LIQUID,
         INTERFACE if empties(w) => GAS,
         LIQUID if w & NEAR_EMPTY != 0 => {
-            let pos = topo.coords(n);
-            let next_to_empty = (1..Q).any(|i| matches!(topo.step(pos, C[i]), Source::Node(s) if empties(mark[s].load(Ordering::Relaxed))));
+            let here = topo.around(n);
+            let next_to_empty = (1..Q).any(|i| matches!(here.step(topo, C[i]), Source::Node(s) if empties(mark[s].load(Ordering::Relaxed))));
             if next_to_empty {
                 INTERFACE
             } else {
@@ -42,19 +44,21 @@ pub fn converted_type(topo: &Topology, flag: u32, n: usize, mark: &[AtomicU32]) 
 /// equilibrium of the mean density and velocity of its liquid and interface neighbours
 /// (as post-collision populations), their mean tau, and the mass the gas cell holds
 /// (0, or what a lone droplet left there).
-pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) {
-    flags_next.par_iter_mut().enumerate().with_min_len(4096).for_each(|(n, fnext)| {
-        *fnext = converted_type(topo, flags[n], n, mark);
-    });
-    let new: Vec<(usize, CellState)> = (0..flags.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .filter(|&n| flags[n] & TYPE_MASK == GAS && flags_next[n] == INTERFACE)
-        .map(|n| {
+/// Visits the active nodes `nodes` only; elsewhere `flags_next` keeps the types of
+/// `flags` (nothing converts far from the material).
+pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], nodes: &[u32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) {
+    {
+        let next = NodeSlice::new(flags_next);
+        // SAFETY: each node of the list is visited once (NodeSlice)
+        for_each_node(nodes, |n| unsafe { *next.at(n) = converted_type(topo, flags[n], n, mark) });
+    }
+    let flags_next = &*flags_next;
+    let born = |n: usize| flags[n] & TYPE_MASK == GAS && flags_next[n] == INTERFACE;
+    let fresh = |n: usize| {
             let (mut rho, mut u, mut tau, mut k) = (0.0, [0.0; 3], 0.0, 0.0);
-            let pos = topo.coords(n);
+            let here = topo.around(n);
             for i in 1..Q {
-                if let Source::Node(s) = topo.step(pos, C[i]) {
+                if let Source::Node(s) = here.step(topo, C[i]) {
                     let t = flags[s] & TYPE_MASK;
                     if t == LIQUID || t == INTERFACE {
                         let c = &cell[s];
@@ -68,8 +72,12 @@ pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], flags
                 }
             }
             (n, CellState { mass: cell[n].mass, tau: tau / k, rho: rho / k, u: u.map(|v| v / k) })
-        })
-        .collect();
+    };
+    let new: Vec<(usize, CellState)> = if nodes.len() < PARALLEL_NODES {
+        nodes.iter().map(|&n| n as usize).filter(|&n| born(n)).map(fresh).collect()
+    } else {
+        nodes.par_iter().map(|&n| n as usize).filter(|&n| born(n)).map(fresh).collect()
+    };
     for (n, c) in new {
         for i in 0..Q {
             f[n][i] = feq_dev(i, c.rho, c.u);

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use rayon::prelude::*;
+use crate::lbm::tiles::{for_each_node, NodeSlice};
 
 use crate::lbm::state::{receivers, CellState, Surface, Topology, GAS, INTERFACE, LIQUID, TYPE_MASK};
 
@@ -20,8 +20,12 @@ use crate::lbm::state::{receivers, CellState, Surface, Topology, GAS, INTERFACE,
 /// The excess is split evenly over the receivers (kept in the cell when there are none,
 /// so that the total is conserved exactly). Fill = 1 liquid, m / rho interface, 0 gas.
 /// The mark words are cleared for the next step.
-pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark: &[AtomicU32], cell: &mut [CellState], surface: &mut [Surface]) {
-    cell.par_iter_mut().zip(surface.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(n, (c, s))| {
+/// Visits the active nodes `nodes` only.
+pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark: &[AtomicU32], nodes: &[u32], cell: &mut [CellState], surface: &mut [Surface]) {
+    let (cells, surfaces) = (NodeSlice::new(cell), NodeSlice::new(surface));
+    for_each_node(nodes, |n| {
+        // SAFETY: each node of the list is visited once (NodeSlice)
+        let (c, s) = unsafe { (cells.at(n), surfaces.at(n)) };
         if mark[n].load(Ordering::Relaxed) != 0 {
             mark[n].store(0, Ordering::Relaxed);
         }

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use rayon::prelude::*;
+use crate::lbm::tiles::for_each_node;
 
 use crate::lbm::lattice::{C, Q};
 use crate::lbm::params::LbmParams;
@@ -29,18 +29,18 @@ pub const STRAY_FILL: f64 = 0.1;
 /// returns there: `surface_convert`). A marked cell sets `NEAR_FILL` or
 /// `NEAR_EMPTY` in the mark words of its 18 neighbours (atomic OR: the GPU does the same),
 /// so that the conversion pass reads only its own word.
-pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], mark: &[AtomicU32]) {
-    (0..flags.len()).into_par_iter().with_min_len(4096).for_each(|n| {
+pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], nodes: &[u32], mark: &[AtomicU32]) {
+    for_each_node(nodes, |n| {
         if flags[n] & TYPE_MASK != INTERFACE {
             return;
         }
-        let pos = topo.coords(n);
+        let here = topo.around(n);
         let mut has_gas = false;
         let mut has_fluid = false;
         let mut has_liquid = false;
         let mut has_body_liquid = false;
         for i in 1..Q {
-            if let Source::Node(s) = topo.step(pos, C[i]) {
+            if let Source::Node(s) = here.step(topo, C[i]) {
                 match flags[s] & TYPE_MASK {
                     GAS => has_gas = true,
                     INTERFACE => has_fluid |= s != n,
@@ -71,7 +71,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         mark[n].fetch_or(m, Ordering::Relaxed);
         let near = if m == MARK_FILL { NEAR_FILL } else { NEAR_EMPTY };
         for i in 1..Q {
-            if let Source::Node(s) = topo.step(pos, C[i]) {
+            if let Source::Node(s) = here.step(topo, C[i]) {
                 mark[s].fetch_or(near, Ordering::Relaxed);
             }
         }

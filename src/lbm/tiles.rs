@@ -1,0 +1,184 @@
+//! Active tiles of a free-surface lattice: the lattice in tiles of [`TILE`]^3 nodes (fewer
+//! along a thinner axis); a step visits only the tiles that hold liquid or interface cells
+//! and the tiles beside them (a tile is at least one node thick, so the one-node halo that
+//! the surface passes reach, where gas becomes interface, lies inside). The list follows
+//! the surface: after each step it is rebuilt from the active tiles alone. Nodes outside
+//! it are gas far from the material, where every pass does nothing, so a step over the
+//! list gives the dense step's result bit for bit.
+
+use std::marker::PhantomData;
+
+use rayon::prelude::*;
+
+use super::state::{Topology, INTERFACE, LIQUID, TYPE_MASK};
+
+/// Edge of a tile [nodes].
+pub const TILE: usize = 4;
+
+/// Below this many nodes a pass runs on the calling thread: waking a pool costs more than
+/// it saves on small lists (measured on the column: a few thousand nodes per step).
+pub const PARALLEL_NODES: usize = 16384;
+
+/// The active part of a lattice.
+#[derive(Debug, Clone)]
+pub struct Tiles {
+    topo: Topology,
+    /// Nodes per tile along x, y, z.
+    pub size: [usize; 3],
+    /// Tiles along x, y, z.
+    pub grid: [usize; 3],
+    /// Every node active (no free surface, or a dense step asked for).
+    dense: bool,
+    /// Active tiles, ascending.
+    active: Vec<u32>,
+    /// Their nodes, tile by tile.
+    nodes: Vec<u32>,
+    /// Scratch: per tile, whether it holds material / is active.
+    holds: Vec<bool>,
+    mark: Vec<bool>,
+}
+
+impl Tiles {
+    /// Tiles of `topo`; with `dense` every node stays active.
+    pub fn new(topo: Topology, flags: &[u32], dense: bool) -> Self {
+        let size = topo.dims.map(|d| d.min(TILE));
+        let grid: [usize; 3] = std::array::from_fn(|a| topo.dims[a].div_ceil(size[a]));
+        let count = grid.iter().product();
+        let mut t = Self { topo, size, grid, dense, active: Vec::new(), nodes: Vec::new(), holds: vec![false; count], mark: vec![false; count] };
+        // everything active, then (with a free surface) narrowed to the material
+        t.active = (0..count as u32).collect();
+        t.nodes = (0..topo.len() as u32).collect();
+        if !dense {
+            t.rebuild(flags);
+        }
+        t
+    }
+
+    /// The active nodes.
+    pub fn nodes(&self) -> &[u32] {
+        &self.nodes
+    }
+
+    /// Number of active tiles and of all tiles.
+    pub fn counts(&self) -> (usize, usize) {
+        (self.active.len(), self.holds.len())
+    }
+
+    /// Whether every node is active.
+    pub fn is_dense(&self) -> bool {
+        self.dense
+    }
+
+    fn tile_of(&self, p: [usize; 3]) -> usize {
+        let t = [p[0] / self.size[0], p[1] / self.size[1], p[2] / self.size[2]];
+        t[0] + self.grid[0] * (t[1] + self.grid[1] * t[2])
+    }
+
+    /// Rebuild the list after a step from the types in `flags`, looking only at the active
+    /// tiles (material cannot have reached any other).
+    pub fn rebuild(&mut self, flags: &[u32]) {
+        if self.dense {
+            return;
+        }
+        let topo = self.topo;
+        for &t in &self.active {
+            self.holds[t as usize] = false;
+        }
+        for &n in &self.nodes {
+            if matches!(flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE) {
+                let tile = self.tile_of(topo.coords(n as usize));
+                self.holds[tile] = true;
+            }
+        }
+        // the tiles that hold material and their 26 neighbours (wrapped across periodic faces)
+        let [gx, gy, gz] = self.grid;
+        self.mark.iter_mut().for_each(|m| *m = false);
+        let periodic: [bool; 3] = std::array::from_fn(|a| topo.boundaries[2 * a] == crate::config::BoundaryKind::Periodic);
+        for &t in &self.active {
+            if !self.holds[t as usize] {
+                continue;
+            }
+            let t = t as usize;
+            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let d = [dx, dy, dz];
+                        let mut q = [0usize; 3];
+                        let mut inside = true;
+                        for a in 0..3 {
+                            let g = self.grid[a] as i64;
+                            let mut v = c[a] as i64 + d[a];
+                            if v < 0 || v >= g {
+                                if periodic[a] {
+                                    v = v.rem_euclid(g);
+                                } else {
+                                    inside = false;
+                                }
+                            }
+                            q[a] = v.clamp(0, g - 1) as usize;
+                        }
+                        if inside {
+                            self.mark[q[0] + gx * (q[1] + gy * q[2])] = true;
+                        }
+                    }
+                }
+            }
+        }
+        let _ = gz;
+        self.active.clear();
+        self.active.extend(self.mark.iter().enumerate().filter(|(_, m)| **m).map(|(t, _)| t as u32));
+        self.nodes.clear();
+        let [nx, ny, nz] = topo.dims;
+        for &t in &self.active {
+            let t = t as usize;
+            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
+            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
+            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
+                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
+                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
+                        self.nodes.push(topo.index([x, y, z]) as u32);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Run `f(n)` for every node of `nodes`: on the calling thread below [`PARALLEL_NODES`],
+/// else on rayon's pool.
+pub fn for_each_node(nodes: &[u32], f: impl Fn(usize) + Sync + Send) {
+    if nodes.len() < PARALLEL_NODES {
+        nodes.iter().for_each(|&n| f(n as usize));
+    } else {
+        nodes.par_iter().with_min_len(1024).for_each(|&n| f(n as usize));
+    }
+}
+
+/// A slice that a pass writes at the nodes of a list, from several threads: each node is
+/// in the list once, so no element is reached twice.
+pub struct NodeSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: PhantomData<&'a mut [T]>,
+}
+
+unsafe impl<T: Send> Send for NodeSlice<'_, T> {}
+unsafe impl<T: Send> Sync for NodeSlice<'_, T> {}
+
+impl<'a, T> NodeSlice<'a, T> {
+    /// Borrow `s` for the pass.
+    pub fn new(s: &'a mut [T]) -> Self {
+        Self { ptr: s.as_mut_ptr(), len: s.len(), _life: PhantomData }
+    }
+    /// The element of node `n`.
+    ///
+    /// # Safety
+    /// No other reference to element `n` may be alive: callers visit each node of a list of
+    /// distinct nodes once.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn at(&self, n: usize) -> &mut T {
+        assert!(n < self.len);
+        &mut *self.ptr.add(n)
+    }
+}
