@@ -228,6 +228,14 @@ fn main() -> ExitCode {
                         r.mlups * r.fluid_nodes as f64 / r.nodes as f64,
                         r.adapter
                     );
+                    let stages: Vec<String> = r.stage_seconds.iter().map(|(n, s)| format!("{n} {:.1}", 1e6 * s / r.steps as f64)).collect();
+                    println!("     us/step per pass: {}", stages.join(", "));
+                    if let Some(t) = r.traffic {
+                        let copy = r.copy_bandwidth.map(|c| format!(", {:.0}% of the device's copy bandwidth {:.1} GB/s", 100.0 * t / c, c / 1e9)).unwrap_or_default();
+                        println!("     memory traffic of the populations: {:.1} GB/s{copy}", t / 1e9);
+                    } else if let Some(c) = r.copy_bandwidth {
+                        println!("     device copy bandwidth: {:.1} GB/s", c / 1e9);
+                    }
                 }
                 return Ok(());
             }

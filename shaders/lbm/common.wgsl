@@ -22,6 +22,8 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
+// populations in two halves, so that no binding holds all 19 (the adapter's binding limit):
+// directions 0..9 in f_src / f_dst, 10..18 in f_src_hi / f_dst_hi (f_load, f_store)
 @group(0) @binding(1) var<storage, read> f_src: array<f32>;
 @group(0) @binding(2) var<storage, read_write> f_dst: array<f32>;
 @group(0) @binding(3) var<storage, read> flags_src: array<u32>;
@@ -37,6 +39,30 @@ struct Params {
 @group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
 // pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
 @group(0) @binding(10) var<storage, read_write> pressure: array<f32>;
+@group(0) @binding(11) var<storage, read> f_src_hi: array<f32>;
+@group(0) @binding(12) var<storage, read_write> f_dst_hi: array<f32>;
+
+// Directions in the first half of the populations (src/lbm/gpu/mod.rs LOW_DIRECTIONS).
+const F_LO: u32 = 10u;
+
+// The population of direction i at node n before the step.
+fn f_load(i: u32, n: u32) -> f32 {
+    let N = P.dims.w;
+    if (i < F_LO) {
+        return f_src[i * N + n];
+    }
+    return f_src_hi[(i - F_LO) * N + n];
+}
+
+// Write the population of direction i at node n after the step.
+fn f_store(i: u32, n: u32, v: f32) {
+    let N = P.dims.w;
+    if (i < F_LO) {
+        f_dst[i * N + n] = v;
+    } else {
+        f_dst_hi[(i - F_LO) * N + n] = v;
+    }
+}
 
 const GAS: u32 = 0u;
 const INTERFACE: u32 = 1u;

@@ -26,7 +26,7 @@ fn exchange_share(st: u32, fill_neighbour: f32) -> f32 {
 // The population of direction i (velocity c, weight w, opposite o) arriving at this node.
 fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
     let N = P.dims.w;
-    let own_o = f_src[o * N + self_n];
+    let own_o = f_load(o, self_n);
     let s = step_to(self_pos, -c);
     if (s >= 0) {
         let su = u32(s);
@@ -48,7 +48,7 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
             let cu = dot(vec3<f32>(c), self_u);
             return 2.0 * w * (4.5 * cu * cu - 1.5 * dot(self_u, self_u)) - own_o;
         }
-        let fin = f_src[i * N + su];
+        let fin = f_load(i, su);
         if (self_type == INTERFACE) {
             acc_dm += exchange_share(st, nb.y) * (fin - own_o);
         }
@@ -76,7 +76,7 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
         if (st == LIQUID || st == INTERFACE) {
             let code27 = u32((cr.x + 1) + 3 * (cr.y + 1) + 9 * (cr.z + 1));
             let k = P.dir_of[code27 / 4u][code27 % 4u];
-            let fk = f_src[k * N + su];
+            let fk = f_load(k, su);
             if (self_type == INTERFACE) {
                 acc_dm += exchange_share(st, cell[su].y) * sc * (fk - own_o);
             }
@@ -186,7 +186,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     neighbour_fill = 0.0;
     interface_links = 0.0;
 
-    let f0 = f_src[n];
+    let f0 = f_load(0u, n);
     let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
     let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0));
     let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0));
@@ -268,25 +268,25 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let it = 1.0 / tau;
     inv_tau_b = select(it, 1.0 / P.misc2.w, P.misc2.w > 0.0);
-    f_dst[n] = collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr);
-    f_dst[N + n] = collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr);
-    f_dst[2u * N + n] = collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr);
-    f_dst[3u * N + n] = collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr);
-    f_dst[4u * N + n] = collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr);
-    f_dst[5u * N + n] = collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr);
-    f_dst[6u * N + n] = collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr);
-    f_dst[7u * N + n] = collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr);
-    f_dst[8u * N + n] = collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr);
-    f_dst[9u * N + n] = collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr);
-    f_dst[10u * N + n] = collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr);
-    f_dst[11u * N + n] = collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr);
-    f_dst[12u * N + n] = collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr);
-    f_dst[13u * N + n] = collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr);
-    f_dst[14u * N + n] = collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr);
-    f_dst[15u * N + n] = collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr);
-    f_dst[16u * N + n] = collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr);
-    f_dst[17u * N + n] = collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr);
-    f_dst[18u * N + n] = collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr);
+    f_store(0u, n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
+    f_store(1u, n, collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr));
+    f_store(2u, n, collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr));
+    f_store(3u, n, collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr));
+    f_store(4u, n, collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr));
+    f_store(5u, n, collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr));
+    f_store(6u, n, collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr));
+    f_store(7u, n, collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr));
+    f_store(8u, n, collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr));
+    f_store(9u, n, collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr));
+    f_store(10u, n, collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr));
+    f_store(11u, n, collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr));
+    f_store(12u, n, collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr));
+    f_store(13u, n, collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr));
+    f_store(14u, n, collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr));
+    f_store(15u, n, collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr));
+    f_store(16u, n, collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr));
+    f_store(17u, n, collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr));
+    f_store(18u, n, collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
 
     cell[n].x = select(mass, rho + acc_ex, ty == LIQUID);
     cell[n].w = tau;

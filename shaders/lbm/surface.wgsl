@@ -127,7 +127,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else if (i < 7u) {
                 wi = WF;
             }
-            f_dst[i * N + n] = feq_dev(wi, vec3<f32>(dir(i)), drho, u);
+            f_store(i, n, feq_dev(wi, vec3<f32>(dir(i)), drho, u));
         }
         rho_u[n] = vec4<f32>(u, drho);
         // cell[n].x keeps the mass a lone droplet may have left in this gas cell

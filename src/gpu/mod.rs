@@ -1,5 +1,6 @@
 //! GPU runtime shared by the solvers: device context, buffers, shader loading, readback.
 
+pub mod bandwidth;
 pub mod context;
 pub mod pipeline;
 pub mod readback;

@@ -75,6 +75,29 @@ impl Features {
 }
 
 impl Kernel {
+    /// GPU memory per node [bytes]: one f32 copy of the 19 populations (plain), or two
+    /// copies with the types, marks, node state, link forces and output fields (general,
+    /// [`crate::lbm::run::GPU_BYTES_PER_NODE`]).
+    pub fn gpu_bytes_per_node(&self) -> u64 {
+        match self {
+            Kernel::Plain { .. } => super::gpu::plain::PLAIN_BYTES_PER_NODE,
+            Kernel::General => super::run::GPU_BYTES_PER_NODE,
+        }
+    }
+
+    /// Host memory of the CPU path per node [bytes]: one f64 copy of the populations, the
+    /// types and the fill (plain), or two copies with both type arrays, the node state,
+    /// fill, link forces, marks and the active list (general).
+    pub fn host_bytes_per_node(&self) -> u64 {
+        use super::state::{CellState, Surface};
+        let q = super::lattice::Q as u64;
+        let state = (std::mem::size_of::<CellState>() + std::mem::size_of::<Surface>()) as u64;
+        match self {
+            Kernel::Plain { .. } => q * 8 + 4 + std::mem::size_of::<Surface>() as u64,
+            Kernel::General => 2 * q * 8 + 2 * 4 + state + 6 * 8 + 4 + 4,
+        }
+    }
+
     /// A one-line description for `check` and the run header.
     pub fn describe(&self) -> String {
         match self {

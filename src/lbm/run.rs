@@ -14,6 +14,7 @@ use super::measure::{measure, surface_slope_deg, topography, LbmMeasures};
 use super::params::{expected_mach, expected_speed, LbmParams};
 use super::state::{obstacle_of, Lattice, Source, Topology, SOLID, TYPE_MASK};
 use super::features::{Features, Kernel};
+use super::lattice::Q;
 use super::step::{passes, CpuLbm, LbmBackend, PlainCpuLbm};
 use crate::config::LoadedConfig;
 use crate::error::{Error, Result};
@@ -52,7 +53,7 @@ pub fn derive(l: &LoadedConfig) -> LbmDerived {
     if c.run.max_steps > 0 {
         steps = steps.min(c.run.max_steps);
     }
-    let gpu_bytes = params.nodes() as u64 * GPU_BYTES_PER_NODE;
+    let gpu_bytes = params.nodes() as u64 * Features::of(&params).kernel().gpu_bytes_per_node();
     LbmDerived { steps, expected_speed: expected_speed(c), expected_mach: expected_mach(c), gpu_bytes, params }
 }
 
@@ -82,7 +83,16 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
         format!("g in lattice units: {:?}", p.gravity),
         format!("expected speed {:.3} m/s -> Mach {:.4} (limit {})", d.expected_speed, d.expected_mach, p.mach_limit),
         format!("steps: {} (run.max_time = {} s)", d.steps, l.config.run.max_time),
-        format!("estimated GPU memory: {:.1} MiB", d.gpu_bytes as f64 / 1048576.0),
+        {
+            let k = Features::of(p).kernel();
+            format!(
+                "memory per node: GPU {} B (f32), CPU path {} B (f64); this lattice: GPU {:.1} MiB, host {:.1} MiB",
+                k.gpu_bytes_per_node(),
+                k.host_bytes_per_node(),
+                d.gpu_bytes as f64 / 1048576.0,
+                (p.nodes() as u64 * k.host_bytes_per_node()) as f64 / 1048576.0
+            )
+        },
         format!("passes per step: {}", passes(p).join(", ")),
         format!(
             "switched on: {}",
@@ -94,7 +104,35 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
     if r.is_constant() {
         v.push("rheology: constant tau (no per-node evaluation)".into());
     }
+    v.extend(adapter_fit(p));
     v
+}
+
+/// For each adapter found: the largest lattice of this scene's kernel within its storage
+/// binding limit (the population buffers are split per direction for the plain kernel;
+/// the general pass binds all populations at once). wgpu does not report an adapter's
+/// memory, so the total is the user's to compare with the estimate above.
+fn adapter_fit(p: &LbmParams) -> Vec<String> {
+    let kernel = Features::of(p).kernel();
+    crate::gpu::context::list_adapters()
+        .iter()
+        .map(|(info, lim)| {
+            let binding = lim.max_storage_buffer_binding_size as u64;
+            let largest = match kernel {
+                Kernel::Plain { .. } => binding.min(1 << 33) / 4,
+                Kernel::General => binding / (Q as u64 * 4),
+            };
+            let fits = if (p.nodes() as u64) <= largest { "fits" } else { "does NOT fit" };
+            format!(
+                "adapter {}: largest lattice {} nodes (about {:.0}^3) within its {} MiB storage binding; this one ({} nodes) {fits}",
+                crate::gpu::context::describe(info),
+                largest,
+                (largest as f64).cbrt().floor(),
+                binding >> 20,
+                p.nodes()
+            )
+        })
+        .collect()
 }
 
 /// First contact and peak force on one obstacle.
@@ -512,6 +550,14 @@ pub struct LbmBench {
     pub wall_s: f64,
     /// MLUPS over all nodes.
     pub mlups: f64,
+    /// Memory traffic of the stepping [B/s]: bytes read and written per node and step
+    /// times the node updates, for the plain kernel (None for the general pass, whose
+    /// traffic depends on the node types).
+    pub traffic: Option<f64>,
+    /// The device's copy bandwidth [B/s] (read + write; GPU path only).
+    pub copy_bandwidth: Option<f64>,
+    /// Seconds per pass over the timed steps.
+    pub stage_seconds: Vec<(&'static str, f64)>,
 }
 
 /// Time `steps` steps of the scene's initial state after 10 warm-up steps.
@@ -524,9 +570,22 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<LbmBench>
     let mut b = make_backend(&opts, &d.params, lattice, l.config.run.steps_per_submit)?;
     b.advance(10)?;
     b.fields()?;
+    let before = b.stage_seconds();
     // the stepping alone (GPU advance waits for its last submission)
     let t = Instant::now();
     b.advance(steps)?;
     let wall_s = t.elapsed().as_secs_f64();
-    Ok(LbmBench { backend: b.backend(), adapter: b.adapter(), nodes, fluid_nodes, steps, wall_s, mlups: nodes as f64 * steps as f64 / wall_s / 1e6 })
+    let stage_seconds = b.stage_seconds().iter().zip(&before).map(|(a, z)| (a.0, a.1 - z.1)).collect();
+    let mlups = nodes as f64 * steps as f64 / wall_s / 1e6;
+    let plain = matches!(Features::of(&d.params).kernel(), Kernel::Plain { .. });
+    // one copy of 19 populations read and written per node and step: f64 on the CPU, f32 on the GPU
+    let word = if b.backend() == "cpu" { 8.0 } else { 4.0 };
+    let traffic = plain.then(|| 2.0 * Q as f64 * word * mlups * 1e6);
+    let copy_bandwidth = if b.backend() == "gpu" {
+        let ctx = GpuContext::new(opts.adapter.as_deref(), crate::gpu::context::Needs::default())?;
+        Some(crate::gpu::bandwidth::copy_bandwidth(&ctx, 1 << 30, 10)?)
+    } else {
+        None
+    };
+    Ok(LbmBench { backend: b.backend(), adapter: b.adapter(), nodes, fluid_nodes, steps, wall_s, mlups, traffic, copy_bandwidth, stage_seconds })
 }

@@ -102,11 +102,18 @@ impl LbmParamsU {
 }
 
 /// Storage buffers the LBM bind group layout holds.
-pub const STORAGE_BUFFERS: u32 = 10;
+pub const STORAGE_BUFFERS: u32 = 12;
 
-/// What the LBM needs of the device.
+/// Directions in the first of the two population buffers (`F_LO` in
+/// `shaders/lbm/common.wgsl`): no binding holds all 19, so a lattice twice as large fits
+/// the adapter's binding limit.
+pub const LOW_DIRECTIONS: usize = 10;
+
+/// What the LBM needs of the device: the largest binding is the first half of the
+/// populations (the output fields, 32 B per node, are smaller).
 pub fn needs(p: &LbmParams) -> Needs {
-    Needs { max_binding_bytes: (p.nodes() * Q * 4) as u64, storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
+    let n = p.nodes() as u64;
+    Needs { max_binding_bytes: (n * LOW_DIRECTIONS as u64 * 4).max(n * 32), storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
 }
 
 /// A pass of one LBM step, for running passes one at a time in tests.
@@ -130,7 +137,8 @@ pub struct GpuLbm {
     params: LbmParams,
     like: Lattice,
     n: usize,
-    f: [wgpu::Buffer; 2],
+    /// Ping-pong copies, each as (directions 0..10, directions 10..19).
+    f: [[wgpu::Buffer; 2]; 2],
     flags: [wgpu::Buffer; 2],
     cell: wgpu::Buffer,
     rho_u: wgpu::Buffer,
@@ -174,7 +182,9 @@ impl GpuLbm {
         });
         ctx.queue.write_buffer(&buf_params, 0, bytemuck::bytes_of(&pu));
         let fv = f_to_gpu(&lattice);
-        let f = [storage(d, "f0", bytemuck::cast_slice(&fv)), storage(d, "f1", bytemuck::cast_slice(&fv))];
+        let (lo, hi) = fv.split_at(LOW_DIRECTIONS * n);
+        let halves = |k: usize| [storage(d, &format!("f{k} lo"), bytemuck::cast_slice(lo)), storage(d, &format!("f{k} hi"), bytemuck::cast_slice(hi))];
+        let f = [halves(0), halves(1)];
         let flags = [storage(d, "flags0", bytemuck::cast_slice(&lattice.flags)), storage(d, "flags1", bytemuck::cast_slice(&lattice.flags))];
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
@@ -190,9 +200,13 @@ impl GpuLbm {
         let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
         let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
         use BindKind::*;
-        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
+        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
         let bind = [0, 1].map(|k| {
-            bind_group(d, &layout, &[&buf_params, &f[k], &f[1 - k], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields, &pressure])
+            bind_group(
+                d,
+                &layout,
+                &[&buf_params, &f[k][0], &f[1 - k][0], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields, &pressure, &f[k][1], &f[1 - k][1]],
+            )
         });
         let p_stream = pipelines(d, &lbm_source, "stream_collide", &layout, &["stream_collide"]).remove(0);
         let p_surface = pipelines(d, &lbm_source, "surface", &layout, &["surface_mark", "surface_convert", "surface_finalize"]);
@@ -286,11 +300,19 @@ impl GpuLbm {
         self.ctx.queue.submit([enc.finish()]);
         self.wait()?;
         let next = 1 - self.parity;
-        let fv: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[next])?;
+        let fv = self.read_populations(next)?;
         let flags_next: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[next])?;
         let mark: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.mark)?;
         let (cell, surface) = self.read_cells()?;
         Ok(super::step::StepProbe { f_next: f_from_gpu(&fv, self.n), flags_next, mark, cell, surface })
+    }
+
+    /// Copy `k` of the populations, both halves, direction-major.
+    fn read_populations(&self, k: usize) -> Result<Vec<f32>> {
+        let mut v: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][0])?;
+        let hi: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][1])?;
+        v.extend(hi);
+        Ok(v)
     }
 
     fn wait(&self) -> Result<()> {
@@ -334,7 +356,7 @@ impl LbmBackend for GpuLbm {
         Ok(())
     }
     fn lattice(&mut self) -> Result<Lattice> {
-        let fv: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[self.parity])?;
+        let fv = self.read_populations(self.parity)?;
         let flags_buf = if self.params.free_surface { &self.flags[self.parity] } else { &self.flags[0] };
         let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, flags_buf)?;
         let (cell, surface) = self.read_cells()?;
