@@ -138,6 +138,75 @@ pub fn neq_flux_with(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
     p
 }
 
+/// The first of each pair of opposite directions (its partner is `i + 1`).
+pub const PAIRS: [usize; 9] = [1, 3, 5, 7, 9, 11, 13, 15, 17];
+
+/// Density, velocity and equilibrium of a node, computed by pairs of opposite directions
+/// (the shape of the kernels): rho - 1 = sum fd_i, rho u = sum_pairs c_i (fd_i - fd_opp) + F/2,
+/// and for a pair feq = w (base + 9/2 rho (c.u)^2) +- 3 w rho c.u with
+/// base = (rho - 1) - 3/2 rho u.u (the terms of [`feq_dev`] even and odd in c_i).
+#[inline]
+pub fn equilibrium_by_pairs(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3], [f64; Q]) {
+    let mut drho = fd[0];
+    let mut j = [0.5 * force[0], 0.5 * force[1], 0.5 * force[2]];
+    for &i in &PAIRS {
+        drho += fd[i] + fd[i + 1];
+        let d = fd[i] - fd[i + 1];
+        for a in 0..3 {
+            j[a] += CF[i][a] * d;
+        }
+    }
+    let rho = 1.0 + drho;
+    let u = [j[0] / rho, j[1] / rho, j[2] / rho];
+    let base = drho - 1.5 * rho * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    let mut eq = [0.0; Q];
+    eq[0] = W[0] * base;
+    for &i in &PAIRS {
+        let cu = cu(i, u);
+        let even = W[i] * (base + 4.5 * rho * cu * cu);
+        let odd = 3.0 * W[i] * rho * cu;
+        eq[i] = even + odd;
+        eq[i + 1] = even - odd;
+    }
+    (rho, u, eq)
+}
+
+/// [`neq_flux_with`] by pairs: c_a c_b is the same for both directions of a pair.
+#[inline]
+pub fn neq_flux_by_pairs(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
+    let mut p = [0.0; 6];
+    for &i in &PAIRS {
+        let s = (fd[i] - eq[i]) + (fd[i + 1] - eq[i + 1]);
+        let c = CF[i];
+        p[0] += s * (c[0] * c[0]);
+        p[1] += s * (c[1] * c[1]);
+        p[2] += s * (c[2] * c[2]);
+        p[3] += s * (c[0] * c[1]);
+        p[4] += s * (c[1] * c[2]);
+        p[5] += s * (c[0] * c[2]);
+    }
+    p
+}
+
+/// Guo's forcing terms of all directions ([`guo_source`]) by pairs: for a pair,
+/// w (1 - 1/(2 tau)) [(9 (c.u)(c.F) - 3 u.F) +- 3 c.F].
+#[inline]
+pub fn guo_by_pairs(tau: f64, u: [f64; 3], f: [f64; 3]) -> [f64; Q] {
+    let g = 1.0 - 0.5 / tau;
+    let uf = u[0] * f[0] + u[1] * f[1] + u[2] * f[2];
+    let mut s = [0.0; Q];
+    s[0] = W[0] * g * (-3.0 * uf);
+    for &i in &PAIRS {
+        let cf = cu(i, f);
+        let cu = cu(i, u);
+        let even = W[i] * g * (9.0 * cu * cf - 3.0 * uf);
+        let odd = 3.0 * W[i] * g * cf;
+        s[i] = even + odd;
+        s[i + 1] = even - odd;
+    }
+    s
+}
+
 /// c_i c_i : Pi for a flux (xx, yy, zz, xy, yz, xz).
 #[inline]
 fn cc_contract(i: usize, pi: &[f64; 6]) -> f64 {
@@ -206,6 +275,29 @@ mod tests {
             let a = regularized_neq_post(i, &pi, [0.0; 3], 0.7, 0.7);
             let b = (1.0 - 1.0 / 0.7) * regularized_neq(i, &pi);
             assert!((a - b).abs() < 1e-18, "{i}: {a} {b}");
+        }
+    }
+
+    #[test]
+    fn pairs_give_the_direct_formulas() {
+        let u = [0.02, -0.01, 0.015];
+        let f = [1e-5, -2e-5, 3e-5];
+        let fd: [f64; Q] = std::array::from_fn(|i| feq_dev(i, 1.01, u) + 1e-4 * ((i * 7 % 5) as f64 - 2.0));
+        let (rho, v) = moments(&fd, f);
+        let (rho_p, v_p, eq) = equilibrium_by_pairs(&fd, f);
+        assert!((rho - rho_p).abs() < 1e-15);
+        for a in 0..3 {
+            assert!((v[a] - v_p[a]).abs() < 1e-15);
+        }
+        let direct: [f64; Q] = std::array::from_fn(|i| feq_dev(i, rho, v));
+        let guo = guo_by_pairs(0.7, v, f);
+        for i in 0..Q {
+            assert!((eq[i] - direct[i]).abs() < 1e-16, "{i}");
+            assert!((guo[i] - guo_source(i, 0.7, v, f)).abs() < 1e-19, "{i}");
+        }
+        let (a, b) = (neq_flux_with(&fd, &direct), neq_flux_by_pairs(&fd, &eq));
+        for k in 0..6 {
+            assert!((a[k] - b[k]).abs() < 1e-16, "{k}");
         }
     }
 

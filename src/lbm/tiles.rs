@@ -33,9 +33,12 @@ pub struct Tiles {
     active: Vec<u32>,
     /// Their nodes, tile by tile.
     nodes: Vec<u32>,
-    /// Scratch: per tile, whether it holds material / is active.
+    /// Where each active tile's nodes start in `nodes` (and the end, last).
+    starts: Vec<u32>,
+    /// Per tile, whether it holds material (set for the active tiles).
     holds: Vec<bool>,
-    mark: Vec<bool>,
+    /// Scratch: the next active tiles.
+    next: Vec<u32>,
 }
 
 impl Tiles {
@@ -44,11 +47,13 @@ impl Tiles {
         let size = topo.dims.map(|d| d.min(TILE));
         let grid: [usize; 3] = std::array::from_fn(|a| topo.dims[a].div_ceil(size[a]));
         let count = grid.iter().product();
-        let mut t = Self { topo, size, grid, dense, active: Vec::new(), nodes: Vec::new(), holds: vec![false; count], mark: vec![false; count] };
+        let mut t = Self { topo, size, grid, dense, active: Vec::new(), nodes: Vec::new(), starts: Vec::new(), holds: vec![false; count], next: Vec::new() };
         // everything active, then (with a free surface) narrowed to the material
         t.active = (0..count as u32).collect();
-        t.nodes = (0..topo.len() as u32).collect();
-        if !dense {
+        t.list_nodes();
+        if dense {
+            t.nodes = (0..topo.len() as u32).collect();
+        } else {
             t.rebuild(flags);
         }
         t
@@ -69,9 +74,26 @@ impl Tiles {
         self.dense
     }
 
-    fn tile_of(&self, p: [usize; 3]) -> usize {
-        let t = [p[0] / self.size[0], p[1] / self.size[1], p[2] / self.size[2]];
-        t[0] + self.grid[0] * (t[1] + self.grid[1] * t[2])
+    /// The nodes of the active tiles, tile by tile, and where each tile starts.
+    fn list_nodes(&mut self) {
+        let [gx, gy, _] = self.grid;
+        let [nx, ny, nz] = self.topo.dims;
+        self.nodes.clear();
+        self.starts.clear();
+        for &t in &self.active {
+            self.starts.push(self.nodes.len() as u32);
+            let t = t as usize;
+            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
+            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
+            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
+                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
+                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
+                        self.nodes.push(self.topo.index([x, y, z]) as u32);
+                    }
+                }
+            }
+        }
+        self.starts.push(self.nodes.len() as u32);
     }
 
     /// Rebuild the list after a step from the types in `flags`, looking only at the active
@@ -81,18 +103,14 @@ impl Tiles {
             return;
         }
         let topo = self.topo;
-        for &t in &self.active {
-            self.holds[t as usize] = false;
-        }
-        for &n in &self.nodes {
-            if matches!(flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE) {
-                let tile = self.tile_of(topo.coords(n as usize));
-                self.holds[tile] = true;
-            }
+        for (k, &t) in self.active.iter().enumerate() {
+            let (lo, hi) = (self.starts[k] as usize, self.starts[k + 1] as usize);
+            self.holds[t as usize] = self.nodes[lo..hi].iter().any(|&n| matches!(flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE));
         }
         // the tiles that hold material and their 26 neighbours (wrapped across periodic faces)
-        let [gx, gy, gz] = self.grid;
-        self.mark.iter_mut().for_each(|m| *m = false);
+        let [gx, gy, _] = self.grid;
+        let mut next = std::mem::take(&mut self.next);
+        next.clear();
         let periodic: [bool; 3] = std::array::from_fn(|a| topo.boundaries[2 * a] == crate::config::BoundaryKind::Periodic);
         for &t in &self.active {
             if !self.holds[t as usize] {
@@ -119,29 +137,17 @@ impl Tiles {
                             q[a] = v.clamp(0, g - 1) as usize;
                         }
                         if inside {
-                            self.mark[q[0] + gx * (q[1] + gy * q[2])] = true;
+                            next.push((q[0] + gx * (q[1] + gy * q[2])) as u32);
                         }
                     }
                 }
             }
         }
-        let _ = gz;
-        self.active.clear();
-        self.active.extend(self.mark.iter().enumerate().filter(|(_, m)| **m).map(|(t, _)| t as u32));
-        self.nodes.clear();
-        let [nx, ny, nz] = topo.dims;
-        for &t in &self.active {
-            let t = t as usize;
-            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
-            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
-            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
-                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
-                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
-                        self.nodes.push(topo.index([x, y, z]) as u32);
-                    }
-                }
-            }
-        }
+        next.sort_unstable();
+        next.dedup();
+        std::mem::swap(&mut self.active, &mut next);
+        self.next = next;
+        self.list_nodes();
     }
 }
 

@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use crate::lbm::lattice::{feq_dev, guo_source, moments, neq_flux_with, norm_of_flux, opp, regularized_neq_post, C, Q};
+use crate::lbm::lattice::{equilibrium_by_pairs, feq_dev, guo_by_pairs, neq_flux_by_pairs, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
 use crate::lbm::tiles::{for_each_node, NodeSlice};
@@ -142,11 +142,10 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let gscale = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
     let rho_est: f64 = 1.0 + fd.iter().sum::<f64>();
     let force_density = [p.gravity[0] * rho_est * gscale, p.gravity[1] * rho_est * gscale, p.gravity[2] * rho_est * gscale];
-    let (rho, u) = moments(&fd, force_density);
+    let (rho, u, eq) = equilibrium_by_pairs(&fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
-    let eq: [f64; Q] = std::array::from_fn(|i| feq_dev(i, rho, u));
-    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux_with(&fd, &eq) };
+    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux_by_pairs(&fd, &eq) };
     let tau = if r.is_constant() {
         r.newtonian_tau()
     } else {
@@ -158,9 +157,11 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     };
     let tau_b = p.bulk_tau.unwrap_or(tau);
     let j_neq = force_density.map(|f| -0.5 * f);
+    let source = guo_by_pairs(tau, u, force_density);
+    let keep = 1.0 - 1.0 / tau;
     for i in 0..Q {
-        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { (1.0 - 1.0 / tau) * (fd[i] - eq[i]) };
-        fo[i] = eq[i] + neq_post + guo_source(i, tau, u, force_density);
+        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { keep * (fd[i] - eq[i]) };
+        fo[i] = eq[i] + neq_post + source[i];
     }
     c.mass = if ty == LIQUID { rho + excess } else { mass };
     c.tau = tau;
