@@ -9,7 +9,10 @@
 # DEM: the settled a = 4 column (1275 grains; settled on the GPU first when prepared/ has
 # no state for it), the config's setting (Verlet, cr 0.05) and the Gear reference
 # (cr 0.01, two corrector iterations): us per step and particle-steps/s.
-# LBM: the column (configs/column_lbm.toml), MLUPS on all and on fluid nodes.
+# LBM: the plain D3Q19 box (../shared/peers/lbm/periodic.toml) at 128^3, 256^3 and 384^3:
+# MLUPS, its memory traffic and that traffic as a share of the device's measured copy
+# bandwidth (FluidX3D reaches 75-85%); then the column (configs/column_lbm.toml), MLUPS on all
+# and on fluid nodes.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${BIN:-target/release/granflow-gpu}
@@ -26,5 +29,10 @@ run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
     run configs/column.toml --backend gpu cpu --steps 20000
     run configs/column.toml --backend gpu --steps 5000 --set 'dem.integrator="gear"' --set dem.critical_ratio=0.01 \
         --set scene.settle_critical_ratio=0.01 --set dem.corrector_iterations=2
+    for n in 128 256 384; do
+        m=$(python3 -c "print($n / 1000)")
+        run ../shared/peers/lbm/periodic.toml --backend gpu --steps 1000 --set "domain.size=[$m,$m,$m]" --set "scene.block_max=[$m,$m,$m]"
+    done
+    run ../shared/peers/lbm/periodic.toml --backend cpu --steps 50 --set "domain.size=[0.256,0.256,0.256]" --set "scene.block_max=[0.256,0.256,0.256]"
     run configs/column_lbm.toml --backend gpu cpu --steps 2000
 } 2>&1 | say

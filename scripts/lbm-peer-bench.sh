@@ -40,12 +40,12 @@ for n in $sizes; do
     if [ "${PEER:-1}" = 1 ]; then
         for dt in float64 float32; do
             python3 "$peer/lbmpy_bench.py" --size "$n" --threads "$threads" --dtype "$dt" --steps "$steps" --reps "$reps" --kernel-only 2>/dev/null \
-                | python3 -c 'import json, sys; r = json.loads(sys.stdin.readlines()[-1]); v = sorted(r["mlups"]); print(f"lbmpy 2.0 {r["dtype"]}, {r["size"]}^3, {r["threads"]} threads: {r["median"]:.1f} MLUPS median of {len(v)} ({v[0]:.1f}-{v[-1]:.1f})")'
+                | python3 -c 'import json, sys; r = json.loads(sys.stdin.readlines()[-1]); v = sorted(r["mlups"]); print("lbmpy 2.0 %s, %d^3, %d threads: %.1f MLUPS median of %d (%.1f-%.1f)" % (r["dtype"], r["size"], r["threads"], r["median"], len(v), v[0], v[-1]))'
         done
     fi
     [ "${GPU:-1}" = 1 ] && ours "$n" gpu "$steps"
 done
 echo "== the column, configs/column_lbm.toml (free surface, frictional rheology)"
 for b in cpu $([ "${GPU:-1}" = 1 ] && echo gpu); do
-    "$bin" bench configs/column_lbm.toml --backend "$b" --steps $([ "$b" = cpu ] && echo 5000 || echo 500) 2>/dev/null | tail -1
+    "$bin" bench configs/column_lbm.toml --backend "$b" --steps $([ "$b" = cpu ] && echo 5000 || echo 500) 2>/dev/null
 done
