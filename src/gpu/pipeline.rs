@@ -49,10 +49,12 @@ pub fn bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, buffers
 
 /// One compute pipeline per entry point of a pass (source from `source(pass)`).
 pub fn pipelines(device: &wgpu::Device, source: &dyn Fn(&str) -> String, pass: &str, layout: &wgpu::BindGroupLayout, entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(pass),
-        source: wgpu::ShaderSource::Wgsl(source(pass).into()),
-    });
+    pipelines_of(device, pass, source(pass), layout, entries)
+}
+
+/// One compute pipeline per entry point of the WGSL `source` (a generated shader).
+pub fn pipelines_of(device: &wgpu::Device, pass: &str, source: String, layout: &wgpu::BindGroupLayout, entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(pass), source: wgpu::ShaderSource::Wgsl(source.into()) });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(pass),
         bind_group_layouts: &[Some(layout)],

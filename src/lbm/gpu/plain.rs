@@ -13,7 +13,7 @@ use std::time::Instant;
 use crate::config::BoundaryKind;
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
-use crate::gpu::pipeline::{bind_group, bind_layout, groups, BindKind};
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_of, BindKind};
 use crate::gpu::readback::read_buffer;
 use crate::gpu::GpuContext;
 use crate::lbm::cpu::macroscopic::{macroscopic, NodeFields};
@@ -280,18 +280,8 @@ impl GpuPlainLbm {
         let bl = bind_layout(d, "plain", &vec![BindKind::ReadWrite; buffers.len()]);
         let bind = bind_group(d, &bl, &buffers.iter().collect::<Vec<_>>());
         let src = plain_source(&topo, &plain, &layout);
-        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("stream_collide_plain"), source: wgpu::ShaderSource::Wgsl(src.into()) });
-        let pl = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("plain"), bind_group_layouts: &[Some(&bl)], immediate_size: 0 });
-        let pipelines = ["stream_collide_plain_even", "stream_collide_plain_odd"].map(|e| {
-            d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(e),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(e),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        });
+        let mut p = pipelines_of(d, "stream_collide_plain", src, &bl, &["stream_collide_plain_even", "stream_collide_plain_odd"]).into_iter();
+        let pipelines = [p.next().expect("even entry point"), p.next().expect("odd entry point")];
         Ok(Self {
             ctx,
             params,
