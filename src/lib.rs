@@ -1,8 +1,10 @@
-//! granflow-gpu: granular flows with a discrete element method (DEM) on the GPU through
-//! wgpu compute shaders, checked against an f64 CPU reference of every pass.
+//! granflow-gpu: granular flows with a discrete element method (DEM) and a free-surface
+//! lattice Boltzmann method (LBM) on the GPU through wgpu compute shaders, checked against
+//! an f64 CPU reference of every pass.
 //!
 //! Layout: [`config`] (TOML schema and validation), [`dem`] (the solver: laws, passes, CPU
-//! twin, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
+//! twin, GPU driver), [`lbm`] (lattice, rheologies, kernels chosen by the scene's parts,
+//! CPU twins, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
 //! particle files), [`measure`] (H, L, energies), [`output`] (VTK, CSV, summary),
 //! [`run`] (the run loop), [`compare`] (speed against accuracy over run folders).
 

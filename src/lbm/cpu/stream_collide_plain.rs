@@ -198,9 +198,8 @@ enum Link {
 }
 
 #[inline(always)]
-fn link(topo: &Topology, y: usize, z: usize, d: [i32; 3]) -> Link {
+fn link(topo: &Topology, pf: &[[bool; 2]; 3], y: usize, z: usize, d: [i32; 3]) -> Link {
     let [_, ny, nz] = topo.dims;
-    let pf = periodic_faces(topo);
     let ys = shifted(y, d[1], ny, pf[1]);
     let zs = shifted(z, d[2], nz, pf[2]);
     match (ys, zs) {
@@ -214,12 +213,17 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
     let nx = topo.dims[0];
     let ny = topo.dims[1];
     let (y, z) = (r % ny, r / ny);
-    let x_periodic = periodic_faces(topo)[0];
+    let pf = periodic_faces(topo);
+    let x_periodic = pf[0];
     let nodes = s.1;
     let base = r * nx;
-    // the links of the row: upstream (read) and downstream (write) of every direction
-    let up: [Link; Q] = std::array::from_fn(|i| link(topo, y, z, [-C[i][0], -C[i][1], -C[i][2]]));
-    let down: [Link; Q] = std::array::from_fn(|i| link(topo, y, z, C[i]));
+    // the links of the row: upstream (read) and downstream (write) of every direction (the
+    // even step stays on the node)
+    let (up, down): ([Link; Q], [Link; Q]) = if EVEN {
+        ([Link::Wall; Q], [Link::Wall; Q])
+    } else {
+        (std::array::from_fn(|i| link(topo, &pf, y, z, [-C[i][0], -C[i][1], -C[i][2]])), std::array::from_fn(|i| link(topo, &pf, y, z, C[i])))
+    };
     let mut fin = [[0.0f64; LANES]; Q];
     let mut fout = [[0.0f64; LANES]; Q];
     let f = s.0;
