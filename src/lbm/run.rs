@@ -117,7 +117,7 @@ fn adapter_fit(p: &LbmParams) -> Vec<String> {
     crate::gpu::context::list_adapters()
         .iter()
         .map(|(info, lim)| {
-            let binding = lim.max_storage_buffer_binding_size as u64;
+            let binding = lim.max_storage_buffer_binding_size;
             let largest = match kernel {
                 Kernel::Plain { .. } => binding.min(1 << 33) / 4,
                 Kernel::General => binding / (Q as u64 * 4),
@@ -580,7 +580,7 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<LbmBench>
     let plain = matches!(Features::of(&d.params).kernel(), Kernel::Plain { .. });
     // one copy of 19 populations read and written per node and step: f64 on the CPU, f32 on the GPU
     let word = if b.backend() == "cpu" { 8.0 } else { 4.0 };
-    let traffic = plain.then(|| 2.0 * Q as f64 * word * mlups * 1e6);
+    let traffic = plain.then_some(2.0 * Q as f64 * word * mlups * 1e6);
     let copy_bandwidth = if b.backend() == "gpu" {
         let ctx = GpuContext::new(opts.adapter.as_deref(), crate::gpu::context::Needs::default())?;
         Some(crate::gpu::bandwidth::copy_bandwidth(&ctx, 1 << 30, 10)?)

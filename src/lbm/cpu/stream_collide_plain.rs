@@ -136,7 +136,7 @@ impl PlainLattice {
 /// One plain step of every node (the AA pattern's even or odd step by the parity of
 /// `lat.steps`), in parallel over rows.
 pub fn stream_collide_plain(p: &PlainParams, lat: &mut PlainLattice) {
-    let even = lat.steps % 2 == 0;
+    let even = lat.steps.is_multiple_of(2);
     let forced = p.forced();
     let kernel: fn(&PlainParams, &Topology, Store, usize) = match (even, forced) {
         (true, false) => rows::<true, false>,

@@ -239,7 +239,7 @@ pub struct GpuPlainLbm {
 
 /// What the plain kernel needs of an adapter with limits `have`.
 pub fn plain_needs(nodes: usize, have: &wgpu::Limits) -> std::result::Result<(Needs, PlainLayout), String> {
-    let layout = PlainLayout::fit(nodes, have.max_storage_buffer_binding_size as u64, have.max_storage_buffers_per_shader_stage)?;
+    let layout = PlainLayout::fit(nodes, have.max_storage_buffer_binding_size, have.max_storage_buffers_per_shader_stage)?;
     let needs = Needs {
         max_binding_bytes: (layout.dirs_per_buffer * nodes * 4) as u64,
         storage_buffers_per_stage: layout.buffers() as u32,
