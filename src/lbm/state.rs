@@ -218,7 +218,7 @@ pub struct Around {
 
 impl Around {
     /// The node at `n + d` or the face the step leaves through.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, topo: &Topology, d: [i32; 3]) -> Source {
         if self.interior {
             let s = self.strides;
@@ -228,7 +228,7 @@ impl Around {
         }
     }
     /// Where the population of direction `i` arriving here was streamed from: `n - c_i`.
-    #[inline]
+    #[inline(always)]
     pub fn upstream(&self, topo: &Topology, i: usize) -> Source {
         self.step(topo, [-C[i][0], -C[i][1], -C[i][2]])
     }
