@@ -69,11 +69,6 @@ impl Tiles {
         (self.active.len(), self.holds.len())
     }
 
-    /// Whether every node is active.
-    pub fn is_dense(&self) -> bool {
-        self.dense
-    }
-
     /// The nodes of the active tiles, tile by tile, and where each tile starts.
     fn list_nodes(&mut self) {
         let [gx, gy, _] = self.grid;
