@@ -278,17 +278,7 @@ impl LbmBackend for PlainCpuLbm {
         Ok(())
     }
     fn lattice(&mut self) -> Result<Lattice> {
-        let topo = self.state.topo;
-        let n = topo.len();
-        let (f, cell) = self.state.post_collision_and_cells(&self.plain);
-        Ok(Lattice {
-            topo,
-            f,
-            flags: self.flags.clone(),
-            cell,
-            surface: self.surface.clone(),
-            force: vec![[0.0; 6]; n],
-        })
+        Ok(self.state.to_lattice(&self.plain, &self.flags, &self.surface))
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         let l = self.lattice()?;

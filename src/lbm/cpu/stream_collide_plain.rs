@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::config::BoundaryKind;
 use crate::lbm::lattice::{opp, C, Q, W};
-use crate::lbm::state::{CellState, Topology};
+use crate::lbm::state::{CellState, Lattice, Surface, Topology};
 
 /// Nodes of a row collided together.
 pub const LANES: usize = 16;
@@ -110,12 +110,13 @@ impl PlainLattice {
         (0..self.topo.len()).into_par_iter().map(|n| std::array::from_fn(|i| self.f[self.post_collision_slot(n, i)])).collect()
     }
 
-    /// The post-collision populations of every node and the state of its last collision:
-    /// rho = 1 + sum f_i*, rho u = sum f_i* c_i - F/2 (Guo's scheme leaves rho u + F/2 in
-    /// the collided populations), F = rho g; mass = rho, tau constant.
-    pub fn post_collision_and_cells(&self, p: &PlainParams) -> (Vec<[f64; Q]>, Vec<CellState>) {
-        let post = self.post_collision();
-        let cells = post
+    /// The whole state in the layout of the general pass: the post-collision populations,
+    /// the state of each node's last collision (rho = 1 + sum f_i*, rho u = sum f_i* c_i - F/2,
+    /// since Guo's scheme leaves rho u + F/2 in the collided populations, F = rho g;
+    /// mass = rho, tau constant), the given types and fills, no link forces.
+    pub fn to_lattice(&self, p: &PlainParams, flags: &[u32], surface: &[Surface]) -> Lattice {
+        let f = self.post_collision();
+        let cell = f
             .iter()
             .map(|fp| {
                 let rho = 1.0 + fp.iter().sum::<f64>();
@@ -129,7 +130,8 @@ impl PlainLattice {
                 CellState { mass: rho, tau: p.tau, rho, u }
             })
             .collect();
-        (post, cells)
+        let n = self.topo.len();
+        Lattice { topo: self.topo, f, flags: flags.to_vec(), cell, surface: surface.to_vec(), force: vec![[0.0; 6]; n] }
     }
 }
 

@@ -348,10 +348,7 @@ impl LbmBackend for GpuPlainLbm {
         Ok(())
     }
     fn lattice(&mut self) -> Result<Lattice> {
-        let pl = self.populations()?;
-        let n = self.topo.len();
-        let (f, cell) = pl.post_collision_and_cells(&self.plain);
-        Ok(Lattice { topo: self.topo, f, flags: self.flags.clone(), cell, surface: self.surface.clone(), force: vec![[0.0; 6]; n] })
+        Ok(self.populations()?.to_lattice(&self.plain, &self.flags, &self.surface))
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         let l = self.lattice()?;
