@@ -119,14 +119,9 @@ pub fn moments(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3]) {
 /// The non-equilibrium momentum flux Pi_ab = sum_i c_ia c_ib (f_i - f_i^eq), as
 /// (xx, yy, zz, xy, yz, xz).
 pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
-    neq_flux_with(fd, &std::array::from_fn(|i| feq_dev(i, rho, u)))
-}
-
-/// [`neq_flux`] with the equilibrium deviations `eq` already at hand.
-pub fn neq_flux_with(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
     let mut p = [0.0; 6];
     for i in 1..Q {
-        let n = fd[i] - eq[i];
+        let n = fd[i] - feq_dev(i, rho, u);
         let c = CF[i];
         p[0] += n * (c[0] * c[0]);
         p[1] += n * (c[1] * c[1]);
@@ -171,7 +166,8 @@ pub fn equilibrium_by_pairs(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3], [
     (rho, u, eq)
 }
 
-/// [`neq_flux_with`] by pairs: c_a c_b is the same for both directions of a pair.
+/// [`neq_flux`] by pairs, from the equilibrium at hand: c_a c_b is the same for both
+/// directions of a pair.
 #[inline]
 pub fn neq_flux_by_pairs(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
     let mut p = [0.0; 6];
@@ -295,7 +291,7 @@ mod tests {
             assert!((eq[i] - direct[i]).abs() < 1e-16, "{i}");
             assert!((guo[i] - guo_source(i, 0.7, v, f)).abs() < 1e-19, "{i}");
         }
-        let (a, b) = (neq_flux_with(&fd, &direct), neq_flux_by_pairs(&fd, &eq));
+        let (a, b) = (neq_flux(&fd, rho, v), neq_flux_by_pairs(&fd, &eq));
         for k in 0..6 {
             assert!((a[k] - b[k]).abs() < 1e-16, "{k}");
         }
