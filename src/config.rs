@@ -104,6 +104,10 @@ pub struct RunConfig {
     pub energy_growth_tolerance: f64,
     /// GPU: steps encoded per queue submission.
     pub steps_per_submit: u32,
+    /// Wall-clock seconds between checkpoints (`checkpoint.bin` in the run folder, for
+    /// `run --resume`); 0 = only when stopped by SIGINT / SIGTERM. Checkpoints are taken at
+    /// sample times (`series_interval`).
+    pub checkpoint_interval: f64,
 }
 
 impl Default for RunConfig {
@@ -125,6 +129,7 @@ impl Default for RunConfig {
             stop_at_rest: false,
             energy_growth_tolerance: 0.02,
             steps_per_submit: 500,
+            checkpoint_interval: 600.0,
         }
     }
 }
@@ -328,7 +333,7 @@ pub struct SceneConfig {
     #[serde(default = "one")]
     pub scale: f64,
     /// Folder where settled columns are stored and found again (keyed by the preparation
-    /// parameters and the seed).
+    /// parameters and the seed); a relative path lies in the current working folder.
     #[serde(default = "default_prepared")]
     pub prepared_dir: PathBuf,
     /// `fluid_block`: lower corner of the fluid block [m].
@@ -379,7 +384,7 @@ fn one() -> f64 {
     1.0
 }
 fn default_prepared() -> PathBuf {
-    PathBuf::from("prepared")
+    PathBuf::from(".granflow-cache/prepared")
 }
 
 /// An obstacle: a rigid body that grains hit; the force on it is written as a series.
@@ -663,6 +668,27 @@ impl LoadedConfig {
             self.path.parent().unwrap_or(Path::new(".")).join(p)
         }
     }
+}
+
+/// Folder of the configs that come with the program (`configs/` of the source tree).
+pub const BUNDLED_CONFIGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs");
+
+/// Find a config named on the command line: the path as given, then `configs/NAME` in the
+/// current folder, then NAME in the bundled configs folder ([`BUNDLED_CONFIGS`]).
+pub fn find(path: &Path) -> Result<PathBuf> {
+    if path.exists() {
+        return Ok(path.to_path_buf());
+    }
+    let candidates = [Path::new("configs").join(path), Path::new(BUNDLED_CONFIGS).join(path)];
+    if path.is_relative() {
+        if let Some(c) = candidates.iter().find(|c| c.exists()) {
+            return Ok(c.clone());
+        }
+    }
+    Err(Error::Config(format!(
+        "{}: no such config (looked for it as given, in ./configs/ and in {BUNDLED_CONFIGS})",
+        path.display()
+    )))
 }
 
 /// Read a config file, apply `KEY=VALUE` overrides, parse and validate.

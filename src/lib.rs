@@ -5,8 +5,8 @@
 //! Layout: [`config`] (TOML schema and validation), [`dem`] (the solver: laws, passes, CPU
 //! twin, GPU driver), [`lbm`] (lattice, rheologies, kernels chosen by the scene's parts,
 //! CPU twins, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
-//! particle files), [`measure`] (H, L, energies), [`output`] (VTK, CSV, summary),
-//! [`run`] (the run loop), [`compare`] (speed against accuracy over run folders).
+//! particle files), [`output`] (VTK, CSV, summary, safe writes),
+//! [`run`] (the run driver both solvers plug into: checkpoints, stop reasons), [`compare`] (speed against accuracy over run folders).
 
 pub mod compare;
 pub mod config;
@@ -14,7 +14,6 @@ pub mod dem;
 pub mod error;
 pub mod gpu;
 pub mod lbm;
-pub mod measure;
 pub mod output;
 pub mod run;
 pub mod scene;

@@ -5,9 +5,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use granflow::config;
-use granflow::error::Error;
-use granflow::run::{self, Backend, RunOptions};
+use granflow::config::{self, LoadedConfig};
+use granflow::dem::run as dem_run;
+use granflow::error::{Error, Result};
+use granflow::lbm::run as lbm_run;
+use granflow::run::{self, Backend, Finished, RunOptions};
 
 #[derive(Parser)]
 #[command(name = "granflow-gpu", version, about = "Granular flows (DEM and free-surface LBM) on the GPU with an f64 CPU reference")]
@@ -50,10 +52,21 @@ fn resolve_backend(choice: BackendChoice, adapter: &Option<String>, quiet: bool)
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a scene and write its output folder.
+    /// Run a scene and write its output folder, or continue an interrupted run.
+    ///
+    /// CONFIG is looked for as given, then in ./configs/, then in the bundled configs/
+    /// folder (so `granflow-gpu run column.toml` runs the default column). Exit status:
+    /// 0 finished, 2 usage, 3 bad config or input, 4 a file could not be read or written,
+    /// 5 diverged, 6 interrupted (a checkpoint was written: `--resume`), 7 GPU unavailable
+    /// or too small.
     Run {
-        /// Scene config (TOML).
-        config: PathBuf,
+        /// Scene config (TOML); not with --resume.
+        #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+        config: Option<PathBuf>,
+        /// Continue the interrupted run in this folder from its checkpoint (same config,
+        /// backend and adapter as it started with).
+        #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["out", "set", "backend", "adapter"])]
+        resume: Option<PathBuf>,
         /// Solver path: `auto` takes a hardware GPU adapter when there is one, else the CPU
         /// path (a software adapter such as lavapipe is a correctness check, about 20x slower
         /// than the CPU path on the DEM column; `--backend gpu` still picks it).
@@ -74,7 +87,7 @@ enum Cmd {
     },
     /// Validate a config and print the derived quantities.
     Check {
-        /// Scene config (TOML).
+        /// Scene config (TOML; looked for as `run` does).
         config: PathBuf,
         /// Override a config key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -94,7 +107,7 @@ enum Cmd {
     },
     /// Time the DEM or LBM step of a scene on the chosen backends (no output written).
     Bench {
-        /// Scene config (TOML).
+        /// Scene config (TOML; looked for as `run` does).
         config: PathBuf,
         /// Steps to time per backend.
         #[arg(long, default_value_t = 2000)]
@@ -117,56 +130,50 @@ fn default_out(config: &std::path::Path) -> PathBuf {
     (2..).map(|k| PathBuf::from("runs").join(format!("{stem}-{k}"))).find(|p| !p.exists()).unwrap()
 }
 
-/// The final deposit as printed after a run.
-fn deposit_line(h_i: f64, h_f: f64, l_f: f64, angle_deg: f64, t_stop: Option<f64>) -> String {
-    format!(
-        "H_i = {h_i:.4} m  H_f = {h_f:.4} m  L_f = {l_f:.4} m  angle = {angle_deg:.2} deg  t_stop = {}",
-        t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
-    )
+/// Run the scene with the solver its config switches on.
+fn run_scene(l: &LoadedConfig, opts: &RunOptions) -> Result<Finished> {
+    if l.config.solvers.lbm {
+        run::execute(l, opts, lbm_run::LbmRun::open)?.1
+    } else {
+        run::execute(l, opts, dem_run::DemRun::open)?.1
+    }
+}
+
+fn load(config: &std::path::Path, set: &[String]) -> Result<LoadedConfig> {
+    config::load(&config::find(config)?, set)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { config, backend, out, set, adapter, quiet } => (|| {
-            let l = config::load(&config, &set)?;
-            let out = out.unwrap_or_else(|| default_out(&config));
-            let backend = resolve_backend(backend, &adapter, quiet);
-            let opts = RunOptions { backend, out: out.clone(), adapter, quiet };
-            let s = match run::run_scene(&l, &opts)? {
-                run::RunSummary::Dem(s) => s,
-                run::RunSummary::Lbm(s) => {
-                    println!("output: {}", out.display());
-                    println!("{}", deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop));
-                    println!(
-                        "main deposit: H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg; detached mass {:.3e} kg",
-                        s.h_f_main, s.l_f_main, s.angle_main_deg, s.detached_mass_kg
-                    );
-                    println!(
-                        "{} steps in {:.1} s on {} ({}): {:.2} MLUPS ({:.2} fluid MLUPS); mass change {:.2e}",
-                        s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
-                    );
-                    return Ok(());
+        Cmd::Run { config, resume, backend, out, set, adapter, quiet } => (|| {
+            let (l, opts) = match (config, resume) {
+                (_, Some(dir)) => run::resume_options(&dir, quiet)?,
+                (Some(config), None) => {
+                    let l = load(&config, &set)?;
+                    let out = out.unwrap_or_else(|| default_out(&config));
+                    let backend = resolve_backend(backend, &adapter, quiet);
+                    (l, RunOptions { backend, out, adapter, quiet, resume: false, overrides: set })
                 }
+                (None, None) => unreachable!("clap requires a config or --resume"),
             };
-            println!("output: {}", out.display());
-            println!("{}", deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop));
-            println!(
-                "{} steps in {:.1} s on {} ({}): {:.3e} particle-steps/s",
-                s.steps, s.wall_s, s.backend, s.adapter, s.particle_steps_per_s
-            );
+            let f = run_scene(&l, &opts)?;
+            println!("output: {}", opts.out.display());
+            for line in f.lines {
+                println!("{line}");
+            }
             Ok(())
         })(),
         Cmd::Check { config, set } => (|| {
-            let l = config::load(&config, &set)?;
+            let l = load(&config, &set)?;
             if l.config.solvers.lbm {
                 println!("config: {} (valid)", config.display());
-                for line in granflow::lbm::run::check_report(&l) {
+                for line in lbm_run::check_report(&l) {
                     println!("{line}");
                 }
                 return Ok(());
             }
-            let (_, d) = run::derive(&l)?;
+            let (_, d) = dem_run::derive(&l)?;
             let p = &d.params;
             println!("config: {} (valid)", config.display());
             println!("grains: {}", d.grains);
@@ -204,7 +211,7 @@ fn main() -> ExitCode {
             Ok(())
         })(),
         Cmd::Compare { runs, plot } => (|| {
-            let records = runs.iter().map(|d| granflow::compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
+            let records = runs.iter().map(|d| granflow::compare::read_run(d)).collect::<Result<Vec<_>>>()?;
             print!("{}", granflow::compare::table(&records));
             if let Some(p) = plot {
                 granflow::compare::plot(&records, &p)?;
@@ -213,10 +220,10 @@ fn main() -> ExitCode {
             Ok(())
         })(),
         Cmd::Bench { config, steps, backend, set } => (|| {
-            let l = config::load(&config, &set)?;
+            let l = load(&config, &set)?;
             if l.config.solvers.lbm {
                 for b in backend {
-                    let r = granflow::lbm::run::bench(&l, b, steps)?;
+                    let r = lbm_run::bench(&l, b, steps)?;
                     println!(
                         "{:>3}: {} nodes ({} fluid), {} steps in {:.2} s: {:.2} MLUPS, {:.2} fluid MLUPS ({})",
                         r.backend,
@@ -240,7 +247,7 @@ fn main() -> ExitCode {
                 return Ok(());
             }
             for b in backend {
-                let r = run::bench(&l, b, steps)?;
+                let r = dem_run::bench(&l, b, steps)?;
                 println!(
                     "{:>3}: {} grains{}, {} steps in {:.2} s: {:.1} us/step, {:.3e} particle-steps/s ({})",
                     r.backend,
@@ -279,7 +286,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -6,7 +6,8 @@
 use std::path::Path;
 
 use granflow::config::{load_str, ParticleFormat};
-use granflow::run::{run, Backend, RunOptions};
+use granflow::dem::run::run;
+use granflow::run::{Backend, RunOptions};
 use granflow::scene::particle_file;
 
 /// Settle a 6 x 14 column behind its gate with `sets`; returns (H_i [m], contacts per grain).
@@ -22,7 +23,7 @@ fn settle(dir: &Path, seed: u64, sets: &[&str]) -> (f64, f64) {
     o.push(format!("scene.prepared_dir=\"{}\"", dir.join(format!("prepared_{tag}")).display()));
     let l = load_str(&text, &dir.join("column.toml"), &o).unwrap();
     let out = dir.join(format!("run_{tag}"));
-    let s = run(&l, &RunOptions { backend: Backend::Cpu, out: out.clone(), adapter: None, quiet: true }).unwrap();
+    let s = run(&l, &RunOptions::new(Backend::Cpu, out.clone())).unwrap();
     let g = particle_file::read(&out.join("final.particles"), ParticleFormat::Granflow, 3750.0, [0.0; 3], 1.0).unwrap();
     let mut contacts = 0usize;
     for i in 0..g.len() {

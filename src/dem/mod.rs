@@ -7,13 +7,16 @@
 //! `contacts`, `verlet_kick`. Each stage exists twice, as a WGSL shader
 //! in `shaders/dem/` and as its f64 CPU twin in [`cpu`].
 
+pub mod checkpoint;
 pub mod contact_law;
 pub mod cpu;
 pub mod gear;
 pub mod geometry;
 pub mod gpu;
 pub mod grid;
+pub mod measure;
 pub mod params;
+pub mod run;
 pub mod state;
 pub mod verlet;
 pub mod step;

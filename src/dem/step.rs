@@ -59,6 +59,10 @@ pub trait DemBackend {
     fn set_geometry(&mut self, geom: &Geometry) -> Result<()>;
     /// Seconds spent per stage so far.
     fn stage_seconds(&self) -> Vec<(&'static str, f64)>;
+    /// Put the state a resumed run needs into a checkpoint (`dem::checkpoint`).
+    fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()>;
+    /// Take the state from a checkpoint of the same scene and backend.
+    fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()>;
 }
 
 /// The CPU reference solver (f64, threads from rayon).
@@ -203,5 +207,16 @@ impl DemBackend for CpuDem {
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         stages(self.params.integrator).iter().copied().zip(self.times).collect()
+    }
+    fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()> {
+        super::checkpoint::save_grains(s, &self.grains);
+        super::checkpoint::save_table(s, &self.tables[0]);
+        self.pairs.save(s);
+        Ok(())
+    }
+    fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()> {
+        super::checkpoint::restore_grains(s, &mut self.grains)?;
+        self.tables[0] = super::checkpoint::restore_table(s, self.tables[0].slots.len())?;
+        self.pairs.restore(s)
     }
 }

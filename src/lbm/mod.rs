@@ -11,8 +11,10 @@
 //! - [`tiles`]: the active tiles a free-surface step visits;
 //! - [`step`]: a step as a list of passes, the backend interface;
 //! - [`measure`]: H, L, mass, energies from the fields;
-//! - [`run`]: the run loop of an LBM scene.
+//! - [`run`]: the LBM's glue to the run driver;
+//! - [`checkpoint`]: the lattice state in a checkpoint.
 
+pub mod checkpoint;
 pub mod cpu;
 pub mod features;
 pub mod gpu;

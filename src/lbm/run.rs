@@ -1,12 +1,13 @@
-//! The run loop of an LBM scene: build the lattice, advance many steps per call, measure,
-//! write fields, series and the summary; stop with the cause when the run diverges
-//! (non-finite values, Mach limit), keeping the last good output.
+//! The LBM's run glue: derive a scene's lattice quantities (`check`), build the lattice
+//! and plug it into the run driver ([`crate::run::Solver`]): advance, measure (stop at
+//! non-finite values or the Mach limit), fields, obstacle forces, maps, checkpoint,
+//! summary. `bench` times the stepping.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::cpu::macroscopic::NodeFields;
 use super::gpu::GpuLbm;
@@ -19,11 +20,9 @@ use super::step::{passes, CpuLbm, LbmBackend, PlainCpuLbm};
 use crate::config::LoadedConfig;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::output::csv::CsvSeries;
-use crate::output::summary;
 use crate::output::vti::write_fluid_vti;
-use crate::output::vtk::PvdCollection;
-use crate::run::{prepare_out_dir, Backend, RunOptions};
+use crate::run::checkpoint::Sections;
+use crate::run::{Backend, Finished, RunEnd, RunOptions, Sample, Solver};
 use crate::units::CS2;
 
 /// Bytes of GPU memory per node: two population copies (2 x 19 f32), two flag words, the
@@ -136,7 +135,7 @@ fn adapter_fit(p: &LbmParams) -> Vec<String> {
 }
 
 /// First contact and peak force on one obstacle.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct LbmObstaclePeak {
     /// Obstacle name.
     pub name: String,
@@ -155,7 +154,7 @@ pub struct LbmObstaclePeak {
 }
 
 /// `summary.json` of an LBM run (scenes.md section 5).
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct LbmSummary {
     /// "lbm".
     pub solver: String,
@@ -268,59 +267,112 @@ fn link_obstacles(topo: &Topology, flags: &[u32]) -> Vec<Option<usize>> {
         .collect()
 }
 
-/// Run an LBM scene; writes the output folder and returns the summary. A run that diverges
-/// writes its summary with the cause, keeps its last good output and returns the error.
-pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
-    let c = &l.config;
-    let d = derive(l);
-    let p = d.params.clone();
-    let (lattice, names) = crate::scene::fluid::build(l, &p)?;
-    let topo = lattice.topo;
-    let links = link_obstacles(&topo, &lattice.flags);
-    let mut b = make_backend(opts, &p, lattice, c.run.steps_per_submit)?;
-    prepare_out_dir(&opts.out)?;
-    let out = &opts.out;
-    std::fs::write(out.join("config.toml"), &l.effective_toml).map_err(|e| Error::Io("writing config.toml".into(), e))?;
-    let dx = p.units.dx;
-    let dt = p.units.dt;
-    let g = c.run.gravity;
-    let gmag = if c.solvers.body_forces { (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() } else { 0.0 };
+/// An LBM run as the run driver sees it.
+pub struct LbmRun {
+    b: Box<dyn LbmBackend>,
+    p: LbmParams,
+    opts: RunOptions,
+    steps_per_submit: u32,
+    run: crate::config::RunConfig,
+    topo: Topology,
+    links: Vec<Option<usize>>,
+    names: Vec<String>,
+    gmag: f64,
+    m0: LbmMeasures,
+    total: u64,
+    sample_steps: u64,
+    frame_steps: u64,
+    topo_steps: u64,
+    window_samples: usize,
+    track: LbmTrack,
+    last_good: Vec<NodeFields>,
+    last_m: LbmMeasures,
+    /// The summary of the finished run.
+    pub summary: LbmSummary,
+}
 
-    let fields0 = b.fields()?;
-    let m0 = measure(&topo, &fields0, dx, gmag);
-    let (h_i, l_i) = (m0.height, m0.front);
-    let mut series = CsvSeries::create(
-        &out.join("series.csv"),
-        &["t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "mass_kg", "mass_relative_change", "max_speed_m_s", "max_mach", "E_kin_J", "E_pot_J", "fluid_nodes", "H_main_m", "L_main_m", "detached_mass_kg"],
-    )?;
-    let n_obst = names.len();
-    let mut obstacle_csv = if n_obst > 0 {
-        let mut h = vec!["t_s".to_string()];
-        for name in &names {
-            for comp in ["Fx_N", "Fy_N", "Fz_N", "Fx_raw_N", "Fx_window_N"] {
-                h.push(format!("{name}_{comp}"));
-            }
-        }
-        let hr: Vec<&str> = h.iter().map(|s| s.as_str()).collect();
-        Some(CsvSeries::create(&out.join("obstacle_force.csv"), &hr)?)
-    } else {
-        None
-    };
-    let mut pvd = PvdCollection::new(out.join("fluid.pvd"));
-    let write_frame = |pvd: &mut PvdCollection, step: u64, t: f64, f: &[NodeFields]| -> Result<()> {
-        let name = format!("fluid_{step:010}.vti");
-        write_fluid_vti(&out.join("vtk").join(&name), topo.dims, dx, f)?;
-        pvd.add(t, &format!("vtk/{name}"))
-    };
-    write_frame(&mut pvd, 0, 0.0, &fields0)?;
-    let fluid_count = |f: &[NodeFields]| f.iter().filter(|x| x.cell_type == 1 || x.cell_type == 2).count();
-    let record = |series: &mut CsvSeries, t: f64, m: &LbmMeasures, nf: usize| -> Result<()> {
-        series.row(&[
+/// The running measurements of an LBM run (saved in checkpoints).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct LbmTrack {
+    summary: LbmSummary,
+    windows: Vec<std::collections::VecDeque<f64>>,
+    /// Lowest mechanical energy so far [J] and its time [s].
+    energy_min: (f64, f64),
+    fluid_sum: f64,
+    samples: f64,
+    last_step: u64,
+}
+
+fn fluid_count(f: &[NodeFields]) -> usize {
+    f.iter().filter(|x| x.cell_type == 1 || x.cell_type == 2).count()
+}
+
+impl LbmRun {
+    /// Prepare an LBM scene: build the lattice and the backend, measure the initial state.
+    pub fn open(l: &LoadedConfig, opts: &RunOptions) -> Result<Self> {
+        let c = &l.config;
+        let d = derive(l);
+        let p = d.params.clone();
+        let (lattice, names) = crate::scene::fluid::build(l, &p)?;
+        let topo = lattice.topo;
+        let links = link_obstacles(&topo, &lattice.flags);
+        let mut b = make_backend(opts, &p, lattice, c.run.steps_per_submit)?;
+        let dt = p.units.dt;
+        let g = c.run.gravity;
+        let gmag = if c.solvers.body_forces { (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() } else { 0.0 };
+        let fields0 = b.fields()?;
+        let m0 = measure(&topo, &fields0, p.units.dx, gmag);
+        let n_obst = names.len();
+        let sample_dt = if c.run.object_interval > 0.0 && n_obst > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
+        let sample_steps = ((sample_dt / dt).round() as u64).max(1);
+        let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
+        let summary = LbmSummary {
+            solver: "lbm".into(),
+            backend: b.backend().into(),
+            adapter: b.adapter(),
+            rheology: format!("{:?}", p.rheology.model),
+            dims: topo.dims,
+            nodes: topo.len(),
+            unit_length: p.units.dx,
+            unit_time: dt,
+            h_i: m0.height,
+            l_i: m0.front,
+            mass_initial_kg: m0.mass,
+            obstacle_peaks: names.iter().map(|n| LbmObstaclePeak { name: n.clone(), ..Default::default() }).collect(),
+            ..Default::default()
+        };
+        b.reset_force_sums()?;
+        Ok(Self {
+            b,
+            opts: opts.clone(),
+            steps_per_submit: c.run.steps_per_submit,
+            run: c.run.clone(),
+            topo,
+            links,
+            gmag,
+            m0,
+            total: d.steps,
+            sample_steps,
+            frame_steps: every(c.run.fluid_output_interval),
+            topo_steps: every(c.run.fluid_2d_interval),
+            window_samples: ((c.lbm.force_window / (sample_steps as f64 * dt)).round() as usize).max(1),
+            track: LbmTrack { summary: summary.clone(), windows: vec![Default::default(); n_obst], energy_min: (m0.kinetic + m0.potential, 0.0), ..Default::default() },
+            last_good: fields0,
+            last_m: m0,
+            summary,
+            names,
+            p,
+        })
+    }
+
+    fn series_row(&self, t: f64, m: &LbmMeasures, nf: usize) -> Vec<f64> {
+        let (m0, p) = (&self.m0, &self.p);
+        vec![
             t,
             m.height,
             m.front,
-            m.height / h_i,
-            m.front / l_i,
+            m.height / m0.height,
+            m.front / m0.front,
             m.mass,
             (m.mass - m0.mass) / m0.mass,
             m.max_speed,
@@ -331,206 +383,235 @@ pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
             m.height_main,
             m.front_main,
             m.detached_mass,
-        ])
-    };
-    record(&mut series, 0.0, &m0, fluid_count(&fields0))?;
+        ]
+    }
 
-    let total = d.steps;
-    let sample_dt = if c.run.object_interval > 0.0 && n_obst > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
-    let sample_steps = ((sample_dt / dt).round() as u64).max(1);
-    let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
-    let vtk_steps = every(c.run.fluid_output_interval);
-    let topo_steps = every(c.run.fluid_2d_interval);
-    let window_samples = ((c.lbm.force_window / (sample_steps as f64 * dt)).round() as usize).max(1);
-    let mut windows: Vec<std::collections::VecDeque<f64>> = vec![Default::default(); n_obst];
-    let mut summary = LbmSummary {
-        solver: "lbm".into(),
-        backend: b.backend().into(),
-        adapter: b.adapter(),
-        rheology: format!("{:?}", p.rheology.model),
-        dims: topo.dims,
-        nodes: topo.len(),
-        unit_length: dx,
-        unit_time: dt,
-        h_i,
-        l_i,
-        mass_initial_kg: m0.mass,
-        obstacle_peaks: names.iter().map(|n| LbmObstaclePeak { name: n.clone(), ..Default::default() }).collect(),
-        ..Default::default()
-    };
-    let bar = crate::output::progress::steps_bar(total, opts.quiet);
-    let plain_lines = !opts.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr()) && c.run.screen_interval > 0.0;
-    let mut next_line = c.run.screen_interval;
-    let pe0 = m0.potential.max(f64::MIN_POSITIVE);
-    let rest_limit = c.run.rest_energy_ratio * pe0;
-    let mut moving_seen = false;
-    let mut energy_min = (m0.kinetic + m0.potential, 0.0);
-    let mut last_good = fields0;
-    let mut last_m = m0;
-    let mut fluid_sum = 0.0;
-    let mut samples = 0.0;
-    let mut stop: Option<Error> = None;
-    let t_start = Instant::now();
-    let mut step = 0u64;
-    b.reset_force_sums()?;
-    while step < total {
-        let k = sample_steps.min(total - step);
-        if let Err(e) = b.advance(k) {
-            stop = Some(e);
-            break;
+    /// The obstacle row of a sample `k` steps after the previous one (interval means of the
+    /// link forces, the last step's raw force and the moving window), updating the peaks.
+    fn obstacle_row(&mut self, t: f64, k: u64, fields: &[NodeFields]) -> Result<Vec<f64>> {
+        let n_obst = self.names.len();
+        let link_force = self.b.link_forces()?;
+        let mut mean = vec![[0.0f64; 3]; n_obst];
+        let mut raw = vec![0.0f64; n_obst];
+        for (node, ob) in self.links.iter().enumerate() {
+            if let Some(o) = ob {
+                let ty = fields[node].cell_type;
+                let fl = &link_force[node];
+                for a in 0..3 {
+                    mean[*o][a] += fl[3 + a];
+                }
+                if ty == 1 || ty == 2 {
+                    raw[*o] += fl[0];
+                }
+            }
         }
-        step += k;
+        self.b.reset_force_sums()?;
+        let units = &self.p.units;
+        let mut row = vec![t];
+        for o in 0..n_obst {
+            let f = mean[o].map(|v| units.force_to_si(v) / k as f64);
+            let fr = units.force_to_si(raw[o]);
+            let w = &mut self.track.windows[o];
+            w.push_back(f[0]);
+            if w.len() > self.window_samples {
+                w.pop_front();
+            }
+            let fw = w.iter().sum::<f64>() / w.len() as f64;
+            row.extend_from_slice(&[f[0], f[1], f[2], fr, fw]);
+            let pk = &mut self.track.summary.obstacle_peaks[o];
+            if pk.first_contact_s.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
+                pk.first_contact_s = Some(t);
+            }
+            if f[0] > pk.peak_fx_n {
+                pk.peak_fx_n = f[0];
+                pk.peak_t_s = t;
+            }
+            if fw > pk.peak_fx_window_n {
+                pk.peak_fx_window_n = fw;
+                pk.peak_window_t_s = t;
+            }
+            pk.peak_fx_raw_n = pk.peak_fx_raw_n.max(fr);
+        }
+        Ok(row)
+    }
+}
+
+const SERIES: [&str; 15] = [
+    "t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "mass_kg", "mass_relative_change", "max_speed_m_s", "max_mach", "E_kin_J", "E_pot_J", "fluid_nodes", "H_main_m",
+    "L_main_m", "detached_mass_kg",
+];
+
+impl Solver for LbmRun {
+    fn solver(&self) -> &'static str {
+        "lbm"
+    }
+    fn backend(&self) -> &'static str {
+        self.b.backend()
+    }
+    fn dt(&self) -> f64 {
+        self.p.units.dt
+    }
+    fn total_steps(&self) -> u64 {
+        self.total
+    }
+    fn sample_steps(&self) -> u64 {
+        self.sample_steps
+    }
+    fn frame_steps(&self) -> u64 {
+        self.frame_steps
+    }
+    fn collection(&self) -> &'static str {
+        "fluid.pvd"
+    }
+    fn series(&self) -> Vec<(&'static str, Vec<String>)> {
+        let mut v = vec![("series.csv", SERIES.iter().map(|s| s.to_string()).collect())];
+        if !self.names.is_empty() {
+            let mut h = vec!["t_s".to_string()];
+            for name in &self.names {
+                for comp in ["Fx_N", "Fy_N", "Fz_N", "Fx_raw_N", "Fx_window_N"] {
+                    h.push(format!("{name}_{comp}"));
+                }
+            }
+            v.push(("obstacle_force.csv", h));
+        }
+        v
+    }
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        self.b.advance(steps)
+    }
+    fn sample(&mut self, step: u64, out: &Path) -> Result<Sample> {
+        let dt = self.p.units.dt;
         let t = step as f64 * dt;
-        let fields = b.fields()?;
-        let m = measure(&topo, &fields, dx, gmag);
+        let fields = if step == 0 { self.last_good.clone() } else { self.b.fields()? };
+        let m = measure(&self.topo, &fields, self.p.units.dx, self.gmag);
         if m.non_finite {
-            stop = Some(Error::Diverged(format!("non-finite density or velocity at t = {t:.6} s (step {step})")));
-            break;
+            return Err(Error::Diverged(format!("non-finite density or velocity at t = {t:.6} s (step {step})")));
         }
-        let mach = p.units.velocity_to_lattice(m.max_speed) / CS2.sqrt();
-        summary.max_mach = summary.max_mach.max(mach);
-        if mach > p.mach_limit {
-            stop = Some(Error::Diverged(format!(
-                "Mach number {mach:.3} (speed {:.3} m/s) above lbm.mach_limit = {} at t = {t:.6} s: lower lbm.unit_time",
-                m.max_speed, p.mach_limit
+        let mach = self.p.units.velocity_to_lattice(m.max_speed) / CS2.sqrt();
+        self.track.summary.max_mach = self.track.summary.max_mach.max(mach);
+        if mach > self.p.mach_limit {
+            return Err(Error::Diverged(format!(
+                "Mach number {mach:.3} (speed {:.3} m/s) above lbm.mach_limit = {} at t = {t:.6} s (step {step}): lower lbm.unit_time",
+                m.max_speed, self.p.mach_limit
             )));
-            break;
         }
         let nf = fluid_count(&fields);
-        fluid_sum += nf as f64;
-        samples += 1.0;
-        record(&mut series, t, &m, nf)?;
-        if let Some(csv) = obstacle_csv.as_mut() {
-            let link_force = b.link_forces()?;
-            let mut mean = vec![[0.0f64; 3]; n_obst];
-            let mut raw = vec![0.0f64; n_obst];
-            for (node, ob) in links.iter().enumerate() {
-                if let Some(o) = ob {
-                    let ty = fields[node].cell_type;
-                    let fl = &link_force[node];
-                    for a in 0..3 {
-                        mean[*o][a] += fl[3 + a];
-                    }
-                    if ty == 1 || ty == 2 {
-                        raw[*o] += fl[0];
-                    }
-                }
-            }
-            b.reset_force_sums()?;
-            let mut row = vec![t];
-            for o in 0..n_obst {
-                let f = mean[o].map(|v| p.units.force_to_si(v) / k as f64);
-                let fr = p.units.force_to_si(raw[o]);
-                let w = &mut windows[o];
-                w.push_back(f[0]);
-                if w.len() > window_samples {
-                    w.pop_front();
-                }
-                let fw = w.iter().sum::<f64>() / w.len() as f64;
-                row.extend_from_slice(&[f[0], f[1], f[2], fr, fw]);
-                let pk = &mut summary.obstacle_peaks[o];
-                if pk.first_contact_s.is_none() && (f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0) {
-                    pk.first_contact_s = Some(t);
-                }
-                if f[0] > pk.peak_fx_n {
-                    pk.peak_fx_n = f[0];
-                    pk.peak_t_s = t;
-                }
-                if fw > pk.peak_fx_window_n {
-                    pk.peak_fx_window_n = fw;
-                    pk.peak_window_t_s = t;
-                }
-                pk.peak_fx_raw_n = pk.peak_fx_raw_n.max(fr);
-            }
-            csv.row(&row)?;
+        let mut rows = vec![Some(self.series_row(t, &m, nf))];
+        if !self.names.is_empty() {
+            rows.push(if step > 0 { Some(self.obstacle_row(t, step - self.track.last_step, &fields)?) } else { None });
+        }
+        let pe0 = self.m0.potential.max(f64::MIN_POSITIVE);
+        let tr = &mut self.track;
+        if step > 0 {
+            tr.fluid_sum += nf as f64;
+            tr.samples += 1.0;
         }
         let energy = m.kinetic + m.potential;
-        if energy < energy_min.0 {
-            energy_min = (energy, t);
-        } else if summary.energy_growth.is_none() && energy - energy_min.0 > ENERGY_GROWTH_TOLERANCE * pe0 {
+        if energy < tr.energy_min.0 {
+            tr.energy_min = (energy, t);
+        } else if tr.summary.energy_growth.is_none() && energy - tr.energy_min.0 > ENERGY_GROWTH_TOLERANCE * pe0 {
             let w = format!(
                 "mechanical energy grew by {:.3e} J ({:.1}% of the initial potential energy) from t = {:.3} s to t = {t:.3} s (kinetic {:.3e} J, largest speed {:.3} m/s)",
-                energy - energy_min.0,
-                100.0 * (energy - energy_min.0) / pe0,
-                energy_min.1,
+                energy - tr.energy_min.0,
+                100.0 * (energy - tr.energy_min.0) / pe0,
+                tr.energy_min.1,
                 m.kinetic,
                 m.max_speed
             );
             eprintln!("warning: {w}");
-            summary.energy_growth = Some(w);
+            tr.summary.energy_growth = Some(w);
         }
-        if m.kinetic > rest_limit {
-            moving_seen = true;
-            summary.t_stop = None;
-        } else if moving_seen && summary.t_stop.is_none() {
-            summary.t_stop = Some(t);
+        if step > 0 && step / self.topo_steps != tr.last_step / self.topo_steps {
+            write_topography(&out.join(format!("topography_{step:010}.csv")), &self.topo, &fields, self.p.units.dx)?;
         }
-        if step / vtk_steps != (step - k) / vtk_steps {
-            write_frame(&mut pvd, step, t, &fields)?;
-        }
-        if step / topo_steps != (step - k) / topo_steps {
-            write_topography(&out.join(format!("topography_{step:010}.csv")), &topo, &fields, dx)?;
-        }
-        bar.set_position(step);
-        bar.set_message(format!("{t:.4} s"));
-        if plain_lines && t >= next_line {
-            next_line = (t / c.run.screen_interval).floor() * c.run.screen_interval + c.run.screen_interval;
-            let el = t_start.elapsed().as_secs_f64();
-            let done = step as f64 / total as f64;
-            eprintln!(
-                "t = {t:.3} s  step {step}/{total}  H = {:.4} m  L = {:.4} m  mass change {:.2e}  Mach {mach:.4}  elapsed {el:.0} s  ETA {:.0} s",
-                m.height,
-                m.front,
-                (m.mass - m0.mass) / m0.mass,
-                el * (1.0 - done) / done.max(1e-9)
-            );
-        }
-        last_good = fields;
-        last_m = m;
-        if c.run.stop_at_rest && summary.t_stop.is_some() {
-            break;
-        }
+        let line = format!("H = {:.4} m  L = {:.4} m  mass change {:.2e}  Mach {mach:.4}", m.height, m.front, (m.mass - self.m0.mass) / self.m0.mass);
+        tr.last_step = step;
+        self.last_good = fields;
+        self.last_m = m;
+        Ok(Sample { t, rows, moving: m.kinetic > self.run.rest_energy_ratio * pe0, line })
     }
-    bar.finish_and_clear();
-    summary.wall_s = t_start.elapsed().as_secs_f64();
-    summary.steps = step;
-    summary.t_end = step as f64 * dt;
-    summary.mlups = topo.len() as f64 * step as f64 / summary.wall_s.max(1e-9) / 1e6;
-    summary.mlups_fluid = if samples > 0.0 { fluid_sum / samples * step as f64 / summary.wall_s.max(1e-9) / 1e6 } else { 0.0 };
-    summary.h_f = last_m.height;
-    summary.l_f = last_m.front;
-    summary.angle_deg = (last_m.height / last_m.front).atan().to_degrees();
-    summary.h_f_main = last_m.height_main;
-    summary.l_f_main = last_m.front_main;
-    summary.angle_main_deg = (last_m.height_main / last_m.front_main).atan().to_degrees();
-    summary.detached_mass_kg = last_m.detached_mass;
-    let topo_h = topography(&topo, &last_good, dx);
-    summary.slope_beta_deg = surface_slope_deg(&topo, &topo_h, dx, last_m.front);
-    summary.mass_final_kg = last_m.mass;
-    summary.mass_relative_change = (last_m.mass - m0.mass) / m0.mass;
-    summary.stage_seconds = b.stage_seconds().into_iter().map(|(a, s)| (a.to_string(), s)).collect();
-    write_frame(&mut pvd, step, summary.t_end, &last_good)?;
-    write_topography(&out.join("topography_final.csv"), &topo, &last_good, dx)?;
-    if let Some(e) = stop {
-        summary.stopped = Some(e.to_string());
-        summary::write(&out.join("summary.json"), &summary)?;
-        return Err(e);
+    fn write_frame(&mut self, out: &Path) -> Result<(f64, String)> {
+        let step = self.track.last_step;
+        let name = format!("vtk/fluid_{step:010}.vti");
+        write_fluid_vti(&out.join(&name), self.topo.dims, self.p.units.dx, &self.last_good)?;
+        Ok((step as f64 * self.p.units.dt, name))
     }
-    summary::write(&out.join("summary.json"), &summary)?;
-    Ok(summary)
+    fn save(&mut self, s: &mut Sections) -> Result<()> {
+        s.put_json("lbm.track", &self.track)?;
+        super::checkpoint::save_lattice(s, &self.b.lattice()?);
+        Ok(())
+    }
+    fn restore(&mut self, s: &Sections) -> Result<()> {
+        self.track = s.get_json("lbm.track")?;
+        let lattice = super::checkpoint::restore_lattice(s, self.topo)?;
+        self.b = make_backend(&self.opts, &self.p, lattice, self.steps_per_submit)?;
+        self.last_good = self.b.fields()?;
+        self.last_m = measure(&self.topo, &self.last_good, self.p.units.dx, self.gmag);
+        Ok(())
+    }
+    fn finish(&mut self, out: &Path, end: &RunEnd) -> Result<Finished> {
+        let mut s = self.track.summary.clone();
+        let (lm, m0, dx) = (&self.last_m, &self.m0, self.p.units.dx);
+        let wall = end.wall_s.max(1e-9);
+        s.wall_s = end.wall_s;
+        s.steps = end.step;
+        s.t_end = end.t_end;
+        s.t_stop = end.t_stop;
+        s.stopped = end.stopped.clone();
+        s.mlups = self.topo.len() as f64 * end.step as f64 / wall / 1e6;
+        s.mlups_fluid = if self.track.samples > 0.0 { self.track.fluid_sum / self.track.samples * end.step as f64 / wall / 1e6 } else { 0.0 };
+        s.h_f = lm.height;
+        s.l_f = lm.front;
+        s.angle_deg = (lm.height / lm.front).atan().to_degrees();
+        s.h_f_main = lm.height_main;
+        s.l_f_main = lm.front_main;
+        s.angle_main_deg = (lm.height_main / lm.front_main).atan().to_degrees();
+        s.detached_mass_kg = lm.detached_mass;
+        let topo_h = topography(&self.topo, &self.last_good, dx);
+        s.slope_beta_deg = surface_slope_deg(&self.topo, &topo_h, dx, lm.front);
+        s.mass_final_kg = lm.mass;
+        s.mass_relative_change = (lm.mass - m0.mass) / m0.mass;
+        s.stage_seconds = self.b.stage_seconds().into_iter().map(|(a, v)| (a.to_string(), v)).collect();
+        write_topography(&out.join("topography_final.csv"), &self.topo, &self.last_good, dx)?;
+        let lines = vec![
+            crate::run::deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop),
+            format!(
+                "main deposit: H_f = {:.4} m  L_f = {:.4} m  angle = {:.2} deg; detached mass {:.3e} kg",
+                s.h_f_main, s.l_f_main, s.angle_main_deg, s.detached_mass_kg
+            ),
+            format!(
+                "{} steps in {:.1} s on {} ({}): {:.2} MLUPS ({:.2} fluid MLUPS); mass change {:.2e}",
+                s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
+            ),
+        ];
+        let summary = serde_json::to_value(&s).map_err(|e| Error::Output(e.to_string()))?;
+        self.summary = s;
+        Ok(Finished { summary, lines })
+    }
+}
+
+/// Run an LBM scene into `opts.out` through the run driver; returns the summary. A run
+/// that diverges writes its summary with the cause, keeps its last good output and returns
+/// the error.
+pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<LbmSummary> {
+    let (solver, result) = crate::run::execute(l, opts, LbmRun::open)?;
+    result.map(|_| solver.summary)
 }
 
 /// `topography_*.csv`: x, y and the height of the material over each column [m].
 fn write_topography(path: &std::path::Path, topo: &Topology, fields: &[NodeFields], dx: f64) -> Result<()> {
+    use std::io::Write;
     let h = topography(topo, fields, dx);
-    let mut csv = CsvSeries::create(path, &["x_m", "y_m", "height_m"])?;
     let [nx, ny, _] = topo.dims;
-    for j in 0..ny {
-        for i in 0..nx {
-            csv.row(&[(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx, h[i + nx * j]])?;
+    crate::output::atomic::write_file(path, |w| {
+        writeln!(w, "x_m,y_m,height_m")?;
+        for j in 0..ny {
+            for i in 0..nx {
+                writeln!(w, "{:.9e},{:.9e},{:.9e}", (i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx, h[i + nx * j])?;
+            }
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Result of `bench` for an LBM scene.
@@ -565,7 +646,7 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<LbmBench>
     let d = derive(l);
     let (lattice, _) = crate::scene::fluid::build(l, &d.params)?;
     let fluid_nodes = lattice.flags.iter().filter(|f| matches!(**f & TYPE_MASK, 1 | 2)).count();
-    let opts = RunOptions { backend, out: PathBuf::new(), adapter: None, quiet: true };
+    let opts = RunOptions::new(backend, PathBuf::new());
     let nodes = lattice.topo.len();
     let mut b = make_backend(&opts, &d.params, lattice, l.config.run.steps_per_submit)?;
     b.advance(10)?;

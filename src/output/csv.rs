@@ -1,6 +1,8 @@
 //! CSV time series written line by line (flushed, so a stopped run keeps what it wrote).
+//! A series is append-only: a resumed run cuts it back to the length its checkpoint
+//! recorded and goes on from there, so no row is lost or written twice.
 
-use std::io::Write;
+use std::io::{Seek, Write};
 use std::path::Path;
 
 use crate::error::{Error, Result};
@@ -10,22 +12,59 @@ pub struct CsvSeries {
     file: std::io::BufWriter<std::fs::File>,
     columns: usize,
     name: String,
+    len: u64,
 }
 
 impl CsvSeries {
     /// Create the file and write the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
         let f = std::fs::File::create(path).map_err(|e| Error::Io(format!("creating {}", path.display()), e))?;
-        let mut s = Self { file: std::io::BufWriter::new(f), columns: header.len(), name: path.display().to_string() };
-        writeln!(s.file, "{}", header.join(",")).map_err(|e| Error::Io(s.name.clone(), e))?;
+        let mut s = Self { file: std::io::BufWriter::new(f), columns: header.len(), name: path.display().to_string(), len: 0 };
+        s.line(&header.join(","))?;
         Ok(s)
+    }
+
+    /// Open an existing series and cut it back to its first `len` bytes (the length a
+    /// checkpoint recorded), to append after them.
+    pub fn resume(path: &Path, columns: usize, len: u64) -> Result<Self> {
+        let io = |e| Error::Io(format!("resuming {}", path.display()), e);
+        let mut f = std::fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+        let have = f.metadata().map_err(io)?.len();
+        if have < len {
+            return Err(Error::Input(format!("{} holds {have} bytes, fewer than the {len} its checkpoint recorded", path.display())));
+        }
+        f.set_len(len).map_err(io)?;
+        f.seek(std::io::SeekFrom::Start(len)).map_err(io)?;
+        Ok(Self { file: std::io::BufWriter::new(f), columns, name: path.display().to_string(), len })
     }
 
     /// Append one row (must have as many values as the header).
     pub fn row(&mut self, values: &[f64]) -> Result<()> {
         assert_eq!(values.len(), self.columns, "CSV row width");
         let line: Vec<String> = values.iter().map(|v| format!("{v:.9e}")).collect();
-        writeln!(self.file, "{}", line.join(",")).map_err(|e| Error::Io(self.name.clone(), e))?;
-        self.file.flush().map_err(|e| Error::Io(self.name.clone(), e))
+        self.line(&line.join(","))
+    }
+
+    fn line(&mut self, text: &str) -> Result<()> {
+        writeln!(self.file, "{text}").map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
+        self.file.flush().map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
+        self.len += text.len() as u64 + 1;
+        Ok(())
+    }
+
+    /// Bytes written so far (header included).
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// True before the header is written.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Make the rows written so far durable (before a checkpoint records the length).
+    pub fn sync(&mut self) -> Result<()> {
+        self.file.flush().map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
+        self.file.get_ref().sync_data().map_err(|e| Error::Io(format!("syncing {}", self.name), e))
     }
 }

@@ -1,6 +1,6 @@
 //! `summary.json`: final values and cost of a run (scenes.md section 5).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
@@ -79,7 +79,7 @@ pub struct Summary {
 }
 
 /// First contact and peak force on one obstacle.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct ObstaclePeak {
     /// Obstacle name.
     pub name: String,
@@ -94,7 +94,5 @@ pub struct ObstaclePeak {
 /// Write the summary atomically.
 pub fn write<S: Serialize>(path: &std::path::Path, s: &S) -> Result<()> {
     let text = serde_json::to_string_pretty(s).map_err(|e| Error::Output(e.to_string()))?;
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, text).map_err(|e| Error::Io(format!("writing {}", tmp.display()), e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("renaming to {}", path.display()), e))
+    super::atomic::write_bytes(path, text.as_bytes())
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use vtkio::model::*;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lbm::cpu::macroscopic::NodeFields;
 
 /// Write velocity [m/s], pressure [Pa], viscosity [Pa s], fill, cell type and mass [kg].
@@ -45,7 +45,5 @@ pub fn write_fluid_vti(path: &Path, dims: [usize; 3], dx: f64, fields: &[NodeFie
             }))],
         },
     };
-    let tmp = path.with_extension("tmp.vti");
-    vtk.export(&tmp).map_err(|e| Error::Output(format!("{}: {e}", tmp.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("renaming to {}", path.display()), e))
+    super::atomic::write_file(path, |w| vtk.write_xml(w).map_err(super::atomic::other))
 }

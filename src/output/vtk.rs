@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use vtkio::model::*;
 
 use crate::dem::state::{GrainForces, Grains};
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Write the grains as a `.vtu`: points with radius [m], velocity [m/s], angular velocity
 /// [rad/s], force [N] and contact count.
@@ -46,9 +46,7 @@ pub fn write_grains_vtu(path: &Path, g: &Grains, f: &GrainForces) -> Result<()> 
             },
         }),
     };
-    let tmp = path.with_extension("tmp.vtu");
-    vtk.export(&tmp).map_err(|e| Error::Output(format!("{}: {e}", tmp.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("renaming to {}", path.display()), e))
+    super::atomic::write_file(path, |w| vtk.write_xml(w).map_err(super::atomic::other))
 }
 
 /// A `.pvd` collection, rewritten (atomically) after every added file.
@@ -63,16 +61,31 @@ impl PvdCollection {
         Self { path, entries: Vec::new() }
     }
 
-    /// Add a data file (relative to the collection) at time `t` [s] and rewrite the collection.
+    /// A collection with the entries of an earlier part of the run (resume).
+    pub fn with_entries(path: PathBuf, entries: Vec<(f64, String)>) -> Self {
+        Self { path, entries }
+    }
+
+    /// The (time [s], file) entries so far.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    /// Add a data file (relative to the collection) at time `t` [s] and rewrite the
+    /// collection. A file already listed is listed once, with its latest time.
     pub fn add(&mut self, t: f64, file: &str) -> Result<()> {
+        self.entries.retain(|(_, f)| f != file);
         self.entries.push((t, file.to_string()));
+        self.write()
+    }
+
+    /// Write the collection as it stands.
+    pub fn write(&self) -> Result<()> {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
         for (t, f) in &self.entries {
             s.push_str(&format!("    <DataSet timestep=\"{t:.6}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"));
         }
         s.push_str("  </Collection>\n</VTKFile>\n");
-        let tmp = self.path.with_extension("pvd.tmp");
-        std::fs::write(&tmp, s).map_err(|e| Error::Io(format!("writing {}", tmp.display()), e))?;
-        std::fs::rename(&tmp, &self.path).map_err(|e| Error::Io(format!("renaming to {}", self.path.display()), e))
+        super::atomic::write_bytes(&self.path, s.as_bytes())
     }
 }

@@ -100,7 +100,8 @@ pub fn build(l: &LoadedConfig, mut geom: Geometry) -> Result<Scene> {
         particle_file::check_inside(&grains, c.domain.size, &path)?;
         return Ok(Scene { grains, geom, needs_settling: false, prepared_path: Some(path) });
     }
-    let dir = l.resolve(&c.scene.prepared_dir);
+    // a relative cache folder lies in the current (working) folder, not beside the config
+    let dir = if c.scene.prepared_dir.is_absolute() { c.scene.prepared_dir.clone() } else { std::env::current_dir().unwrap_or_default().join(&c.scene.prepared_dir) };
     let path = dir.join(format!("{}.particles", preparation_key(l)));
     if path.exists() {
         let grains = particle_file::read(&path, crate::config::ParticleFormat::Granflow, c.dem.density, [0.0; 3], 1.0)?;

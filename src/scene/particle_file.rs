@@ -91,24 +91,19 @@ pub fn check_inside(g: &Grains, size: [f64; 3], path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Write grains in the own format, atomically (a temporary file renamed into place, so an
-/// interrupted write never leaves a corrupt file).
+/// Write grains in the own format, safely (`output::atomic`: a temporary file flushed,
+/// fsynced and renamed into place, so an interrupted write never leaves a corrupt file).
 pub fn write(path: &Path, g: &Grains) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    let io = |e| Error::Io(format!("writing {}", tmp.display()), e);
-    {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io)?);
-        writeln!(f, "{HEADER}\n# radius x y z vx vy vz wx wy wz   (SI)\n{}", g.len()).map_err(io)?;
+    crate::output::atomic::write_file(path, |f| {
+        writeln!(f, "{HEADER}\n# radius x y z vx vy vz wx wy wz   (SI)\n{}", g.len())?;
         for i in 0..g.len() {
             let (p, v, w) = (g.pos(i), g.vel(i), g.omega(i));
             writeln!(
                 f,
                 "{:.17e} {:.17e} {:.17e} {:.17e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e}",
                 g.radius[i], p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z
-            )
-            .map_err(io)?;
+            )?;
         }
-        f.flush().map_err(io)?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io(format!("renaming to {}", path.display()), e))
+        Ok(())
+    })
 }

@@ -382,4 +382,18 @@ impl DemBackend for GpuDem {
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         vec![("gpu step (all passes)", self.seconds)]
     }
+    fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()> {
+        crate::dem::checkpoint::save_grains(s, &self.read_grains()?);
+        crate::dem::checkpoint::save_table(s, &self.read_table()?);
+        Ok(())
+    }
+    fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()> {
+        let mut g = self.read_grains()?;
+        crate::dem::checkpoint::restore_grains(s, &mut g)?;
+        let len = if self.params.static_friction { self.n * self.params.max_contacts } else { 0 };
+        let table = crate::dem::checkpoint::restore_table(s, len)?;
+        self.upload(&g);
+        self.upload_table(&table);
+        Ok(())
+    }
 }

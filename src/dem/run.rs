@@ -1,0 +1,496 @@
+//! The DEM's run glue: derive a scene's quantities (`check`), prepare it (settle behind
+//! the gate, store, reload, open the gate), and plug it into the run driver
+//! ([`crate::run::Solver`]): advance, measure, frames, restart particles, checkpoint,
+//! summary. `bench` times the step of the settled column.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use crate::config::LoadedConfig;
+use crate::dem::geometry::{Geometry, MAX_OBSTACLES};
+use crate::dem::gpu::GpuDem;
+use crate::dem::grid::Grid;
+use crate::dem::params::DemParams;
+use crate::dem::state::Grains;
+use crate::dem::step::{CpuDem, DemBackend, Snapshot};
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use super::measure::{measure, surface_slope_deg, Measures};
+use crate::output::summary::{ObstaclePeak, Summary};
+use crate::output::vtk::write_grains_vtu;
+use crate::run::checkpoint::Sections;
+use crate::run::{Backend, Finished, RunEnd, RunOptions, Sample, Solver};
+use crate::scene::{self, particle_file, Scene};
+
+/// Derived quantities of a scene, printed by `check`.
+#[derive(Debug, Clone)]
+pub struct Derived {
+    /// Resolved DEM parameters (dt, t_coll, ...).
+    pub params: DemParams,
+    /// Binning grid.
+    pub grid: Grid,
+    /// Grains.
+    pub grains: usize,
+    /// Steps of the main run.
+    pub steps: u64,
+    /// Whether the column must be settled first (no stored settled state yet).
+    pub needs_settling: bool,
+    /// Where the settled state is / will be stored.
+    pub prepared_path: Option<PathBuf>,
+    /// Estimated GPU memory [bytes].
+    pub gpu_bytes: u64,
+    /// Passes of one step.
+    pub passes: Vec<&'static str>,
+    /// GPU compute dispatches of one step.
+    pub dispatches: usize,
+}
+
+fn params_for(l: &LoadedConfig, g: &Grains, critical_ratio: f64) -> DemParams {
+    let (r_min, _) = g.radius_range();
+    let h = (0..g.len()).map(|i| g.pos(i).z + g.radius[i]).fold(0.0, f64::max);
+    let gmag = DVec3::from(l.config.run.gravity).length();
+    let mut dem = l.config.dem.clone();
+    dem.critical_ratio = critical_ratio;
+    let gravity = if l.config.solvers.body_forces { l.config.run.gravity } else { [0.0; 3] };
+    DemParams::new(&dem, gravity, r_min, (2.0 * gmag * h).sqrt())
+}
+
+/// Build the scene and derive the quantities `check` prints (nothing is run or written).
+pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
+    let sc = scene::build(l)?;
+    let params = params_for(l, &sc.grains, l.config.dem.critical_ratio);
+    let (_, r_max) = sc.grains.radius_range();
+    let grid = Grid::new(l.config.domain.size, r_max, sc.grains.len());
+    let run = &l.config.run;
+    let mut steps = if run.max_time > 0.0 { (run.max_time / params.dt).ceil() as u64 } else { u64::MAX };
+    if run.max_steps > 0 {
+        steps = steps.min(run.max_steps);
+    }
+    let n = sc.grains.len();
+    let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
+    let step_passes = crate::dem::gpu::step_passes(&params);
+    let passes = step_passes.iter().map(|p| p.name()).collect();
+    let dispatches = step_passes.iter().map(|p| p.dispatches()).sum();
+    let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes, dispatches };
+    Ok((sc, d))
+}
+
+fn make_backend(
+    opts: &RunOptions,
+    ctx: &Option<Arc<GpuContext>>,
+    params: DemParams,
+    geom: Geometry,
+    grid: Grid,
+    grains: Grains,
+    steps_per_submit: u32,
+) -> Result<Box<dyn DemBackend>> {
+    Ok(match opts.backend {
+        Backend::Cpu => Box::new(CpuDem::new(params, geom, grid, grains)),
+        Backend::Gpu => Box::new(GpuDem::new(ctx.clone().expect("context"), params, geom, grid, grains, steps_per_submit)?),
+    })
+}
+
+fn check_finite(s: &Snapshot, t: f64) -> Result<()> {
+    for i in 0..s.grains.len() {
+        if !s.grains.pos(i).is_finite() || !s.grains.vel(i).is_finite() || !s.grains.omega(i).is_finite() {
+            return Err(Error::Diverged(format!("grain {i} has a non-finite position or velocity at t = {t:.6} s")));
+        }
+    }
+    let over: u32 = s.forces.overflow.iter().sum();
+    if over > 0 {
+        return Err(Error::Diverged(format!(
+            "{over} contacts did not fit the contact table at t = {t:.6} s (raise dem.max_contacts, or grains overlap deeply)"
+        )));
+    }
+    Ok(())
+}
+
+/// Settle the grid grains behind the gate until at rest; store the settled state at `path`
+/// and reload it from there (so that this run and later runs start from the same file).
+fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc: &Scene, path: &Path) -> Result<(Grains, f64)> {
+    let s = &l.config.scene;
+    let ratio = if s.settle_critical_ratio > 0.0 { s.settle_critical_ratio } else { l.config.dem.critical_ratio };
+    let params = params_for(l, &sc.grains, ratio);
+    let (_, r_max) = sc.grains.radius_range();
+    let grid = Grid::new(l.config.domain.size, r_max, sc.grains.len());
+    let dt = params.dt;
+    let gravity = params.gravity;
+    let mut b = make_backend(opts, ctx, params, sc.geom.clone(), grid, sc.grains.clone(), l.config.run.steps_per_submit)?;
+    let t0 = Instant::now();
+    let chunk = ((0.01 / dt).round() as u64).max(1);
+    let mut t = 0.0;
+    let gap = 0.1 * s.diameter;
+    if !opts.quiet {
+        eprintln!("settling {} grains behind the gate (dt = {dt:.3e} s) ...", sc.grains.len());
+    }
+    loop {
+        b.advance(chunk)?;
+        t += chunk as f64 * dt;
+        let snap = b.snapshot()?;
+        check_finite(&snap, t)?;
+        let m = measure(&snap.grains, gravity, gap, l.config.domain.size);
+        // progress: one line per 0.05 s of settling (its end is not known in advance)
+        if !opts.quiet && ((t / 0.05).round() - t / 0.05).abs() < 0.5 * chunk as f64 * dt / 0.05 {
+            eprintln!(
+                "  settling t = {t:.2} s of at most {:.2} s: H = {:.4} m, E_kin / E_pot = {:.2e} (target {:.1e}), {:.0} s elapsed",
+                s.settle_max_time,
+                m.height,
+                m.kinetic() / m.potential,
+                s.settle_energy_ratio,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        let at_rest = t > 0.05 && m.kinetic() < s.settle_energy_ratio * m.potential;
+        if at_rest || t >= s.settle_max_time {
+            if !at_rest {
+                eprintln!(
+                    "warning: settling stopped at scene.settle_max_time = {} s before the grains came to rest: E_kin / E_pot = {:.2e}, above scene.settle_energy_ratio = {:.1e}; the run starts from this state",
+                    s.settle_max_time,
+                    m.kinetic() / m.potential,
+                    s.settle_energy_ratio
+                );
+            } else if !opts.quiet {
+                eprintln!("settled at t = {t:.3} s: H_i = {:.4} m, E_kin / E_pot = {:.2e}", m.height, m.kinetic() / m.potential);
+            }
+            std::fs::create_dir_all(path.parent().unwrap()).map_err(|e| Error::Io(format!("creating {}", path.display()), e))?;
+            particle_file::write(path, &snap.grains)?;
+            break;
+        }
+    }
+    let g = particle_file::read(path, crate::config::ParticleFormat::Granflow, l.config.dem.density, [0.0; 3], 1.0)?;
+    Ok((g, t0.elapsed().as_secs_f64()))
+}
+
+
+
+/// A DEM run as the run driver sees it.
+pub struct DemRun {
+    b: Box<dyn DemBackend>,
+    params: DemParams,
+    geom: Geometry,
+    run: crate::config::RunConfig,
+    domain: [f64; 3],
+    n: usize,
+    gap: f64,
+    total_steps: u64,
+    sample_steps: u64,
+    frame_steps: u64,
+    recycle_steps: u64,
+    m0: Measures,
+    track: DemTrack,
+    last_good: Snapshot,
+    last_m: Measures,
+    /// The summary of the finished run.
+    pub summary: Summary,
+}
+
+/// The running measurements of a DEM run (saved in checkpoints).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+struct DemTrack {
+    /// Lowest total energy so far [J].
+    e_min: f64,
+    /// Largest rise above it [J].
+    max_rise: f64,
+    energy_grew: bool,
+    obstacle_peaks: Vec<ObstaclePeak>,
+    /// Step of the last good sample.
+    last_step: u64,
+    settle_wall_s: f64,
+    h_i: f64,
+    l_i: f64,
+}
+
+impl DemRun {
+    /// Prepare a DEM scene: derive, open the adapter, settle when no settled state is
+    /// stored, open the gate, build the backend and measure the initial state.
+    pub fn open(l: &LoadedConfig, opts: &RunOptions) -> Result<Self> {
+        let (sc, derived) = derive(l)?;
+        let ctx = match opts.backend {
+            Backend::Gpu => Some(Arc::new(GpuContext::new(opts.adapter.as_deref(), crate::dem::gpu::needs(sc.grains.len(), &derived.params))?)),
+            Backend::Cpu => None,
+        };
+        let c = &l.config;
+        let (grains, settle_wall_s) = if sc.needs_settling {
+            settle(l, opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?
+        } else {
+            (sc.grains.clone(), 0.0)
+        };
+        let params = derived.params.clone();
+        let dt = params.dt;
+        let mut geom = sc.geom.clone();
+        geom.open_gate();
+        let n = grains.len();
+        let gap = 0.1 * 2.0 * (grains.radius.iter().sum::<f64>() / n as f64);
+        let mut b = make_backend(opts, &ctx, params.clone(), geom.clone(), derived.grid, grains.clone(), c.run.steps_per_submit)?;
+        let m0 = measure(&grains, params.gravity, gap, c.domain.size);
+        let l_i = if geom.gate.is_some() { c.scene.gate_x } else { m0.front };
+        let sample_dt = if c.run.object_interval > 0.0 && geom.n_obstacles() > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
+        let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
+        let summary = Summary {
+            solver: "dem".into(),
+            backend: b.backend().into(),
+            adapter: b.adapter(),
+            grains: n,
+            seed: c.scene.seed,
+            dt,
+            t_coll: params.t_coll,
+            critical_ratio: params.critical_ratio,
+            corrector_iterations: if params.integrator == crate::config::Integrator::Gear { params.corrector_iterations } else { 1 },
+            integrator: format!("{:?}", params.integrator).to_lowercase(),
+            implicit_damping: params.implicit_damping,
+            potential_initial_j: m0.potential,
+            ..Default::default()
+        };
+        let track = DemTrack {
+            e_min: m0.total(),
+            obstacle_peaks: geom.obstacle_names.iter().map(|nm| ObstaclePeak { name: nm.clone(), ..Default::default() }).collect(),
+            settle_wall_s,
+            h_i: m0.height,
+            l_i,
+            ..Default::default()
+        };
+        let last_good = b.snapshot()?;
+        Ok(Self {
+            b,
+            params,
+            geom,
+            run: c.run.clone(),
+            domain: c.domain.size,
+            n,
+            gap,
+            total_steps: derived.steps,
+            sample_steps: ((sample_dt / dt).round() as u64).max(1),
+            frame_steps: every(c.run.particle_output_interval),
+            recycle_steps: every(c.run.recycle_interval),
+            m0,
+            track,
+            last_good,
+            last_m: m0,
+            summary,
+        })
+    }
+
+    fn pe0(&self) -> f64 {
+        self.m0.potential.max(f64::MIN_POSITIVE)
+    }
+}
+
+const SERIES: [&str; 12] = ["t_s", "H_m", "L_m", "H_over_Hi", "L_over_Li", "E_kin_J", "E_kin_rot_J", "E_pot_J", "E_total_J", "max_speed_m_s", "isolated", "outside"];
+
+impl Solver for DemRun {
+    fn solver(&self) -> &'static str {
+        "dem"
+    }
+    fn backend(&self) -> &'static str {
+        self.b.backend()
+    }
+    fn dt(&self) -> f64 {
+        self.params.dt
+    }
+    fn total_steps(&self) -> u64 {
+        self.total_steps
+    }
+    fn sample_steps(&self) -> u64 {
+        self.sample_steps
+    }
+    fn frame_steps(&self) -> u64 {
+        self.frame_steps
+    }
+    fn collection(&self) -> &'static str {
+        "grains.pvd"
+    }
+    fn series(&self) -> Vec<(&'static str, Vec<String>)> {
+        let mut v = vec![("series.csv", SERIES.iter().map(|s| s.to_string()).collect())];
+        if self.geom.n_obstacles() > 0 {
+            let mut h = vec!["t_s".to_string()];
+            for name in &self.geom.obstacle_names {
+                for comp in ["Fx_N", "Fy_N", "Fz_N"] {
+                    h.push(format!("{name}_{comp}"));
+                }
+            }
+            v.push(("obstacle_force.csv", h));
+        }
+        v
+    }
+    fn advance(&mut self, steps: u64) -> Result<()> {
+        self.b.advance(steps)
+    }
+    fn sample(&mut self, step: u64, out: &Path) -> Result<Sample> {
+        let t = step as f64 * self.params.dt;
+        let snap = if step == 0 { self.last_good.clone() } else { self.b.snapshot()? };
+        check_finite(&snap, t)?;
+        let m = measure(&snap.grains, self.params.gravity, self.gap, self.domain);
+        let pe0 = self.pe0();
+        let tr = &mut self.track;
+        let rise = m.total() - tr.e_min;
+        tr.max_rise = tr.max_rise.max(rise);
+        tr.e_min = tr.e_min.min(m.total());
+        if rise > self.run.energy_growth_tolerance * pe0 {
+            tr.energy_grew = true;
+            return Err(Error::Diverged(format!(
+                "total energy rose by {rise:.3e} J ({:.1}% of the initial potential energy) at t = {t:.5} s (step {step}): dem.critical_ratio = {} is too large",
+                100.0 * rise / pe0,
+                self.params.critical_ratio
+            )));
+        }
+        let mut rows = vec![Some(series_row(t, &m, tr.h_i, tr.l_i))];
+        if self.geom.n_obstacles() > 0 {
+            rows.push((step > 0).then(|| {
+                let mut row = vec![t];
+                for k in 0..self.geom.n_obstacles() {
+                    let f: DVec3 = (0..self.n).map(|i| snap.forces.obstacle_force[i * MAX_OBSTACLES + k]).sum();
+                    row.extend_from_slice(&f.to_array());
+                    let p = &mut tr.obstacle_peaks[k];
+                    if p.first_contact_s.is_none() && f.length() > 0.0 {
+                        p.first_contact_s = Some(t);
+                    }
+                    if f.x > p.peak_fx_n {
+                        p.peak_fx_n = f.x;
+                        p.peak_t_s = t;
+                    }
+                }
+                row
+            }));
+        }
+        let prev = tr.last_step;
+        if step > 0 && step / self.recycle_steps != prev / self.recycle_steps {
+            particle_file::write(&out.join("recycle.particles"), &snap.grains)?;
+        }
+        let line = format!("H = {:.4} m  L = {:.4} m  E_kin = {:.3e} J", m.height, m.front, m.kinetic());
+        let moving = m.kinetic() > self.run.rest_energy_ratio * pe0;
+        tr.last_step = step;
+        self.last_good = snap;
+        self.last_m = m;
+        Ok(Sample { t, rows, moving, line })
+    }
+    fn write_frame(&mut self, out: &Path) -> Result<(f64, String)> {
+        let step = self.track.last_step;
+        let name = format!("vtk/grains_{step:010}.vtu");
+        write_grains_vtu(&out.join(&name), &self.last_good.grains, &self.last_good.forces)?;
+        Ok((step as f64 * self.params.dt, name))
+    }
+    fn save(&mut self, s: &mut Sections) -> Result<()> {
+        s.put_json("dem.track", &self.track)?;
+        self.b.save(s)
+    }
+    fn restore(&mut self, s: &Sections) -> Result<()> {
+        self.track = s.get_json("dem.track")?;
+        self.b.restore(s)?;
+        self.last_good = self.b.snapshot()?;
+        self.last_m = measure(&self.last_good.grains, self.params.gravity, self.gap, self.domain);
+        Ok(())
+    }
+    fn finish(&mut self, out: &Path, end: &RunEnd) -> Result<Finished> {
+        let s = &mut self.summary;
+        let (tr, lm) = (&self.track, &self.last_m);
+        s.h_i = tr.h_i;
+        s.l_i = tr.l_i;
+        s.settle_wall_s = tr.settle_wall_s;
+        s.energy_grew = tr.energy_grew;
+        s.max_energy_rise_j = tr.max_rise;
+        s.obstacle_peaks = tr.obstacle_peaks.clone();
+        s.wall_s = end.wall_s;
+        s.steps = end.step;
+        s.t_end = end.t_end;
+        s.t_stop = end.t_stop;
+        s.stopped = end.stopped.clone();
+        s.particle_steps_per_s = self.n as f64 * end.step as f64 / end.wall_s.max(1e-9);
+        s.h_f = lm.height;
+        s.l_f = lm.front;
+        s.angle_deg = (lm.height / lm.front).atan().to_degrees();
+        s.slope_beta_deg = surface_slope_deg(&self.last_good.grains, lm.front, self.gap);
+        s.isolated_grains = lm.isolated;
+        s.grains_outside = lm.outside;
+        s.dissipated_j = self.m0.total() - lm.total();
+        s.stage_seconds = self.b.stage_seconds().into_iter().map(|(a, v)| (a.to_string(), v)).collect();
+        particle_file::write(&out.join("final.particles"), &self.last_good.grains)?;
+        let lines = vec![
+            crate::run::deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop),
+            format!("{} steps in {:.1} s on {} ({}): {:.3e} particle-steps/s", s.steps, s.wall_s, s.backend, s.adapter, s.particle_steps_per_s),
+        ];
+        let summary = serde_json::to_value(&*s).map_err(|e| Error::Output(e.to_string()))?;
+        Ok(Finished { summary, lines })
+    }
+}
+
+/// Run a DEM scene into `opts.out` through the run driver; returns the summary. A run that
+/// diverges writes its summary with the cause, keeps its last good output and returns the
+/// error.
+pub fn run(l: &LoadedConfig, opts: &RunOptions) -> Result<Summary> {
+    let (solver, result) = crate::run::execute(l, opts, DemRun::open)?;
+    result.map(|_| solver.summary)
+}
+
+fn series_row(t: f64, m: &Measures, h_i: f64, l_i: f64) -> Vec<f64> {
+    vec![
+        t,
+        m.height,
+        m.front,
+        m.height / h_i,
+        m.front / l_i,
+        m.kinetic(),
+        m.kinetic_rotational,
+        m.potential,
+        m.total(),
+        m.max_speed,
+        m.isolated as f64,
+        m.outside as f64,
+    ]
+}
+/// Result of `granflow-gpu bench`.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    /// "cpu" or "gpu".
+    pub backend: &'static str,
+    /// Device description.
+    pub adapter: String,
+    /// Grains.
+    pub grains: usize,
+    /// Steps timed.
+    pub steps: u64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Grains x steps per second.
+    pub particle_steps_per_s: f64,
+    /// Seconds per stage over the timed steps.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+    /// Whether the timed state is the settled column (else the scene's initial state).
+    pub settled: bool,
+}
+
+/// Time `steps` DEM steps of the settled column with the gate open (the scene's state
+/// at t = 0 of a run: a column scene is settled and stored first when no prepared state
+/// exists), after 10 warm-up steps.
+pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResult> {
+    let (sc, d) = derive(l)?;
+    let opts = RunOptions { quiet: false, ..RunOptions::new(backend, PathBuf::new()) };
+    let ctx = match backend {
+        Backend::Gpu => Some(Arc::new(GpuContext::new(None, crate::dem::gpu::needs(sc.grains.len(), &d.params))?)),
+        Backend::Cpu => None,
+    };
+    let grains = if sc.needs_settling { settle(l, &opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?.0 } else { sc.grains.clone() };
+    let mut geom = sc.geom.clone();
+    geom.open_gate();
+    let mut b = make_backend(&opts, &ctx, d.params.clone(), geom, d.grid, grains, l.config.run.steps_per_submit)?;
+    b.advance(10)?;
+    b.snapshot()?;
+    let before = b.stage_seconds();
+    let t = Instant::now();
+    b.advance(steps)?;
+    b.snapshot()?;
+    let wall_s = t.elapsed().as_secs_f64();
+    let stage_seconds = b.stage_seconds().into_iter().zip(before).map(|((name, s), (_, s0))| (name, s - s0)).collect();
+    Ok(BenchResult {
+        backend: b.backend(),
+        adapter: b.adapter(),
+        grains: sc.grains.len(),
+        steps,
+        wall_s,
+        particle_steps_per_s: sc.grains.len() as f64 * steps as f64 / wall_s,
+        stage_seconds,
+        settled: l.config.scene.kind == crate::config::SceneKind::Column,
+    })
+}
