@@ -134,12 +134,26 @@ fn a_diverging_run_stops_with_its_cause_and_keeps_its_output() {
     let args = with_sets(vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &sets);
     let out = run(&args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(out.status.code(), Some(granflow::error::exit_code::DIVERGED as i32), "{err}");
     assert!(err.contains("diverged"), "{err}");
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
     assert!(s["stopped"].as_str().unwrap().contains("diverged"), "{s}");
     assert!(out_dir.join("final.particles").exists());
-    assert!(std::fs::read_to_string(out_dir.join("grains.pvd")).unwrap().contains(".vtu"));
+    // the last good state is named and timed with its own step, not the diverged one's
+    let pvd = std::fs::read_to_string(out_dir.join("grains.pvd")).unwrap();
+    let last = pvd.lines().filter(|l| l.contains("<DataSet")).last().unwrap().to_string();
+    let dt = s["dt"].as_f64().unwrap();
+    let steps = s["steps"].as_u64().unwrap();
+    assert!(last.contains(&format!("grains_{steps:010}.vtu")), "{last} against {steps} steps");
+    assert!(last.contains(&format!("timestep=\"{:.6}\"", steps as f64 * dt)), "{last}");
+    assert!((s["t_end"].as_f64().unwrap() - steps as f64 * dt).abs() < 1e-12);
+    let stopped = s["stopped"].as_str().unwrap();
+    assert!(!stopped.contains(&format!("(step {steps})")), "the last good step is not the diverged one: {stopped}");
+    // each frame is listed once
+    let files: Vec<&str> = pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).collect();
+    let mut unique = files.clone();
+    unique.dedup();
+    assert_eq!(files, unique, "{pvd}");
 }
 
 #[test]
@@ -150,7 +164,7 @@ fn a_bad_config_writes_nothing_and_names_the_key() {
     let args = vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--set".into(), "dem.restitution=2".into()];
     let out = run(&args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(granflow::error::exit_code::CONFIG as i32));
     assert!(err.contains("dem.restitution") && err.contains("(0, 1]"), "{err}");
     assert!(!out_dir.exists(), "nothing may be written for a bad config");
     // an existing output folder with content is never overwritten
@@ -158,7 +172,7 @@ fn a_bad_config_writes_nothing_and_names_the_key() {
     std::fs::write(out_dir.join("summary.json"), "keep").unwrap();
     let args = with_sets(vec!["run".into(), cfg.display().to_string(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string()], &small_sets(dir.path()));
     let out = run(&args);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(granflow::error::exit_code::IO as i32));
     assert_eq!(std::fs::read_to_string(out_dir.join("summary.json")).unwrap(), "keep");
 }
 
