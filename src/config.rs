@@ -699,37 +699,77 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedConfig> {
 }
 
 /// As [`load`], from text (`path` is used in messages and to resolve relative paths).
+///
+/// Checks, in order, each naming the key (and for syntax the line and column): TOML
+/// syntax; the `--set` overrides; every number finite; known keys and types; arrays of
+/// the length the schema has; then the physical checks of [`validate`].
 pub fn load_str(text: &str, path: &Path, overrides: &[String]) -> Result<LoadedConfig> {
     let file = path.display().to_string();
-    let mut value: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| Error::Config(format!("{file}: {}", e.message().trim())))?;
+    let mut value: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Config(format!("{file}: {}", describe_de_error(&e, text))))?;
     for o in overrides {
         apply_override(&mut value, o).map_err(|m| Error::Config(format!("{file}: --set {o}: {m}")))?;
     }
+    non_finite(&toml::Value::Table(value.clone()), "").map_or(Ok(()), |m| Err(Error::Config(format!("{file}: {m}"))))?;
     let effective_toml = toml::to_string(&value).map_err(|e| Error::Config(format!("{file}: {e}")))?;
-    let config: Config = toml::from_str(&effective_toml).map_err(|e: toml::de::Error| {
-        Error::Config(format!("{file}: {}", describe_de_error(&e, &effective_toml)))
-    })?;
+    // without overrides the user's own text is parsed, so that messages point at its lines
+    let source = if overrides.is_empty() { text } else { effective_toml.as_str() };
+    let config: Config = toml::from_str(source).map_err(|e: toml::de::Error| Error::Config(format!("{file}: {}", describe_de_error(&e, source))))?;
+    let schema = toml::Value::try_from(&config).map_err(|e| Error::Config(format!("{file}: {e}")))?;
+    array_lengths(&toml::Value::Table(value), &schema, "").map_or(Ok(()), |m| Err(Error::Config(format!("{file}: {m}"))))?;
     let loaded = LoadedConfig { config, effective_toml, path: path.to_path_buf() };
     validate(&loaded).map_err(|m| Error::Config(format!("{file}: {m}")))?;
     Ok(loaded)
 }
 
-/// Turn a serde error into "key `a.b`: message" using the span it points at.
+fn join_key(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_string()
+    } else {
+        format!("{prefix}.{key}")
+    }
+}
+
+/// The first number of a TOML tree that is NaN or infinite, as "key `a.b[2]` = nan: ...".
+fn non_finite(v: &toml::Value, key: &str) -> Option<String> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some(format!("key `{key}` = {x}: every number must be finite")),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| non_finite(v, &join_key(key, k))),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| non_finite(v, &format!("{key}[{i}]"))),
+        _ => None,
+    }
+}
+
+/// The first array of the input whose length differs from the parsed config's (serde
+/// would drop the extra elements of a fixed-size array without a word).
+fn array_lengths(input: &toml::Value, parsed: &toml::Value, key: &str) -> Option<String> {
+    match (input, parsed) {
+        (toml::Value::Table(a), toml::Value::Table(b)) => a.iter().find_map(|(k, v)| b.get(k).and_then(|w| array_lengths(v, w, &join_key(key, k)))),
+        (toml::Value::Array(a), toml::Value::Array(b)) if a.len() != b.len() => {
+            Some(format!("key `{key}` has {} elements, expected {}", a.len(), b.len()))
+        }
+        (toml::Value::Array(a), toml::Value::Array(b)) => a.iter().zip(b).enumerate().find_map(|(i, (v, w))| array_lengths(v, w, &format!("{key}[{i}]"))),
+        _ => None,
+    }
+}
+
+/// Turn a TOML error into "message (line L, column C: `text` in section [s])" using the
+/// span it points at.
 fn describe_de_error(e: &toml::de::Error, text: &str) -> String {
     let msg = e.message().trim().to_string();
     if let Some(span) = e.span() {
-        let line_start = text[..span.start].rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let line_end = text[span.start..].find('\n').map(|i| span.start + i).unwrap_or(text.len());
+        let start = span.start.min(text.len());
+        let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let line_end = text[start..].find('\n').map(|i| start + i).unwrap_or(text.len());
         let line = text[line_start..line_end].trim();
+        let line_no = text[..line_start].matches('\n').count() + 1;
+        let column = text[line_start..start].chars().count() + 1;
         let section = text[..line_start]
             .lines()
             .rev()
             .find(|l| l.trim_start().starts_with('['))
-            .map(|l| l.trim().to_string())
+            .map(|l| format!(" in section {}", l.trim()))
             .unwrap_or_default();
-        format!("{msg} (at `{line}` in section {section})")
+        format!("{msg} (line {line_no}, column {column}: `{line}`{section})")
     } else {
         msg
     }
@@ -847,8 +887,12 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     check(s.jitter_x >= 0.0 && s.jitter_y >= 0.0, "scene.jitter_x", s.jitter_x, "jitters must be >= 0")?;
     check(s.settle_max_time >= 0.0, "scene.settle_max_time", s.settle_max_time, "must be >= 0")?;
     check(s.settle_critical_ratio >= 0.0 && s.settle_critical_ratio <= 0.5, "scene.settle_critical_ratio", s.settle_critical_ratio, "must lie in [0, 0.5]")?;
+    check(s.settle_max_time > 0.0, "scene.settle_max_time", s.settle_max_time, "must be positive: settling ends there at the latest")?;
+    check(s.settle_energy_ratio > 0.0, "scene.settle_energy_ratio", s.settle_energy_ratio, "must be positive")?;
     if s.kind == SceneKind::Column {
         check(s.columns >= 1 && s.rows >= 1, "scene.columns", s.columns, "need at least one column and one row")?;
+        let grains = s.columns as u64 * s.rows as u64;
+        crate::run::memory::check_host("scene.columns", grains, crate::dem::params::host_bytes_per_grain(d.max_contacts), "grains")?;
         check(s.gate_x > 0.0 && s.gate_x < c.domain.size[0], "scene.gate_x", s.gate_x, "the gate must lie inside the domain")?;
         let rmax = 0.5 * s.diameter * (1.0 + s.diameter_spread);
         let spacing = s.spacing_factor * s.diameter * (1.0 + s.diameter_spread);

@@ -124,3 +124,14 @@ impl DemParams {
         self.rolling_coefficient > 0.0
     }
 }
+
+/// Host memory of one grain on the CPU path [bytes] (an estimate for the check before
+/// allocation): the grain state three times (solver, last good sample, scene), its forces
+/// twice, two contact tables of `max_contacts` slots (partner and spring), and its share
+/// of the pair list (about 8 pairs with springs and adjacency).
+pub fn host_bytes_per_grain(max_contacts: u32) -> u64 {
+    let grain = 3 * 8 + 2 * 6 * 24;
+    let forces = 2 * 24 + 16 + 8 + super::geometry::MAX_OBSTACLES as u64 * 24;
+    let slot = 32;
+    3 * grain + 2 * forces + 2 * max_contacts as u64 * slot + 8 * (8 + 2 * 24 + 8) + 24
+}

@@ -165,6 +165,9 @@ pub fn validate(c: &Config) -> Result<(), String> {
     let nodes: usize = dims.iter().product();
     check(nodes >= 8, "lbm.unit_length", l.unit_length, &format!("the domain is only {dims:?} nodes"))?;
     check(nodes < (1 << 31) / 19, "lbm.unit_length", l.unit_length, &format!("{dims:?} = {nodes} nodes do not fit 32-bit population indices"))?;
+    // the general kernel's host state, plus the output fields of two samples
+    let per_node = super::features::Kernel::General.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64;
+    crate::run::memory::check_host("lbm.unit_length", nodes as u64, per_node, "nodes")?;
     // rheology
     check(r.viscosity >= 0.0 && r.viscosity.is_finite(), "rheology.viscosity", r.viscosity, "must be >= 0 [Pa s]")?;
     check(r.plastic_viscosity >= 0.0, "rheology.plastic_viscosity", r.plastic_viscosity, "must be >= 0 [Pa s]")?;
@@ -213,8 +216,9 @@ pub fn validate(c: &Config) -> Result<(), String> {
         check(c.scene.kind == SceneKind::FluidBlock, "scene.kind", format!("{:?}", c.scene.kind), "an LBM scene with a free surface is a `fluid_block`")?;
         for a in 0..3 {
             let (lo, hi) = (c.scene.block_min[a], c.scene.block_max[a]);
+            check(lo >= 0.0, &format!("scene.block_min[{a}]"), lo, &format!("the fluid block must lie inside the domain (0 .. {} m)", c.domain.size[a]))?;
             check(hi > lo, &format!("scene.block_max[{a}]"), hi, &format!("must be above scene.block_min[{a}] = {lo}"))?;
-            check(lo >= 0.0 && hi <= c.domain.size[a] + 1e-12, &format!("scene.block_max[{a}]"), hi, &format!("the fluid block must lie inside the domain (0 .. {} m)", c.domain.size[a]))?;
+            check(hi <= c.domain.size[a] + 1e-12, &format!("scene.block_max[{a}]"), hi, &format!("the fluid block must lie inside the domain (0 .. {} m)", c.domain.size[a]))?;
         }
     }
     for (i, o) in c.obstacles.iter().enumerate() {

@@ -4,12 +4,14 @@
 //!
 //! - [`folder`]: the run folder, `run.json` (program, commit, config, status);
 //! - [`checkpoint`]: the checkpoint file format;
+//! - [`memory`]: host memory checked before allocation;
 //! - [`signals`]: SIGINT / SIGTERM end the run at the next sample with a checkpoint;
 //! - [`driver`]: the loop (advance, sample, frame, checkpoint, stop).
 
 pub mod checkpoint;
 pub mod driver;
 pub mod folder;
+pub mod memory;
 pub mod signals;
 
 pub use driver::{drive, Finished, RunEnd, Sample, Solver};

@@ -43,10 +43,16 @@ pub fn read_spheres(path: &std::path::Path) -> Result<Vec<(DVec3, f64)>> {
             .map(|t| t.parse::<f64>())
             .collect::<std::result::Result<_, _>>()
             .map_err(|e| Error::Input(format!("{}:{}: {e}", path.display(), ln + 1)))?;
-        if f.len() != 4 || f[3] <= 0.0 {
+        if f.len() != 4 || !(f[3] > 0.0) {
             return Err(Error::Input(format!("{}:{}: expected `x y z r` with r > 0", path.display(), ln + 1)));
         }
+        if let Some(x) = f.iter().find(|x| !x.is_finite()) {
+            return Err(Error::Input(format!("{}:{}: {x} is not a finite number", path.display(), ln + 1)));
+        }
         v.push((DVec3::new(f[0], f[1], f[2]), f[3]));
+    }
+    if v.is_empty() {
+        return Err(Error::Input(format!("{}: no spheres in the obstacle file", path.display())));
     }
     Ok(v)
 }
