@@ -763,13 +763,14 @@ fn describe_de_error(e: &toml::de::Error, text: &str) -> String {
         let line = text[line_start..line_end].trim();
         let line_no = text[..line_start].matches('\n').count() + 1;
         let column = text[line_start..start].chars().count() + 1;
-        let section = text[..line_start]
-            .lines()
-            .rev()
-            .find(|l| l.trim_start().starts_with('['))
-            .map(|l| format!(" in section {}", l.trim()))
-            .unwrap_or_default();
-        format!("{msg} (line {line_no}, column {column}: `{line}`{section})")
+        let header = text[..line_start].lines().rev().find(|l| l.trim_start().starts_with('[')).map(|l| l.trim().to_string());
+        let section = header.as_ref().map(|h| format!(" in section {h}")).unwrap_or_default();
+        // the key of a `name = value` line, with its section
+        let key = line.split_once('=').map(|(k, _)| k.trim()).filter(|k| !k.is_empty() && !k.starts_with('[')).map(|k| {
+            let sec = header.as_deref().unwrap_or("").trim_matches(|c| c == '[' || c == ']');
+            if sec.is_empty() { format!("key `{k}`: ") } else { format!("key `{sec}.{k}`: ") }
+        });
+        format!("{}{msg} (line {line_no}, column {column}: `{line}`{section})", key.unwrap_or_default())
     } else {
         msg
     }
@@ -876,6 +877,7 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     check(c.run.rest_energy_ratio > 0.0, "run.rest_energy_ratio", c.run.rest_energy_ratio, "must be positive")?;
     check(c.run.energy_growth_tolerance > 0.0, "run.energy_growth_tolerance", c.run.energy_growth_tolerance, "must be positive")?;
     check(c.run.steps_per_submit >= 1, "run.steps_per_submit", c.run.steps_per_submit, "must be >= 1")?;
+    check(c.run.checkpoint_interval >= 0.0, "run.checkpoint_interval", c.run.checkpoint_interval, "must be >= 0 [s of wall time; 0 = only on a signal]")?;
     for (i, g) in c.run.gravity.iter().enumerate() {
         check(finite(*g), &format!("run.gravity[{i}]"), g, "must be finite")?;
     }
@@ -885,7 +887,6 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     check(s.spacing_factor >= 1.0, "scene.spacing_factor", s.spacing_factor, "must be >= 1: grid grains would start overlapping")?;
     check(s.scale > 0.0, "scene.scale", s.scale, "must be positive")?;
     check(s.jitter_x >= 0.0 && s.jitter_y >= 0.0, "scene.jitter_x", s.jitter_x, "jitters must be >= 0")?;
-    check(s.settle_max_time >= 0.0, "scene.settle_max_time", s.settle_max_time, "must be >= 0")?;
     check(s.settle_critical_ratio >= 0.0 && s.settle_critical_ratio <= 0.5, "scene.settle_critical_ratio", s.settle_critical_ratio, "must lie in [0, 0.5]")?;
     check(s.settle_max_time > 0.0, "scene.settle_max_time", s.settle_max_time, "must be positive: settling ends there at the latest")?;
     check(s.settle_energy_ratio > 0.0, "scene.settle_energy_ratio", s.settle_energy_ratio, "must be positive")?;

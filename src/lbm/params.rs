@@ -152,6 +152,7 @@ pub fn validate(c: &Config) -> Result<(), String> {
     check(c.run.max_time > 0.0 || c.run.max_steps > 0, "run.max_time", c.run.max_time, "with run.max_steps = 0 the run would never end")?;
     check(c.run.series_interval > 0.0, "run.series_interval", c.run.series_interval, "must be positive")?;
     check(c.run.steps_per_submit >= 1, "run.steps_per_submit", c.run.steps_per_submit, "must be >= 1")?;
+    check(c.run.checkpoint_interval >= 0.0, "run.checkpoint_interval", c.run.checkpoint_interval, "must be >= 0 [s of wall time; 0 = only on a signal]")?;
     for a in 0..3 {
         let (lo, hi) = (l.boundaries[2 * a], l.boundaries[2 * a + 1]);
         check(
