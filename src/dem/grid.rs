@@ -27,8 +27,8 @@ impl Grid {
     pub fn new(size: [f64; 3], r_max: f64, n_grains: usize) -> Self {
         let cell_size = 2.0 * r_max * 1.001;
         let dims = [0, 1, 2].map(|a| ((size[a] / cell_size).ceil() as u32).max(1));
-        let total = dims.iter().map(|&d| d as u64).product::<u64>();
-        let n_bins = total.next_power_of_two().min((2 * n_grains as u64).next_power_of_two().max(256)) as u32;
+        let total = dims.iter().fold(1u64, |t, &d| t.saturating_mul(d as u64));
+        let n_bins = total.checked_next_power_of_two().unwrap_or(1 << 63).min((2 * n_grains as u64).next_power_of_two().max(256)) as u32;
         Self { origin: DVec3::ZERO, cell_size, dims, n_bins }
     }
 
@@ -46,7 +46,7 @@ impl Grid {
     /// Bin of cell coordinates: the linear cell index where all cells have a bin of their
     /// own, else the spatial hash `(73856093 x ^ 19349663 y ^ 83492791 z) mod n_bins`.
     pub fn index(&self, c: [i32; 3]) -> usize {
-        let total = self.dims[0] as u64 * self.dims[1] as u64 * self.dims[2] as u64;
+        let total = (self.dims[0] as u64).saturating_mul(self.dims[1] as u64).saturating_mul(self.dims[2] as u64);
         if total <= self.n_bins as u64 {
             self.linear(c) as usize
         } else {

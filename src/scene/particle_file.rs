@@ -125,7 +125,7 @@ pub fn deepest_overlap(g: &Grains) -> Option<(usize, usize, f64)> {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    for &j in cells.get(&(cx + dx, cy + dy, cz + dz)).map(|v| v.as_slice()).unwrap_or(&[]) {
+                    for &j in cells.get(&(cx.saturating_add(dx), cy.saturating_add(dy), cz.saturating_add(dz))).map(|v| v.as_slice()).unwrap_or(&[]) {
                         if j <= i {
                             continue;
                         }
