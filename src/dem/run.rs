@@ -383,7 +383,10 @@ impl Solver for DemRun {
         self.last_m = measure(&self.last_good.grains, self.params.gravity, self.gap, self.domain);
         Ok(())
     }
-    fn finish(&mut self, out: &Path, end: &RunEnd) -> Result<Finished> {
+    fn write_final(&mut self, out: &Path) -> Result<()> {
+        particle_file::write(&out.join("final.particles"), &self.last_good.grains)
+    }
+    fn finish(&mut self, end: &RunEnd) -> Finished {
         let s = &mut self.summary;
         let (tr, lm) = (&self.track, &self.last_m);
         s.h_i = tr.h_i;
@@ -406,13 +409,11 @@ impl Solver for DemRun {
         s.grains_outside = lm.outside;
         s.dissipated_j = self.m0.total() - lm.total();
         s.stage_seconds = self.b.stage_seconds().into_iter().map(|(a, v)| (a.to_string(), v)).collect();
-        particle_file::write(&out.join("final.particles"), &self.last_good.grains)?;
         let lines = vec![
             crate::run::deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop),
             format!("{} steps in {:.1} s on {} ({}): {:.3e} particle-steps/s", s.steps, s.wall_s, s.backend, s.adapter, s.particle_steps_per_s),
         ];
-        let summary = serde_json::to_value(&*s).map_err(|e| Error::Output(e.to_string()))?;
-        Ok(Finished { summary, lines })
+        Finished { summary: serde_json::to_value(&*s).unwrap_or_default(), lines }
     }
 }
 

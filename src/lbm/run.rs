@@ -549,7 +549,10 @@ impl Solver for LbmRun {
         self.last_m = measure(&self.topo, &self.last_good, self.p.units.dx, self.gmag);
         Ok(())
     }
-    fn finish(&mut self, out: &Path, end: &RunEnd) -> Result<Finished> {
+    fn write_final(&mut self, out: &Path) -> Result<()> {
+        write_topography(&out.join("topography_final.csv"), &self.topo, &self.last_good, self.p.units.dx)
+    }
+    fn finish(&mut self, end: &RunEnd) -> Finished {
         let mut s = self.track.summary.clone();
         let (lm, m0, dx) = (&self.last_m, &self.m0, self.p.units.dx);
         let wall = end.wall_s.max(1e-9);
@@ -572,7 +575,6 @@ impl Solver for LbmRun {
         s.mass_final_kg = lm.mass;
         s.mass_relative_change = (lm.mass - m0.mass) / m0.mass;
         s.stage_seconds = self.b.stage_seconds().into_iter().map(|(a, v)| (a.to_string(), v)).collect();
-        write_topography(&out.join("topography_final.csv"), &self.topo, &self.last_good, dx)?;
         let lines = vec![
             crate::run::deposit_line(s.h_i, s.h_f, s.l_f, s.angle_deg, s.t_stop),
             format!(
@@ -584,9 +586,9 @@ impl Solver for LbmRun {
                 s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
             ),
         ];
-        let summary = serde_json::to_value(&s).map_err(|e| Error::Output(e.to_string()))?;
+        let summary = serde_json::to_value(&s).unwrap_or_default();
         self.summary = s;
-        Ok(Finished { summary, lines })
+        Finished { summary, lines }
     }
 }
 

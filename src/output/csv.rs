@@ -7,9 +7,11 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// A CSV file with a fixed header.
+/// A CSV file with a fixed header. Each row goes to the file in one write; a row that
+/// cannot be written whole (a full disk) is cut off again, so the file always ends with a
+/// complete row.
 pub struct CsvSeries {
-    file: std::io::BufWriter<std::fs::File>,
+    file: std::fs::File,
     columns: usize,
     name: String,
     len: u64,
@@ -19,7 +21,7 @@ impl CsvSeries {
     /// Create the file and write the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
         let f = std::fs::File::create(path).map_err(|e| Error::Io(format!("creating {}", path.display()), e))?;
-        let mut s = Self { file: std::io::BufWriter::new(f), columns: header.len(), name: path.display().to_string(), len: 0 };
+        let mut s = Self { file: f, columns: header.len(), name: path.display().to_string(), len: 0 };
         s.line(&header.join(","))?;
         Ok(s)
     }
@@ -35,7 +37,7 @@ impl CsvSeries {
         }
         f.set_len(len).map_err(io)?;
         f.seek(std::io::SeekFrom::Start(len)).map_err(io)?;
-        Ok(Self { file: std::io::BufWriter::new(f), columns, name: path.display().to_string(), len })
+        Ok(Self { file: f, columns, name: path.display().to_string(), len })
     }
 
     /// Append one row (must have as many values as the header).
@@ -46,9 +48,14 @@ impl CsvSeries {
     }
 
     fn line(&mut self, text: &str) -> Result<()> {
-        writeln!(self.file, "{text}").map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
-        self.file.flush().map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
-        self.len += text.len() as u64 + 1;
+        let row = format!("{text}\n");
+        if let Err(e) = self.file.write_all(row.as_bytes()) {
+            // back to the last complete row
+            let _ = self.file.set_len(self.len);
+            let _ = self.file.seek(std::io::SeekFrom::Start(self.len));
+            return Err(Error::Io(format!("writing {}", self.name), e));
+        }
+        self.len += row.len() as u64;
         Ok(())
     }
 
@@ -64,7 +71,6 @@ impl CsvSeries {
 
     /// Make the rows written so far durable (before a checkpoint records the length).
     pub fn sync(&mut self) -> Result<()> {
-        self.file.flush().map_err(|e| Error::Io(format!("writing {}", self.name), e))?;
-        self.file.get_ref().sync_data().map_err(|e| Error::Io(format!("syncing {}", self.name), e))
+        self.file.sync_data().map_err(|e| Error::Io(format!("syncing {}", self.name), e))
     }
 }

@@ -88,8 +88,11 @@ pub trait Solver {
     fn save(&mut self, s: &mut Sections) -> Result<()>;
     /// Take the state and the running measurements from a checkpoint of the same scene.
     fn restore(&mut self, s: &Sections) -> Result<()>;
-    /// Write the final files and return the summary.
-    fn finish(&mut self, out: &Path, end: &RunEnd) -> Result<Finished>;
+    /// The summary of the run as it ended (`stopped` included).
+    fn finish(&mut self, end: &RunEnd) -> Finished;
+    /// Write the solver's final files from the last good state (`final.particles`,
+    /// `topography_final.csv`).
+    fn write_final(&mut self, out: &Path) -> Result<()>;
 }
 
 /// The driver's own place in a run, saved in every checkpoint.
@@ -123,6 +126,26 @@ pub struct DriveOptions<'a> {
 /// stops early writes its summary with the cause and returns the error.
 pub fn drive(solver: &mut dyn Solver, o: &DriveOptions) -> Result<Finished> {
     super::signals::install();
+    let out = o.out;
+    // room for the summary and the record when the disk fills up (released at the end)
+    let reserve = out.join(RESERVE);
+    if std::fs::write(&reserve, vec![0u8; RESERVE_BYTES]).is_err() {
+        let _ = std::fs::remove_file(&reserve);
+    }
+    match run_loop(solver, o, &reserve) {
+        Err(e) => {
+            // a failure before the first sample: the summary says why, where it can
+            let _ = std::fs::remove_file(&reserve);
+            let _ = crate::output::summary::write(&out.join("summary.json"), &serde_json::json!({ "solver": solver.solver(), "stopped": e.to_string() }));
+            Err(e)
+        }
+        Ok(r) => r,
+    }
+}
+
+/// The loop of [`drive`]: `Err` for a failure before the first sample, else the run's
+/// result after its summary is written.
+fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result<Result<Finished>> {
     let out = o.out;
     let specs = solver.series();
     let dt = solver.dt();
@@ -274,27 +297,35 @@ pub fn drive(solver: &mut dyn Solver, o: &DriveOptions) -> Result<Finished> {
         }
     }
     bar.finish_and_clear();
+    let _ = std::fs::remove_file(reserve);
     let wall_s = wall0 + t_start.elapsed().as_secs_f64();
     let mut end = RunEnd { step: st.step, t_end: st.step as f64 * dt, wall_s, t_stop: st.t_stop, stopped: stop.as_ref().map(|e| e.to_string()) };
-    // the last good state, always kept (best effort after a failed write: the first
-    // failure is the one reported)
-    let last = solver.write_frame(out).and_then(|(t, name)| pvd.add(t, &name));
+    // the summary first (the space reserve is free now), then the last good state, always
+    // kept: its frame and the solver's final files. A failure there is recorded in the
+    // summary when nothing failed before.
+    let summary_path = out.join("summary.json");
+    let mut written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);
+    let last = solver.write_frame(out).and_then(|(t, name)| pvd.add(t, &name)).and_then(|_| solver.write_final(out));
     if let (Err(e), None) = (&last, &stop) {
         end.stopped = Some(e.to_string());
+        written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);
     }
-    let finished = solver.finish(out, &end);
-    let mut finished = match (finished, &stop) {
-        (Ok(f), _) => f,
-        (Err(e), None) => return Err(e),
-        (Err(_), Some(_)) => Finished { summary: serde_json::json!({ "stopped": end.stopped }), lines: vec![] },
-    };
-    if let Some(obj) = finished.summary.as_object_mut() {
-        obj.insert("stopped".into(), serde_json::json!(end.stopped));
-    }
-    crate::output::summary::write(&out.join("summary.json"), &finished.summary)?;
-    match (stop, last) {
-        (Some(e), _) => Err(e),
-        (None, Err(e)) => Err(e),
-        (None, Ok(())) => Ok(finished),
-    }
+    let finished = solver.finish(&end);
+    Ok(match (stop, last, written) {
+        (Some(e), _, w) => {
+            if let Err(w) = w {
+                eprintln!("error: {w}");
+            }
+            Err(e)
+        }
+        (None, Err(e), _) | (None, Ok(()), Err(e)) => Err(e),
+        (None, Ok(()), Ok(())) => Ok(finished),
+    })
 }
+
+/// A file kept in the run folder while the run goes on, removed at its end so that the
+/// summary can still be written when the disk has filled up.
+const RESERVE: &str = ".space-reserve";
+
+/// Size of [`RESERVE`] [bytes].
+const RESERVE_BYTES: usize = 64 * 1024;
