@@ -10,7 +10,7 @@ use granflow::lbm::step::{CpuLbm, LbmBackend};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let sets: Vec<String> = a[4..].to_vec();
-    let l = granflow::config::load(std::path::Path::new(&a[1]), &sets).unwrap();
+    let l = granflow::scene::load(std::path::Path::new(&a[1]), &sets).unwrap();
     let steps: u64 = a[2].parse().unwrap();
     let every: u64 = a[3].parse().unwrap();
     let p = granflow::lbm::params::LbmParams::new(&l.config);

@@ -4,7 +4,6 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use granflow::config;
 use granflow::dem::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict};
 use granflow::dem::gpu::{GpuDem, Pass};
 use granflow::dem::grid::Grid;
@@ -15,7 +14,7 @@ use granflow::gpu::GpuContext;
 
 fn main() {
     let reps: u32 = std::env::args().nth(1).map(|s| s.parse().unwrap()).unwrap_or(200);
-    let l = config::load(std::path::Path::new("configs/column.toml"), &[]).unwrap();
+    let l = granflow::scene::load(std::path::Path::new("configs/column.toml"), &[]).unwrap();
     let mut grains = granflow::scene::column::grid_grains(&l);
     let (r_min, r_max) = grains.radius_range();
     let p = DemParams::new(&l.config.dem, l.config.run.gravity, r_min, 1.0);

@@ -140,7 +140,7 @@ fn run_scene(l: &LoadedConfig, opts: &RunOptions) -> Result<Finished> {
 }
 
 fn load(config: &std::path::Path, set: &[String]) -> Result<LoadedConfig> {
-    config::load(&config::find(config)?, set)
+    granflow::scene::load(&config::find(config)?, set)
 }
 
 fn main() -> ExitCode {

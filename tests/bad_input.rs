@@ -19,7 +19,7 @@ fn refused(base: &str, overrides: &[&str]) -> String {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("case.toml");
-    let loaded = granflow::config::load_str(base, &path, &o);
+    let loaded = granflow::scene::load_str(base, &path, &o);
     let result = loaded.and_then(|l| if l.config.solvers.lbm { Ok(()) } else { granflow::dem::run::derive(&l).map(|_| ()) });
     match result {
         Ok(()) => panic!("{overrides:?} was accepted"),
@@ -73,7 +73,7 @@ const DEM_CASES: &[(&[&str], &[&str])] = &[
     (&["scene.diameter_spread=1"], &["scene.diameter_spread", "[0, 1)"]),
     (&["scene.spacing_factor=0.9"], &["scene.spacing_factor", "overlapping"]),
     (&["scene.columns=0"], &["scene.columns", "at least one column"]),
-    (&["scene.columns=100000", "scene.rows=100000", "scene.gate_x=0.3", "domain.size=[0.35, 0.0024, 1e9]"], &["scene.columns", "host memory", "at most about"]),
+    (&["scene.columns=100000", "scene.rows=100000", "scene.gate_x=1e8", "domain.size=[1e9, 0.0024, 1e9]"], &["scene.columns", "host memory", "at most about"]),
     (&["scene.rows=1000"], &["scene.rows", "above the domain"]),
     (&["scene.gate_x=-0.01"], &["scene.gate_x", "inside the domain"]),
     (&["scene.jitter_y=0.01"], &["scene.jitter_y", "do not fit"]),
@@ -171,7 +171,7 @@ const TEXT_CASES: &[(&str, &[&str])] = &[
 #[test]
 fn toml_errors_name_the_line_and_column() {
     for (text, parts) in TEXT_CASES {
-        let msg = match granflow::config::load_str(text, Path::new("bad.toml"), &[]) {
+        let msg = match granflow::scene::load_str(text, Path::new("bad.toml"), &[]) {
             Ok(_) => panic!("{text:?} was accepted"),
             Err(e) => e.to_string(),
         };

@@ -2,7 +2,7 @@
 
 mod common;
 use common::has;
-use granflow::config::load_str;
+use granflow::scene::load_str;
 use std::path::Path;
 
 const BASE: &str = include_str!("../configs/column.toml");

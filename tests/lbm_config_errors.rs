@@ -3,7 +3,7 @@
 
 mod common;
 use common::has;
-use granflow::config::load_str;
+use granflow::scene::load_str;
 use std::path::Path;
 
 const BASE: &str = include_str!("../configs/column_lbm.toml");
@@ -16,7 +16,7 @@ fn err(overrides: &[&str]) -> String {
 fn the_bundled_lbm_configs_are_valid() {
     for name in ["column_lbm", "liquid_column", "liquid_column_a2", "obstacle_lbm", "obstacle_lbm_7cm"] {
         let path = format!("{}/configs/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-        granflow::config::load(Path::new(&path), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        granflow::scene::load(Path::new(&path), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
 }
 

@@ -104,7 +104,7 @@ fn thin_film_and_detaching_droplet_run_without_nan() {
 fn column_lbm(dx: f64, dt: f64) -> granflow::lbm::step::CpuLbm {
     let text = include_str!("../configs/column_lbm.toml");
     let sets = [format!("lbm.unit_length={dx}"), format!("lbm.unit_time={dt}")];
-    cpu(&granflow::config::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap())
+    cpu(&granflow::scene::load_str(text, std::path::Path::new("configs/column_lbm.toml"), &sets).unwrap())
 }
 
 /// The a = 4 column on a coarse lattice at the reference tau_min = 0.500001: stray, nearly

@@ -135,3 +135,14 @@ pub fn host_bytes_per_grain(max_contacts: u32) -> u64 {
     let slot = 32;
     3 * grain + 2 * forces + 2 * max_contacts as u64 * slot + 8 * (8 + 2 * 24 + 8) + 24
 }
+
+/// The DEM's checks of a config beyond its value ranges: the column's grains fit the
+/// host's memory (estimated before anything is built).
+pub fn validate(c: &crate::config::Config) -> std::result::Result<(), String> {
+    let s = &c.scene;
+    if s.kind == crate::config::SceneKind::Column {
+        let grains = s.columns as u64 * s.rows as u64;
+        crate::run::memory::check_host("scene.columns", grains, host_bytes_per_grain(c.dem.max_contacts), "grains")?;
+    }
+    Ok(())
+}

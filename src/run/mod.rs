@@ -114,7 +114,7 @@ pub fn resume_options(dir: &std::path::Path, quiet: bool) -> Result<(LoadedConfi
     let record = RunRecord::read(dir)?;
     let cfg = dir.join("config.toml");
     let text = std::fs::read_to_string(&cfg).map_err(|e| Error::Config(format!("--resume {}: cannot read config.toml: {e}", dir.display())))?;
-    let l = crate::config::load_str(&text, &record.config_path, &[])?;
+    let l = crate::scene::load_str(&text, &record.config_path, &[])?;
     let opts = RunOptions { backend: record.backend, out: dir.to_path_buf(), adapter: record.adapter.clone(), quiet, resume: true, overrides: record.overrides.clone() };
     Ok((l, opts))
 }

@@ -11,6 +11,24 @@ use crate::dem::geometry::Geometry;
 use crate::dem::state::Grains;
 use crate::error::Result;
 
+/// Load a config for a scene ([`crate::config::load`]) and run the checks of the solver it
+/// switches on: the lattice's units, tau and Mach number (`lbm::params::validate`), the
+/// grains' memory (`dem::params::validate`). `run`, `check` and `bench` load this way.
+pub fn load(path: &std::path::Path, overrides: &[String]) -> Result<LoadedConfig> {
+    solver_checks(crate::config::load(path, overrides)?)
+}
+
+/// As [`load`], from text ([`crate::config::load_str`]).
+pub fn load_str(text: &str, path: &std::path::Path, overrides: &[String]) -> Result<LoadedConfig> {
+    solver_checks(crate::config::load_str(text, path, overrides)?)
+}
+
+fn solver_checks(l: LoadedConfig) -> Result<LoadedConfig> {
+    let checked = if l.config.solvers.lbm { crate::lbm::params::validate(&l.config) } else { crate::dem::params::validate(&l.config) };
+    checked.map_err(|m| crate::error::Error::Config(format!("{}: {m}", l.path.display())))?;
+    Ok(l)
+}
+
 /// What a scene builder hands the solver.
 #[derive(Debug, Clone)]
 pub struct Scene {

@@ -72,7 +72,7 @@ fn replace_number(s: &str, rng: &mut ChaCha8Rng) -> String {
 /// Read a (mutated) config as `check` does: load, validate and build the DEM scene or
 /// derive the lattice.
 pub fn check_config(text: &str, path: &Path) {
-    if let Ok(l) = granflow::config::load_str(text, path, &[]) {
+    if let Ok(l) = granflow::scene::load_str(text, path, &[]) {
         if l.config.solvers.lbm {
             let _ = granflow::lbm::run::derive(&l);
         } else {

@@ -59,7 +59,7 @@ pub fn gpu() -> Option<Arc<GpuContext>> {
 /// panics when the config is accepted.
 pub fn config_error(base: &str, path: &str, overrides: &[&str]) -> String {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    match granflow::config::load_str(base, std::path::Path::new(path), &o) {
+    match granflow::scene::load_str(base, std::path::Path::new(path), &o) {
         Ok(_) => panic!("config with {overrides:?} was accepted"),
         Err(e) => e.to_string(),
     }
