@@ -298,3 +298,54 @@ fn gpu_dem_killed_and_resumed_matches_the_uninterrupted_run() {
     let rows = |d: &Path| std::fs::read_to_string(d.join("series.csv")).unwrap().lines().count();
     assert_eq!(rows(&full), rows(&part), "no series row lost or written twice");
 }
+
+/// A box full of fluid (the plain kernel: one population copy in the AA pattern, Guo
+/// forcing), walls below and above, an initial shear flow.
+const PLAIN_BOX: &str = r#"
+[solvers]
+dem = false
+lbm = true
+free_surface = false
+body_forces = true
+[run]
+max_time = 0.3
+gravity = [0.5, 0.0, -9.81]
+series_interval = 0.002
+fluid_output_interval = 0.05
+screen_interval = 1.0
+checkpoint_interval = 0.05
+[domain]
+size = [0.024, 0.016, 0.016]
+[lbm]
+unit_length = 1.0e-3
+unit_time = 1.0e-4
+unit_density = 1000.0
+tau_min = 0.500001
+tau_max = 1.8
+boundaries = ["periodic", "periodic", "periodic", "periodic", "wall", "wall"]
+initial_velocity = [0.02, 0.01, 0.0]
+[rheology]
+model = "newtonian"
+viscosity = 0.001
+[scene]
+kind = "fluid_block"
+block_min = [0.0, 0.0, 0.0]
+block_max = [0.024, 0.016, 0.016]
+"#;
+
+#[test]
+fn the_plain_lbm_kernel_killed_and_resumed_ends_bit_for_bit_where_the_uninterrupted_run_ends() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("box.toml");
+    std::fs::write(&cfg, PLAIN_BOX).unwrap();
+    let check = Command::new(exe()).args(["check", &cfg.display().to_string()]).output().unwrap();
+    assert!(String::from_utf8_lossy(&check.stdout).contains("stream_collide_plain"), "{}", String::from_utf8_lossy(&check.stdout));
+    let args = |out: &Path| -> Vec<String> { ["run", &cfg.display().to_string(), "--backend", "cpu", "--out", &out.display().to_string(), "--quiet"].iter().map(|s| s.to_string()).collect() };
+    let full = dir.path().join("full");
+    run_to_end(&args(&full));
+    let part = dir.path().join("killed");
+    interrupt(&args(&part), &part, 40, false);
+    let out = resume(&part);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_same_outputs(&full, &part);
+}
