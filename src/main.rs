@@ -32,7 +32,16 @@ enum BackendChoice {
 /// The backend `choice` names; `auto` looks for a hardware adapter (matching `adapter`).
 fn resolve_backend(choice: BackendChoice, adapter: &Option<String>, quiet: bool) -> Backend {
     match choice {
-        BackendChoice::Gpu => Backend::Gpu,
+        BackendChoice::Gpu => {
+            let adapters = granflow::gpu::context::list_adapters();
+            if !quiet && !adapters.is_empty() && adapters.iter().all(|(info, _)| info.device_type == wgpu::DeviceType::Cpu) {
+                eprintln!(
+                    "note: the only GPU adapter is a software one ({}): it checks the shaders, and --backend cpu is about 20x faster here on the DEM column, 2-3x on a plain LBM box",
+                    adapters[0].0.name
+                );
+            }
+            Backend::Gpu
+        }
         BackendChoice::Cpu => Backend::Cpu,
         BackendChoice::Auto => {
             let hardware = granflow::gpu::context::list_adapters()

@@ -16,6 +16,12 @@ pub struct LoadedConfig {
 }
 
 impl LoadedConfig {
+    /// The whole configuration with every default filled in, as TOML (the run folder's
+    /// `config.toml`; a checkpoint names its hash).
+    pub fn resolved_toml(&self) -> String {
+        toml::to_string(&self.config).unwrap_or_else(|_| self.effective_toml.clone())
+    }
+
     /// Resolve a path given in the config relative to the config file's folder.
     pub fn resolve(&self, p: &Path) -> PathBuf {
         if p.is_absolute() {

@@ -25,17 +25,21 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
 }
 
-/// A new wgpu instance over the Vulkan backend (lavapipe where no GPU exists).
+/// The native backends compiled in for this platform (Cargo.toml): Vulkan on Linux
+/// (lavapipe where no GPU exists), Metal on macOS, DX12 and Vulkan on Windows.
+pub const BACKENDS: wgpu::Backends = wgpu::Backends::PRIMARY;
+
+/// A new wgpu instance over the platform's native backends ([`BACKENDS`]).
 pub fn instance() -> wgpu::Instance {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-    desc.backends = wgpu::Backends::VULKAN;
+    desc.backends = BACKENDS;
     wgpu::Instance::new(desc)
 }
 
 /// All adapters found, with their limits (for `granflow-gpu info`).
 pub fn list_adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits)> {
     let inst = instance();
-    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN))
+    pollster::block_on(inst.enumerate_adapters(BACKENDS))
         .into_iter()
         .map(|a| (a.get_info(), a.limits()))
         .collect()
@@ -60,7 +64,7 @@ impl GpuContext {
     pub fn open(name: Option<&str>, needs_of: &mut dyn FnMut(&wgpu::Limits) -> Result<Needs>) -> Result<Self> {
         let inst = instance();
         let adapter = match name {
-            Some(n) => pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN))
+            Some(n) => pollster::block_on(inst.enumerate_adapters(BACKENDS))
                 .into_iter()
                 .find(|a| a.get_info().name.to_lowercase().contains(&n.to_lowercase()))
                 .ok_or_else(|| Error::Gpu(format!("no adapter whose name contains `{n}` (see `granflow-gpu info`)")))?,

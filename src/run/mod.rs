@@ -80,7 +80,7 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
         r
     } else {
         prepare_out_dir(out)?;
-        crate::output::atomic::write_bytes(&out.join("config.toml"), l.effective_toml.as_bytes())?;
+        crate::output::atomic::write_bytes(&out.join("config.toml"), config_text(l).as_bytes())?;
         RunRecord {
             program: folder::program(),
             commit: folder::commit(),
@@ -94,7 +94,7 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
     };
     record.set_status(out, Status::Running)?;
     let mut solver = open(l, opts)?;
-    let d = driver::DriveOptions { out, run: &l.config.run, quiet: opts.quiet, config_hash: checkpoint::text_hash(&l.effective_toml), resume: opts.resume };
+    let d = driver::DriveOptions { out, run: &l.config.run, quiet: opts.quiet, config_hash: checkpoint::text_hash(&l.resolved_toml()), resume: opts.resume };
     let result = drive(&mut solver, &d);
     let status = match &result {
         Ok(_) => Status::Finished,
@@ -106,6 +106,12 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
     }
     let _ = record.set_status(out, status);
     Ok((solver, result))
+}
+
+/// The run folder's `config.toml`: every key with its value, defaults included, after a
+/// header naming the source and the overrides.
+fn config_text(l: &LoadedConfig) -> String {
+    format!("# The effective configuration of this run, every default included.\n# From {}\n\n{}", l.path.display(), l.resolved_toml())
 }
 
 /// Read a run folder for `run --resume`: its record and its effective config (relative
