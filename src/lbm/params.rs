@@ -145,7 +145,7 @@ pub fn validate(c: &Config) -> Result<(), String> {
     check(l.topography_file.is_none(), "lbm.topography_file", "(set)", "terrain from a file is not implemented")?;
     check(l.rotation == [0.0; 3], "lbm.rotation", format!("{:?}", l.rotation), "rotating frames are not implemented")?;
     check(c.run.fluid_lagrangian_interval == 0.0, "run.fluid_lagrangian_interval", c.run.fluid_lagrangian_interval, "fluid nodes as points are not written by this program (use the .vti fields)")?;
-    check(c.run.fluid_recycle_interval == 0.0, "run.fluid_recycle_interval", c.run.fluid_recycle_interval, "fluid restart files are not implemented")?;
+    check(c.run.fluid_recycle_interval == 0.0, "run.fluid_recycle_interval", c.run.fluid_recycle_interval, "fluid restart files are not written: every run keeps checkpoint.bin (run.checkpoint_interval) and continues with run --resume")?;
     check(c.run.fluid_output_interval >= 0.0, "run.fluid_output_interval", c.run.fluid_output_interval, "must be >= 0")?;
     check(c.run.fluid_2d_interval >= 0.0, "run.fluid_2d_interval", c.run.fluid_2d_interval, "must be >= 0")?;
     check(c.run.max_time >= 0.0 && c.run.max_time.is_finite(), "run.max_time", c.run.max_time, "must be >= 0")?;
