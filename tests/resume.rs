@@ -89,6 +89,14 @@ fn interrupt(args: &[String], out: &Path, rows: usize, term: bool) -> std::proce
     child.wait().unwrap()
 }
 
+fn summary(d: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+}
+
+fn rows(d: &Path) -> usize {
+    std::fs::read_to_string(d.join("series.csv")).unwrap().lines().count()
+}
+
 fn resume(dir: &Path) -> std::process::Output {
     Command::new(exe()).args(["run", "--resume", &dir.display().to_string(), "--quiet"]).output().unwrap()
 }
@@ -123,7 +131,6 @@ fn assert_same_outputs(a: &Path, b: &Path) {
         }
         assert!(std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(), "{name} differs");
     }
-    let summary = |d: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap() };
     let (mut sa, mut sb) = (summary(a), summary(b));
     for s in [&mut sa, &mut sb] {
         let o = s.as_object_mut().unwrap();
@@ -170,7 +177,7 @@ fn dem_stopped_by_sigterm_writes_a_checkpoint_exits_interrupted_and_resumes() {
     let part = dir.path().join("term");
     let status = interrupt(&dem_args(&prepared, &part, "cpu"), &part, 150, true);
     assert_eq!(status.code(), Some(exit_code::INTERRUPTED as i32));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(part.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&part);
     assert!(s["stopped"].as_str().unwrap().contains("--resume"), "{s}");
     assert!(std::fs::read_to_string(part.join("run.json")).unwrap().contains("\"interrupted\""));
     let out = resume(&part);
@@ -248,14 +255,12 @@ fn gpu_killed_and_resumed_matches_the_uninterrupted_run() {
     interrupt(&lbm_args(&part, "gpu", "0.1"), &part, 6, false);
     let out = resume(&part);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary = |d: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap() };
     let (a, b) = (summary(&full), summary(&part));
     assert_eq!(a["steps"], b["steps"]);
     for k in ["H_f", "L_f", "mass_final_kg"] {
         let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
         assert!((x - y).abs() <= 1e-5 * x.abs().max(1e-12), "{k}: {x} against {y}");
     }
-    let rows = |d: &Path| std::fs::read_to_string(d.join("series.csv")).unwrap().lines().count();
     assert_eq!(rows(&full), rows(&part), "no series row lost or written twice");
 }
 
@@ -286,7 +291,6 @@ fn gpu_dem_killed_and_resumed_matches_the_uninterrupted_run() {
     interrupt(&short(&part), &part, 8, false);
     let out = resume(&part);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary = |d: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap() };
     let (a, b) = (summary(&full), summary(&part));
     assert_eq!(a["steps"], b["steps"]);
     let d = a["dt"].as_f64().unwrap();
@@ -295,7 +299,6 @@ fn gpu_dem_killed_and_resumed_matches_the_uninterrupted_run() {
         // f32 positions (hi + lo) over 1e4 steps: far below a grain diameter (3 mm)
         assert!((x - y).abs() <= 1e-6, "{k}: {x} against {y} (dt {d})");
     }
-    let rows = |d: &Path| std::fs::read_to_string(d.join("series.csv")).unwrap().lines().count();
     assert_eq!(rows(&full), rows(&part), "no series row lost or written twice");
 }
 

@@ -305,13 +305,7 @@ impl Solver for DemRun {
     fn series(&self) -> Vec<(&'static str, Vec<String>)> {
         let mut v = vec![("series.csv", SERIES.iter().map(|s| s.to_string()).collect())];
         if self.geom.n_obstacles() > 0 {
-            let mut h = vec!["t_s".to_string()];
-            for name in &self.geom.obstacle_names {
-                for comp in ["Fx_N", "Fy_N", "Fz_N"] {
-                    h.push(format!("{name}_{comp}"));
-                }
-            }
-            v.push(("obstacle_force.csv", h));
+            v.push(("obstacle_force.csv", crate::output::csv::per_obstacle_columns(&self.geom.obstacle_names, &["Fx_N", "Fy_N", "Fz_N"])));
         }
         v
     }

@@ -466,13 +466,7 @@ impl Solver for LbmRun {
     fn series(&self) -> Vec<(&'static str, Vec<String>)> {
         let mut v = vec![("series.csv", SERIES.iter().map(|s| s.to_string()).collect())];
         if !self.names.is_empty() {
-            let mut h = vec!["t_s".to_string()];
-            for name in &self.names {
-                for comp in ["Fx_N", "Fy_N", "Fz_N", "Fx_raw_N", "Fx_window_N"] {
-                    h.push(format!("{name}_{comp}"));
-                }
-            }
-            v.push(("obstacle_force.csv", h));
+            v.push(("obstacle_force.csv", crate::output::csv::per_obstacle_columns(&self.names, &["Fx_N", "Fy_N", "Fz_N", "Fx_raw_N", "Fx_window_N"])));
         }
         v
     }

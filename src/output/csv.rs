@@ -74,3 +74,9 @@ impl CsvSeries {
         self.file.sync_data().map_err(|e| Error::Io(format!("syncing {}", self.name), e))
     }
 }
+
+/// The columns of a per-obstacle series: `t_s`, then `NAME_COMPONENT` for each obstacle and
+/// component (`obstacle_force.csv` of both solvers).
+pub fn per_obstacle_columns(names: &[String], components: &[&str]) -> Vec<String> {
+    std::iter::once("t_s".to_string()).chain(names.iter().flat_map(|n| components.iter().map(move |c| format!("{n}_{c}")))).collect()
+}
