@@ -157,7 +157,10 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Run { config, resume, backend, out, set, adapter, quiet } => (|| {
             let (l, opts) = match (config, resume) {
-                (_, Some(dir)) => run::resume_options(&dir, quiet)?,
+                (_, Some(dir)) => {
+                    let (text, config_path, opts) = run::resume_options(&dir, quiet)?;
+                    (granflow::scene::load_str(&text, &config_path, &[])?, opts)
+                }
                 (Some(config), None) => {
                     let l = load(&config, &set)?;
                     let out = out.unwrap_or_else(|| default_out(&config));

@@ -56,7 +56,7 @@ fn the_fluid_block_must_lie_in_the_domain() {
 fn dem_and_lbm_together_and_unimplemented_keys_are_rejected() {
     has(&err(&["solvers.dem=true"]), &["solvers.lbm", "coupling is not implemented"]);
     has(&err(&["lbm.restart_file=\"state.bin\""]), &["lbm.restart_file", "not implemented"]);
-    has(&err(&["run.fluid_recycle_interval=0.1"]), &["run.fluid_recycle_interval", "not implemented"]);
+    has(&err(&["run.fluid_recycle_interval=0.1"]), &["run.fluid_recycle_interval", "run --resume"]);
     has(&err(&["rheology.modle=\"bingham\""]), &["unknown field `modle`"]);
 }
 

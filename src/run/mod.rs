@@ -114,15 +114,16 @@ fn config_text(l: &LoadedConfig) -> String {
     format!("# The effective configuration of this run, every default included.\n# From {}\n\n{}", l.path.display(), l.resolved_toml())
 }
 
-/// Read a run folder for `run --resume`: its record and its effective config (relative
-/// paths in it resolve against the folder of the config it was started from).
-pub fn resume_options(dir: &std::path::Path, quiet: bool) -> Result<(LoadedConfig, RunOptions)> {
+/// Read a run folder for `run --resume`: its record and the text of its effective
+/// config (load it with the config path of the record, so that relative paths in it
+/// resolve against the folder of the config it was started from), and the options of the
+/// resumed run.
+pub fn resume_options(dir: &std::path::Path, quiet: bool) -> Result<(String, PathBuf, RunOptions)> {
     let record = RunRecord::read(dir)?;
     let cfg = dir.join("config.toml");
     let text = std::fs::read_to_string(&cfg).map_err(|e| Error::Config(format!("--resume {}: cannot read config.toml: {e}", dir.display())))?;
-    let l = crate::scene::load_str(&text, &record.config_path, &[])?;
     let opts = RunOptions { backend: record.backend, out: dir.to_path_buf(), adapter: record.adapter.clone(), quiet, resume: true, overrides: record.overrides.clone() };
-    Ok((l, opts))
+    Ok((text, record.config_path, opts))
 }
 
 /// The final deposit as printed after a run.
