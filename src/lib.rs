@@ -6,7 +6,8 @@
 //! twin, GPU driver), [`lbm`] (lattice, rheologies, kernels chosen by the scene's parts,
 //! CPU twins, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
 //! particle files), [`output`] (VTK, CSV, summary, safe writes),
-//! [`run`] (the run driver both solvers plug into: checkpoints, stop reasons), [`compare`] (speed against accuracy over run folders).
+//! [`run`] (the run driver both solvers plug into: checkpoints, stop reasons), [`compare`] (speed against accuracy over run folders), [`sweep`] (runs over a grid of
+//! settings and seeds, and their error against cost).
 
 pub mod compare;
 pub mod config;
@@ -17,4 +18,5 @@ pub mod lbm;
 pub mod output;
 pub mod run;
 pub mod scene;
+pub mod sweep;
 pub mod units;

@@ -114,6 +114,18 @@ enum Cmd {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Run a base config over a grid of keys and seeds (SWEEP.toml: base, backend, outputs,
+    /// seeds, [set], [grid]), in parallel, resumable; writes sweep.csv, sweep.md, sweep.svg.
+    Sweep {
+        /// The sweep file.
+        sweep: PathBuf,
+        /// Runs at a time, each single-threaded (default: the cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The sweep folder (default runs/sweep-<file name>); run again to continue it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Time the DEM or LBM step of a scene on the chosen backends (no output written).
     Bench {
         /// Scene config (TOML; looked for as `run` does).
@@ -274,6 +286,23 @@ fn main() -> ExitCode {
                 let stages: Vec<String> = r.stage_seconds.iter().map(|(n, s)| format!("{n} {:.1}", 1e6 * s / r.steps as f64)).collect();
                 println!("     us/step per stage: {}", stages.join(", "));
             }
+            Ok(())
+        })(),
+        Cmd::Sweep { sweep, jobs, out } => (|| {
+            use granflow::sweep::{report, runner, spec::SweepSpec};
+            let (spec, base) = SweepSpec::read(&sweep)?;
+            let stem = sweep.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{stem}")));
+            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+            let runs = spec.runs();
+            let exe = std::env::current_exe().map_err(|e| Error::Io("finding this program".into(), e))?;
+            runner::run_all(&exe, &base, &spec.backend, &runs, &out, jobs)?;
+            let rows = report::rows(&out, &runs, &spec.outputs);
+            let keys: Vec<String> = spec.grid.keys().cloned().collect();
+            let stats = report::stats(&spec.settings(), &rows, spec.outputs.len());
+            report::write(&out, &keys, &spec.outputs, &rows, &stats)?;
+            print!("{}", std::fs::read_to_string(out.join("sweep.md")).unwrap_or_default());
+            println!("\nsweep: {} (sweep.csv, sweep.md, sweep.svg)", out.display());
             Ok(())
         })(),
         Cmd::Info => {

@@ -1,0 +1,14 @@
+//! `granflow-gpu sweep SWEEP.toml`: a base config, a grid of config keys crossed with a
+//! list of seeds, run as separate processes in parallel (each single-threaded), resumable
+//! (a finished run is skipped, an interrupted one continued with `run --resume`), then
+//! summarised: `sweep.csv` (one row per run), `sweep.md` (per setting: mean and spread over
+//! seeds, error against the finest setting with the finest setting's seed scatter as the
+//! noise floor) and `sweep.svg` (error against wall time).
+//!
+//! - [`spec`]: the sweep file and the runs it names;
+//! - [`runner`]: the parallel runs and their progress;
+//! - [`report`]: the tables and the plot.
+
+pub mod report;
+pub mod runner;
+pub mod spec;

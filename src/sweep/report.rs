@@ -1,0 +1,174 @@
+//! The sweep's tables and plot, from the run folders' `summary.json`:
+//! - `sweep.csv`: one row per run (setting, seed, status, wall time, steps, outputs);
+//! - `sweep.md`: per setting, the mean and half range of each output over the seeds, the
+//!   wall time, and the error of the mean against the finest setting (the one with the
+//!   most steps per simulated second); an error within the finest setting's own seed
+//!   scatter (half range) is "not distinguishable";
+//! - `sweep.svg`: the error of the first output against the mean wall time per setting.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde_json::Value;
+
+use super::spec::{setting_label, Setting, SweepRun};
+use crate::error::{Error, Result};
+
+/// One run's numbers.
+#[derive(Debug, Clone)]
+pub struct RunRow {
+    /// The run.
+    pub run: SweepRun,
+    /// "finished", "stopped: ...", or "missing".
+    pub status: String,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Steps per simulated second (the step's fineness).
+    pub steps_per_s: f64,
+    /// The outputs (NaN where absent, e.g. t_stop of a run that never came to rest).
+    pub values: Vec<f64>,
+}
+
+/// Per setting: the runs' statistics.
+#[derive(Debug, Clone)]
+pub struct SettingStats {
+    /// The setting.
+    pub setting: Setting,
+    /// Runs with a finished summary.
+    pub runs: usize,
+    /// Mean of each output over the runs.
+    pub mean: Vec<f64>,
+    /// Half range of each output over the runs (the seed scatter).
+    pub spread: Vec<f64>,
+    /// Mean wall time [s].
+    pub wall_s: f64,
+    /// Mean steps per simulated second.
+    pub steps_per_s: f64,
+}
+
+/// Read the rows of every run.
+pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
+    runs.iter()
+        .map(|r| {
+            let text = std::fs::read_to_string(out.join("runs").join(&r.name).join("summary.json")).ok();
+            let s: Option<Value> = text.and_then(|t| serde_json::from_str(&t).ok());
+            let num = |key: &str| s.as_ref().and_then(|s| s.get(key)).and_then(Value::as_f64).unwrap_or(f64::NAN);
+            let status = match &s {
+                None => "missing".to_string(),
+                Some(v) => match v.get("stopped").and_then(Value::as_str) {
+                    Some(why) => format!("stopped: {why}"),
+                    None => "finished".into(),
+                },
+            };
+            let (steps, t_end) = (num("steps"), num("t_end"));
+            RunRow { run: r.clone(), status, wall_s: num("wall_s"), steps_per_s: steps / t_end, values: outputs.iter().map(|k| num(k)).collect() }
+        })
+        .collect()
+}
+
+/// Statistics per setting over its finished runs, in the order of the settings.
+pub fn stats(settings: &[Setting], rows: &[RunRow], outputs: usize) -> Vec<SettingStats> {
+    settings
+        .iter()
+        .map(|s| {
+            let mine: Vec<&RunRow> = rows.iter().filter(|r| &r.run.setting == s && r.status == "finished").collect();
+            let n = mine.len();
+            let col = |f: &dyn Fn(&RunRow) -> f64| -> Vec<f64> { mine.iter().map(|r| f(r)).filter(|v| v.is_finite()).collect() };
+            let mean_of = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+            let mut mean = Vec::new();
+            let mut spread = Vec::new();
+            for k in 0..outputs {
+                let v = col(&|r| r.values[k]);
+                mean.push(mean_of(&v));
+                let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+                spread.push(if v.is_empty() { f64::NAN } else { 0.5 * (hi - lo) });
+            }
+            SettingStats { setting: s.clone(), runs: n, mean, spread, wall_s: mean_of(&col(&|r| r.wall_s)), steps_per_s: mean_of(&col(&|r| r.steps_per_s)) }
+        })
+        .collect()
+}
+
+/// The finest setting: the most steps per simulated second among those with runs.
+pub fn finest(stats: &[SettingStats]) -> Option<usize> {
+    (0..stats.len()).filter(|&k| stats[k].runs > 0).max_by(|&a, &b| stats[a].steps_per_s.total_cmp(&stats[b].steps_per_s))
+}
+
+/// Write `sweep.csv`, `sweep.md` and `sweep.svg` into `out`.
+pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], stats: &[SettingStats]) -> Result<()> {
+    let mut csv = String::new();
+    let _ = writeln!(csv, "run,{},seed,status,wall_s,steps_per_simulated_s,{}", keys.join(","), outputs.join(","));
+    for r in rows {
+        let vals: Vec<String> = r.run.setting.iter().map(|(_, v)| super::spec::value_text(v).trim_matches('"').to_string()).collect();
+        let outs: Vec<String> = r.values.iter().map(|v| format!("{v:.6e}")).collect();
+        let status = r.status.replace(',', ";").replace('\n', " ");
+        let _ = writeln!(csv, "{},{},{},{},{:.3},{:.6e},{}", r.run.name, vals.join(","), r.run.seed.map(|s| s.to_string()).unwrap_or_default(), status, r.wall_s, r.steps_per_s, outs.join(","));
+    }
+    crate::output::atomic::write_bytes(&out.join("sweep.csv"), csv.as_bytes())?;
+
+    let reference = finest(stats);
+    let mut md = String::from("# Sweep\n\n");
+    if let Some(f) = reference {
+        let _ = writeln!(md, "Finest setting (most steps per simulated second): `{}`. Errors are |mean - mean of the finest|; \"n.d.\" (not distinguishable) where the error is within the finest setting's seed scatter (half range over its seeds).\n", setting_label(&stats[f].setting));
+    }
+    let head: Vec<String> = outputs.iter().map(|o| format!("{o} (mean ± half range) | error {o}")).collect();
+    let _ = writeln!(md, "| setting | runs | wall [s] | {} |", head.join(" | "));
+    let _ = writeln!(md, "|---|---|---|{}", "---|---|".repeat(outputs.len()));
+    for s in stats {
+        let mut cells = Vec::new();
+        for k in 0..outputs.len() {
+            cells.push(format!("{:.4} ± {:.4}", s.mean[k], s.spread[k]));
+            cells.push(match reference {
+                Some(f) if stats[f].runs > 0 => {
+                    let e = (s.mean[k] - stats[f].mean[k]).abs();
+                    if !e.is_finite() {
+                        "-".into()
+                    } else if e <= stats[f].spread[k] {
+                        format!("{e:.4} n.d.")
+                    } else {
+                        format!("{e:.4}")
+                    }
+                }
+                _ => "-".into(),
+            });
+        }
+        let _ = writeln!(md, "| `{}` | {} | {:.1} | {} |", setting_label(&s.setting), s.runs, s.wall_s, cells.join(" | "));
+    }
+    let stopped: Vec<&RunRow> = rows.iter().filter(|r| r.status != "finished").collect();
+    if !stopped.is_empty() {
+        let _ = writeln!(md, "\nRuns that did not finish:\n");
+        for r in stopped {
+            let _ = writeln!(md, "- `{}`: {}", r.run.name, r.status);
+        }
+    }
+    crate::output::atomic::write_bytes(&out.join("sweep.md"), md.as_bytes())?;
+    if let (Some(f), Some(first)) = (reference, outputs.first()) {
+        plot(&out.join("sweep.svg"), first, stats, f)?;
+    }
+    Ok(())
+}
+
+/// Error of the first output against wall time, one point per setting (the finest at
+/// error 0), with the finest setting's seed scatter as a horizontal line.
+fn plot(path: &Path, output: &str, stats: &[SettingStats], finest: usize) -> Result<()> {
+    let err = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    let points: Vec<(f64, f64, String)> = stats
+        .iter()
+        .filter(|s| s.runs > 0 && s.wall_s.is_finite())
+        .map(|s| (s.wall_s, (s.mean[0] - stats[finest].mean[0]).abs(), setting_label(&s.setting)))
+        .filter(|p| p.1.is_finite())
+        .collect();
+    let x_max = points.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-3) * 1.1;
+    let floor = stats[finest].spread[0];
+    let y_max = points.iter().map(|p| p.1).fold(floor, f64::max).max(1e-12) * 1.2;
+    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root).margin(16).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0.0..x_max, 0.0..y_max).map_err(|e| err(e.to_string()))?;
+    chart.configure_mesh().x_desc("mean wall time per run [s]").y_desc(format!("error of {output} against the finest setting")).draw().map_err(|e| err(e.to_string()))?;
+    chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, floor), (x_max, floor)], RED.stroke_width(1)))).map_err(|e| err(e.to_string()))?.label("seed scatter of the finest setting").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
+    chart
+        .draw_series(points.iter().map(|(x, y, l)| EmptyElement::at((*x, *y)) + Circle::new((0, 0), 4, BLUE.filled()) + Text::new(l.clone(), (6, -6), ("sans-serif", 11).into_font())))
+        .map_err(|e| err(e.to_string()))?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))
+}

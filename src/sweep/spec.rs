@@ -1,0 +1,134 @@
+//! The sweep file:
+//!
+//! ```toml
+//! base = "column.toml"            # the config every run starts from (found as `run` does)
+//! backend = "cpu"                 # "cpu" or "gpu"
+//! outputs = ["H_f", "L_f", "t_stop"]   # summary.json numbers to tabulate
+//! seeds = [1, 2, 3]               # scene.seed values (leave out for a deterministic solver)
+//! [set]                           # overrides of every run
+//! "run.max_time" = 2.0
+//! [grid]                          # keys crossed: one run per combination and seed
+//! "dem.critical_ratio" = [0.01, 0.02, 0.03]
+//! "dem.integrator" = ["verlet", "gear"]
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+
+/// A sweep file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Base config (relative to the sweep file, else found as `run` finds a config).
+    pub base: PathBuf,
+    /// "cpu" (default) or "gpu".
+    #[serde(default = "default_backend")]
+    pub backend: String,
+    /// Numbers of `summary.json` to tabulate.
+    #[serde(default = "default_outputs")]
+    pub outputs: Vec<String>,
+    /// Values of `scene.seed`; empty: one run per setting, without a seed override.
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+    /// Overrides of every run.
+    #[serde(default)]
+    pub set: toml::Table,
+    /// Keys and their values, crossed.
+    pub grid: toml::Table,
+}
+
+fn default_backend() -> String {
+    "cpu".into()
+}
+
+fn default_outputs() -> Vec<String> {
+    ["H_f", "L_f", "angle_deg", "t_stop"].map(String::from).to_vec()
+}
+
+/// One setting: a value for each grid key, in the grid's order.
+pub type Setting = Vec<(String, toml::Value)>;
+
+/// One run of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepRun {
+    /// Its setting.
+    pub setting: Setting,
+    /// Its seed, if the sweep has seeds.
+    pub seed: Option<u64>,
+    /// Folder name inside the sweep's `runs/` (`critical_ratio=0.02+integrator=verlet+seed=1`).
+    pub name: String,
+    /// The `--set` overrides: the sweep's `[set]`, the setting, the seed.
+    pub overrides: Vec<String>,
+}
+
+/// A value as written in an override (`0.01`, `"verlet"`).
+pub fn value_text(v: &toml::Value) -> String {
+    toml::to_string(&toml::Table::from_iter([("v".to_string(), v.clone())])).map(|s| s.trim_start_matches("v = ").trim().to_string()).unwrap_or_default()
+}
+
+/// A setting as printed (`dem.critical_ratio=0.01 dem.integrator=verlet`).
+pub fn setting_label(s: &Setting) -> String {
+    s.iter().map(|(k, v)| format!("{k}={}", value_text(v).trim_matches('"'))).collect::<Vec<_>>().join(" ")
+}
+
+impl SweepSpec {
+    /// Read and check a sweep file.
+    pub fn read(path: &Path) -> Result<(Self, PathBuf)> {
+        let bad = |m: String| Error::Config(format!("{}: {m}", path.display()));
+        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let spec: SweepSpec = toml::from_str(&text).map_err(|e| bad(e.message().to_string()))?;
+        if spec.grid.is_empty() {
+            return Err(bad("`grid` names no key: nothing to sweep".into()));
+        }
+        for (k, v) in &spec.grid {
+            match v.as_array() {
+                Some(a) if !a.is_empty() => {}
+                _ => return Err(bad(format!("grid key `{k}` must be a non-empty array of values"))),
+            }
+        }
+        if !["cpu", "gpu"].contains(&spec.backend.as_str()) {
+            return Err(bad(format!("backend = \"{}\": must be \"cpu\" or \"gpu\"", spec.backend)));
+        }
+        let beside = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+        let base = if beside.exists() { beside } else { crate::config::find(&spec.base)? };
+        // every run's config must load: a bad key or value stops the sweep before it starts
+        for r in spec.runs() {
+            crate::scene::load(&base, &r.overrides).map_err(|e| bad(format!("run {}: {e}", r.name)))?;
+        }
+        Ok((spec, base))
+    }
+
+    /// The settings: every combination of the grid's values, first key slowest.
+    pub fn settings(&self) -> Vec<Setting> {
+        let mut out: Vec<Setting> = vec![vec![]];
+        for (k, v) in &self.grid {
+            let values = v.as_array().cloned().unwrap_or_default();
+            out = out.into_iter().flat_map(|s| values.iter().map(move |x| [s.clone(), vec![(k.clone(), x.clone())]].concat())).collect();
+        }
+        out
+    }
+
+    /// Every run: each setting with each seed.
+    pub fn runs(&self) -> Vec<SweepRun> {
+        let seeds: Vec<Option<u64>> = if self.seeds.is_empty() { vec![None] } else { self.seeds.iter().map(|s| Some(*s)).collect() };
+        let fixed: Vec<String> = self.set.iter().map(|(k, v)| format!("{k}={}", value_text(v))).collect();
+        let mut v = Vec::new();
+        for s in self.settings() {
+            for seed in &seeds {
+                let mut overrides = fixed.clone();
+                overrides.extend(s.iter().map(|(k, x)| format!("{k}={}", value_text(x))));
+                let mut name: String = s.iter().map(|(k, x)| format!("{}={}", k.rsplit('.').next().unwrap_or(k), value_text(x).trim_matches('"'))).collect::<Vec<_>>().join("+");
+                if let Some(seed) = seed {
+                    overrides.push(format!("scene.seed={seed}"));
+                    name.push_str(&format!("+seed={seed}"));
+                }
+                let name = name.chars().map(|c| if c.is_ascii_alphanumeric() || "=+.-_".contains(c) { c } else { '_' }).collect();
+                v.push(SweepRun { setting: s.clone(), seed: *seed, name, overrides });
+            }
+        }
+        v
+    }
+}
