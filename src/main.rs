@@ -115,7 +115,8 @@ enum Cmd {
         plot: Option<PathBuf>,
     },
     /// Run a base config over a grid of keys and seeds (SWEEP.toml: base, backend, outputs,
-    /// seeds, [set], [grid]), in parallel, resumable; writes sweep.csv, sweep.md, sweep.svg.
+    /// seeds, [set], [grid], [zip]), in parallel, resumable; writes sweep.csv, sweep.md,
+    /// sweep.svg.
     Sweep {
         /// The sweep file.
         sweep: PathBuf,
@@ -125,6 +126,9 @@ enum Cmd {
         /// The sweep folder (default runs/sweep-<file name>); run again to continue it.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Print the runs (name and overrides) without running them.
+        #[arg(long)]
+        list: bool,
     },
     /// Time the DEM or LBM step of a scene on the chosen backends (no output written).
     Bench {
@@ -288,9 +292,16 @@ fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Cmd::Sweep { sweep, jobs, out } => (|| {
+        Cmd::Sweep { sweep, jobs, out, list } => (|| {
             use granflow::sweep::{report, runner, spec::SweepSpec};
             let (spec, base) = SweepSpec::read(&sweep)?;
+            if list {
+                println!("base: {}", base.display());
+                for r in spec.runs() {
+                    println!("{}: --set {}", r.name, r.overrides.join(" --set "));
+                }
+                return Ok(());
+            }
             let stem = sweep.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{stem}")));
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
@@ -298,7 +309,7 @@ fn main() -> ExitCode {
             let exe = std::env::current_exe().map_err(|e| Error::Io("finding this program".into(), e))?;
             runner::run_all(&exe, &base, &spec.backend, &runs, &out, jobs)?;
             let rows = report::rows(&out, &runs, &spec.outputs);
-            let keys: Vec<String> = spec.grid.keys().cloned().collect();
+            let keys: Vec<String> = spec.grid.keys().chain(spec.zip.keys()).cloned().collect();
             let stats = report::stats(&spec.settings(), &rows, spec.outputs.len());
             report::write(&out, &keys, &spec.outputs, &rows, &stats)?;
             print!("{}", std::fs::read_to_string(out.join("sweep.md")).unwrap_or_default());

@@ -76,3 +76,14 @@ fn a_bad_sweep_file_is_refused_before_any_run() {
         assert!(!dir.path().join("s").exists());
     }
 }
+
+#[test]
+fn the_shipped_sweeps_name_valid_runs() {
+    for (name, runs) in [("column_verlet", 12), ("column_gear", 12), ("column_lbm", 3)] {
+        let file = format!("{}/configs/sweeps/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let out = Command::new(exe()).args(["sweep", &file, "--list"]).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(text.lines().filter(|l| l.contains(": --set")).count(), runs, "{name}:\n{text}");
+    }
+}

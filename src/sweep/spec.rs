@@ -10,6 +10,9 @@
 //! [grid]                          # keys crossed: one run per combination and seed
 //! "dem.critical_ratio" = [0.01, 0.02, 0.03]
 //! "dem.integrator" = ["verlet", "gear"]
+//! [zip]                           # keys taken together (same length), crossed with the grid
+//! "lbm.unit_length" = [3.2e-3, 1.6e-3]
+//! "lbm.unit_time" = [8e-6, 2e-6]
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -37,7 +40,12 @@ pub struct SweepSpec {
     #[serde(default)]
     pub set: toml::Table,
     /// Keys and their values, crossed.
+    #[serde(default)]
     pub grid: toml::Table,
+    /// Keys whose value lists are taken together, element by element (a refinement path:
+    /// dx with its dt), crossed with the grid.
+    #[serde(default)]
+    pub zip: toml::Table,
 }
 
 fn default_backend() -> String {
@@ -80,8 +88,14 @@ impl SweepSpec {
         let bad = |m: String| Error::Config(format!("{}: {m}", path.display()));
         let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
         let spec: SweepSpec = toml::from_str(&text).map_err(|e| bad(e.message().to_string()))?;
-        if spec.grid.is_empty() {
-            return Err(bad("`grid` names no key: nothing to sweep".into()));
+        if spec.grid.is_empty() && spec.zip.is_empty() {
+            return Err(bad("`grid` and `zip` name no key: nothing to sweep".into()));
+        }
+        let zip_len = spec.zip.values().next().and_then(|v| v.as_array()).map(|a| a.len());
+        for (k, v) in &spec.zip {
+            if v.as_array().map(|a| a.len()) != zip_len || zip_len == Some(0) {
+                return Err(bad(format!("zip key `{k}` must be an array as long as the other zip keys' ({})", zip_len.unwrap_or(0))));
+            }
         }
         for (k, v) in &spec.grid {
             match v.as_array() {
@@ -101,12 +115,20 @@ impl SweepSpec {
         Ok((spec, base))
     }
 
-    /// The settings: every combination of the grid's values, first key slowest.
+    /// The settings: every combination of the grid's values (first key slowest), each
+    /// with every row of the zip keys.
     pub fn settings(&self) -> Vec<Setting> {
         let mut out: Vec<Setting> = vec![vec![]];
         for (k, v) in &self.grid {
             let values = v.as_array().cloned().unwrap_or_default();
             out = out.into_iter().flat_map(|s| values.iter().map(move |x| [s.clone(), vec![(k.clone(), x.clone())]].concat())).collect();
+        }
+        let rows = self.zip.values().next().and_then(|v| v.as_array()).map(|a| a.len()).unwrap_or(0);
+        if rows > 0 {
+            out = out
+                .into_iter()
+                .flat_map(|s| (0..rows).map(move |i| [s.clone(), self.zip.iter().map(|(k, v)| (k.clone(), v.as_array().unwrap()[i].clone())).collect()].concat()))
+                .collect();
         }
         out
     }
