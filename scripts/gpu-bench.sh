@@ -6,7 +6,7 @@
 #   scripts/gpu-bench.sh                 # builds target/release/granflow-gpu if missing
 #   BIN=path/to/granflow-gpu scripts/gpu-bench.sh
 #
-# DEM: the settled a = 4 column (1275 grains; settled on the GPU first when prepared/ has
+# DEM: the settled a = 4 column (1275 grains; settled on the GPU first when .granflow-cache/prepared/ has
 # no state for it), the config's setting (Verlet, cr 0.05) and the Gear reference
 # (cr 0.01, two corrector iterations): us per step and particle-steps/s.
 # LBM: the plain D3Q19 box (../shared/peers/lbm/periodic.toml) at 128^3, 256^3 and 384^3:
