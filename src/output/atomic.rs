@@ -9,11 +9,12 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// The temporary name of `path`: `.NAME.tmp` beside it (hidden, and not matched by the
-/// `*.vtu` / `*.vti` / `*.csv` patterns of readers).
+/// The temporary name of `path`: `.NAME.PID.tmp` beside it (hidden, not matched by the
+/// `*.vtu` / `*.vti` / `*.csv` patterns of readers, and its own for each process, so that
+/// two runs storing the same settled state at once do not write into one file).
 pub fn temporary_name(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// Write `path` through `fill`: into the temporary file, then flush, fsync and rename. On
