@@ -134,6 +134,7 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
         }
         let _ = writeln!(md, "| `{}` | {} | {:.1} | {} |", setting_label(&s.setting), s.runs, s.wall_s, cells.join(" | "));
     }
+    md.push_str(&richardson_section(stats, outputs));
     let stopped: Vec<&RunRow> = rows.iter().filter(|r| r.status != "finished").collect();
     if !stopped.is_empty() {
         let _ = writeln!(md, "\nRuns that did not finish:\n");
@@ -146,6 +147,72 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
         plot(&out.join("sweep.svg"), first, stats, f)?;
     }
     Ok(())
+}
+
+/// Richardson extrapolation of `f` under refinement `h` (three levels, coarse to fine, any
+/// ratios): f(h) = f_0 + C h^p with the observed order p found by bisection on
+/// (f_1 - f_2) / (f_2 - f_3) = (h_1^p - h_2^p) / (h_2^p - h_3^p). Returns (f_0, p), or None
+/// where the three values do not converge monotonically (no order in (0.05, 8) fits).
+pub fn richardson(h: [f64; 3], f: [f64; 3]) -> Option<(f64, f64)> {
+    let (d1, d2) = (f[0] - f[1], f[1] - f[2]);
+    if d2 == 0.0 || d1 == 0.0 || d1.signum() != d2.signum() || !(h[0] > h[1] && h[1] > h[2]) {
+        return None;
+    }
+    let want = d1 / d2;
+    let g = |p: f64| (h[0].powf(p) - h[1].powf(p)) / (h[1].powf(p) - h[2].powf(p)) - want;
+    let (mut lo, mut hi) = (0.05, 8.0);
+    if g(lo).signum() == g(hi).signum() {
+        return None;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid).signum() == g(lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let p = 0.5 * (lo + hi);
+    let c = d2 / (h[1].powf(p) - h[2].powf(p));
+    Some((f[2] - c * h[2].powf(p), p))
+}
+
+/// The extrapolated outputs when the settings are lattices (`lbm.unit_length` swept, with
+/// or without `lbm.unit_time`, nothing else): the three finest, their observed order.
+fn richardson_section(stats: &[SettingStats], outputs: &[String]) -> String {
+    let lattice_only = stats.iter().all(|s| s.setting.iter().all(|(k, _)| k == "lbm.unit_length" || k == "lbm.unit_time"));
+    let dx = |s: &SettingStats| s.setting.iter().find(|(k, _)| k == "lbm.unit_length").and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)));
+    let mut levels: Vec<(f64, &SettingStats)> = stats.iter().filter(|s| s.runs > 0).filter_map(|s| dx(s).map(|d| (d, s))).collect();
+    if !lattice_only || levels.len() < 3 {
+        return String::new();
+    }
+    levels.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let three = &levels[levels.len() - 3..];
+    let h = [three[0].0, three[1].0, three[2].0];
+    let mut md = format!("\nRichardson extrapolation over the three finest lattices (dx = {:.2}, {:.2}, {:.2} mm):\n\n| output | finest | extrapolated (dx -> 0) | observed order |\n|---|---|---|---|\n", h[0] * 1e3, h[1] * 1e3, h[2] * 1e3);
+    for (k, o) in outputs.iter().enumerate() {
+        let f = [three[0].1.mean[k], three[1].1.mean[k], three[2].1.mean[k]];
+        match richardson(h, f) {
+            Some((f0, p)) => md.push_str(&format!("| {o} | {:.5} | {f0:.5} | {p:.2} |\n", f[2])),
+            None => md.push_str(&format!("| {o} | {:.5} | not monotone: no extrapolation | - |\n", f[2])),
+        }
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::richardson;
+
+    #[test]
+    fn richardson_recovers_the_limit_and_order_of_a_power_law() {
+        let f = |h: f64| 2.0 + 3.0 * h.powf(1.5);
+        let h = [3.2e-3, 2.4e-3, 1.6e-3];
+        let (f0, p) = richardson(h, h.map(f)).unwrap();
+        assert!((f0 - 2.0).abs() < 1e-9 && (p - 1.5).abs() < 1e-6, "{f0} {p}");
+        // oscillating values have no order
+        assert!(richardson(h, [1.0, 1.2, 1.1]).is_none());
+    }
 }
 
 /// Error of the first output against wall time, one point per setting (the finest at
