@@ -8,7 +8,7 @@
 //! node. With `rheology.pressure = "overburden"` it is the weight of the material above the
 //! node instead ([`crate::lbm::cpu::overburden`]), the original text's `rho g h`: at
 //! `dt = 2e-6 s` the hydrostatic density signal is 6e-6 and every sound wave of the
-//! weakly compressible lattice moves the density form by as much (README "LBM").
+//! weakly compressible lattice moves the density form by as much (docs/lbm.md and docs/validation.md).
 
 use crate::config::{RheologyConfig, RheologyModel};
 use crate::units::Units;
