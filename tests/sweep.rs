@@ -53,6 +53,7 @@ fn a_sweep_runs_its_grid_times_its_seeds_and_skips_finished_runs_when_called_aga
     assert!(md.contains("Finest setting (most steps per simulated second): `dem.critical_ratio=0.02`"), "{md}");
     assert!(md.contains("| `dem.critical_ratio=0.05` | 2 |"), "{md}");
     assert!(std::fs::read_to_string(out.join("sweep.svg")).unwrap().contains("<svg"));
+    assert!(std::fs::read_to_string(out.join("sweep_outputs.svg")).unwrap().contains("dem.critical_ratio"));
     let second = call();
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(second.status.success() && err.contains("4 runs, 0 to do"), "{err}");

@@ -3,7 +3,8 @@
 //! (a finished run is skipped, an interrupted one continued with `run --resume`), then
 //! summarised: `sweep.csv` (one row per run), `sweep.md` (per setting: mean and spread over
 //! seeds, error against the finest setting with the finest setting's seed scatter as the
-//! noise floor) and `sweep.svg` (error against wall time).
+//! noise floor), `sweep.svg` (error against wall time) and `sweep_outputs.svg` (each output
+//! against the first swept key).
 //!
 //! - [`spec`]: the sweep file and the runs it names;
 //! - [`runner`]: the parallel runs and their progress;

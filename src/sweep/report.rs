@@ -4,7 +4,8 @@
 //!   wall time, and the error of the mean against the finest setting (the one with the
 //!   most steps per simulated second); an error within the finest setting's own seed
 //!   scatter (half range) is "not distinguishable";
-//! - `sweep.svg`: the error of the first output against the mean wall time per setting.
+//! - `sweep.svg`: the error of the first output against the mean wall time per setting;
+//! - `sweep_outputs.svg`: each output (mean and seed half range) against the first key.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -146,7 +147,40 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
     if let (Some(f), Some(first)) = (reference, outputs.first()) {
         plot(&out.join("sweep.svg"), first, stats, f)?;
     }
+    if let Some(key) = keys.first() {
+        plot_outputs(&out.join("sweep_outputs.svg"), key, outputs, stats)?;
+    }
     Ok(())
+}
+
+/// Each output (mean with its seed half range as an error bar) against the first swept
+/// key, one panel per output.
+fn plot_outputs(path: &Path, key: &str, outputs: &[String], stats: &[SettingStats]) -> Result<()> {
+    let err = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    let x_of = |s: &SettingStats| s.setting.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)));
+    let xs: Vec<f64> = stats.iter().filter_map(x_of).collect();
+    if xs.is_empty() {
+        return Ok(());
+    }
+    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+    let pad = 0.1 * (x_hi - x_lo).max(x_hi.abs() * 0.1).max(1e-12);
+    let root = SVGBackend::new(path, (900, 300 * outputs.len().max(1) as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    for (k, panel) in root.split_evenly((outputs.len().max(1), 1)).iter().enumerate() {
+        let pts: Vec<(f64, f64, f64)> = stats.iter().filter(|s| s.runs > 0).filter_map(|s| x_of(s).map(|x| (x, s.mean[k], s.spread[k]))).filter(|p| p.1.is_finite()).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let lo = pts.iter().map(|p| p.1 - p.2.max(0.0)).fold(f64::INFINITY, f64::min);
+        let hi = pts.iter().map(|p| p.1 + p.2.max(0.0)).fold(f64::NEG_INFINITY, f64::max);
+        let m = 0.1 * (hi - lo).max(hi.abs() * 0.05).max(1e-12);
+        let mut chart = ChartBuilder::on(panel).margin(12).x_label_area_size(36).y_label_area_size(60).build_cartesian_2d((x_lo - pad)..(x_hi + pad), (lo - m)..(hi + m)).map_err(|e| err(e.to_string()))?;
+        chart.configure_mesh().x_desc(key).y_desc(outputs[k].as_str()).draw().map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(pts.iter().map(|&(x, y, d)| ErrorBar::new_vertical(x, y - d.max(0.0), y, y + d.max(0.0), BLUE.filled(), 8)))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))
 }
 
 /// Richardson extrapolation of `f` under refinement `h` (three levels, coarse to fine, any
