@@ -206,10 +206,14 @@ fn a_resume_is_refused_for_a_changed_config_a_damaged_checkpoint_and_a_folder_wi
     let cfg = part.join("config.toml");
     let text = std::fs::read_to_string(&cfg).unwrap();
     std::fs::write(&cfg, text.replace("max_time = 2.0", "max_time = 3.0")).unwrap();
+    let before = (std::fs::read(part.join("summary.json")).unwrap(), std::fs::read(part.join("run.json")).unwrap(), std::fs::read(part.join("series.csv")).unwrap());
     let out = resume(&part);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(exit_code::CONFIG as i32), "{err}");
     assert!(err.contains("config.toml was changed"), "{err}");
+    // a refused resume changes nothing in the folder
+    let after = (std::fs::read(part.join("summary.json")).unwrap(), std::fs::read(part.join("run.json")).unwrap(), std::fs::read(part.join("series.csv")).unwrap());
+    assert!(before == after, "a refused resume touched the run folder");
     std::fs::write(&cfg, &text).unwrap();
     // a truncated checkpoint
     let ck = part.join("checkpoint.bin");
@@ -219,6 +223,8 @@ fn a_resume_is_refused_for_a_changed_config_a_damaged_checkpoint_and_a_folder_wi
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(exit_code::CONFIG as i32), "{err}");
     assert!(err.contains("truncated"), "{err}");
+    assert_eq!(std::fs::read(part.join("summary.json")).unwrap(), before.0, "a refused resume keeps the summary");
+    assert!(std::fs::read_to_string(part.join("run.json")).unwrap().contains("\"interrupted\""));
     // another format version
     let mut other = bytes.clone();
     let at = granflow::run::checkpoint::MAGIC.len();

@@ -130,6 +130,30 @@ pub fn write(path: &Path, header: &Header, sections: &Sections) -> Result<()> {
     })
 }
 
+/// Read only the header of a checkpoint (to check it before a resume touches anything).
+pub fn read_header(path: &Path) -> Result<Header> {
+    let bad = |m: String| Error::Input(format!("checkpoint {}: {m}", path.display()));
+    let mut f = std::fs::File::open(path).map_err(|e| Error::Io(format!("reading checkpoint {}", path.display()), e))?;
+    let mut head = vec![0u8; MAGIC.len() + 12];
+    f.read_exact(&mut head).map_err(|_| bad("truncated".into()))?;
+    if !head.starts_with(MAGIC) {
+        return Err(bad("not a granflow checkpoint".into()));
+    }
+    let rest = &head[MAGIC.len()..];
+    let version = u32::from_le_bytes(rest[0..4].try_into().unwrap());
+    if version != VERSION {
+        return Err(bad(format!("format version {version}, this program reads version {VERSION}")));
+    }
+    let hlen = u64::from_le_bytes(rest[4..12].try_into().unwrap());
+    if hlen > 1 << 30 {
+        return Err(bad("header too long".into()));
+    }
+    let mut text = vec![0u8; hlen as usize];
+    f.read_exact(&mut text).map_err(|_| bad("truncated header".into()))?;
+    let table: Table = serde_json::from_slice(&text).map_err(|e| bad(format!("header: {e}")))?;
+    Ok(table.header)
+}
+
 /// Read a checkpoint: its header and sections. A file of another format version, a
 /// truncated file or one that is not a checkpoint is refused with the reason.
 pub fn read(path: &Path) -> Result<(Header, Sections)> {

@@ -134,9 +134,12 @@ pub fn drive(solver: &mut dyn Solver, o: &DriveOptions) -> Result<Finished> {
     }
     match run_loop(solver, o, &reserve) {
         Err(e) => {
-            // a failure before the first sample: the summary says why, where it can
+            // a failure before the first sample: a new run's summary says why, where it
+            // can; a resume leaves the summary of the part before it as it was
             let _ = std::fs::remove_file(&reserve);
-            let _ = crate::output::summary::write(&out.join("summary.json"), &serde_json::json!({ "solver": solver.solver(), "stopped": e.to_string() }));
+            if !o.resume {
+                let _ = crate::output::summary::write(&out.join("summary.json"), &serde_json::json!({ "solver": solver.solver(), "stopped": e.to_string() }));
+            }
             Err(e)
         }
         Ok(r) => r,

@@ -64,8 +64,10 @@ impl RunOptions {
 /// driver's result (the summary, or why the run stopped).
 pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce(&LoadedConfig, &RunOptions) -> Result<S>) -> Result<(S, Result<Finished>)> {
     let out = &opts.out;
+    let mut prior = Status::Running;
     let mut record = if opts.resume {
         let mut r = RunRecord::read(out)?;
+        prior = r.status;
         if r.status == Status::Finished {
             return Err(Error::Config(format!("--resume {}: this run has finished; nothing to continue", out.display())));
         }
@@ -75,6 +77,20 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
                 out.display(),
                 l.config.run.checkpoint_interval
             )));
+        }
+        // the checkpoint must belong to this run before anything is touched
+        let h = checkpoint::read_header(&out.join(CHECKPOINT))?;
+        let solver = if l.config.solvers.lbm { "lbm" } else { "dem" };
+        let backend = match opts.backend {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        };
+        let hash = checkpoint::text_hash(&l.resolved_toml());
+        for (what, have, want) in [("solver", h.solver.as_str(), solver), ("backend", h.backend.as_str(), backend), ("config hash", h.config_hash.as_str(), hash.as_str())] {
+            if have != want {
+                let why = if what == "config hash" { " (config.toml was changed)" } else { "" };
+                return Err(Error::Config(format!("--resume {}: the checkpoint's {what} is {have}, this run's is {want}{why}: nothing was changed; start a new run instead", out.display())));
+            }
         }
         r.resumed += 1;
         r
@@ -99,6 +115,8 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
     let status = match &result {
         Ok(_) => Status::Finished,
         Err(Error::Interrupted(_)) => Status::Interrupted,
+        // a resume refused by its checkpoint leaves the run as it was
+        Err(Error::Config(_) | Error::Input(_)) if opts.resume => prior,
         Err(_) => Status::Stopped,
     };
     if status == Status::Finished {
