@@ -186,17 +186,24 @@ fn plot_outputs(path: &Path, key: &str, outputs: &[String], stats: &[SettingStat
 /// Richardson extrapolation of `f` under refinement `h` (three levels, coarse to fine, any
 /// ratios): f(h) = f_0 + C h^p with the observed order p found by bisection on
 /// (f_1 - f_2) / (f_2 - f_3) = (h_1^p - h_2^p) / (h_2^p - h_3^p). Returns (f_0, p), or None
-/// where the three values do not converge monotonically (no order in (0.05, 8) fits).
-pub fn richardson(h: [f64; 3], f: [f64; 3]) -> Option<(f64, f64)> {
+/// why not: the values oscillate or stand still, or their differences do not shrink the
+/// way any order in (0.05, 8) would make them.
+pub fn richardson(h: [f64; 3], f: [f64; 3]) -> std::result::Result<(f64, f64), &'static str> {
     let (d1, d2) = (f[0] - f[1], f[1] - f[2]);
-    if d2 == 0.0 || d1 == 0.0 || d1.signum() != d2.signum() || !(h[0] > h[1] && h[1] > h[2]) {
-        return None;
+    if !(h[0] > h[1] && h[1] > h[2]) {
+        return Err("the lattices are not three refinements");
+    }
+    if d2 == 0.0 || d1 == 0.0 {
+        return Err("two lattices give the same value");
+    }
+    if d1.signum() != d2.signum() {
+        return Err("the values oscillate under refinement");
     }
     let want = d1 / d2;
     let g = |p: f64| (h[0].powf(p) - h[1].powf(p)) / (h[1].powf(p) - h[2].powf(p)) - want;
     let (mut lo, mut hi) = (0.05, 8.0);
     if g(lo).signum() == g(hi).signum() {
-        return None;
+        return Err("the differences do not shrink under refinement (no order in 0.05-8)");
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
@@ -208,7 +215,7 @@ pub fn richardson(h: [f64; 3], f: [f64; 3]) -> Option<(f64, f64)> {
     }
     let p = 0.5 * (lo + hi);
     let c = d2 / (h[1].powf(p) - h[2].powf(p));
-    Some((f[2] - c * h[2].powf(p), p))
+    Ok((f[2] - c * h[2].powf(p), p))
 }
 
 /// The extrapolated outputs when the settings are lattices (`lbm.unit_length` swept, with
@@ -227,8 +234,8 @@ fn richardson_section(stats: &[SettingStats], outputs: &[String]) -> String {
     for (k, o) in outputs.iter().enumerate() {
         let f = [three[0].1.mean[k], three[1].1.mean[k], three[2].1.mean[k]];
         match richardson(h, f) {
-            Some((f0, p)) => md.push_str(&format!("| {o} | {:.5} | {f0:.5} | {p:.2} |\n", f[2])),
-            None => md.push_str(&format!("| {o} | {:.5} | not monotone: no extrapolation | - |\n", f[2])),
+            Ok((f0, p)) => md.push_str(&format!("| {o} | {:.5} | {f0:.5} | {p:.2} |\n", f[2])),
+            Err(why) => md.push_str(&format!("| {o} | {:.5} | none: {why} | - |\n", f[2])),
         }
     }
     md
@@ -245,7 +252,8 @@ mod tests {
         let (f0, p) = richardson(h, h.map(f)).unwrap();
         assert!((f0 - 2.0).abs() < 1e-9 && (p - 1.5).abs() < 1e-6, "{f0} {p}");
         // oscillating values have no order
-        assert!(richardson(h, [1.0, 1.2, 1.1]).is_none());
+        assert!(richardson(h, [1.0, 1.2, 1.1]).unwrap_err().contains("oscillate"));
+        assert!(richardson(h, [1.0, 1.1, 1.4]).unwrap_err().contains("do not shrink"));
     }
 }
 
