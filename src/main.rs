@@ -195,7 +195,7 @@ fn main() -> ExitCode {
         Cmd::Check { config, set } => (|| {
             let l = load(&config, &set)?;
             if l.config.solvers.lbm {
-                println!("config: {} (valid)", config.display());
+                println!("config: {} (valid)", l.path.display());
                 for line in lbm_run::check_report(&l) {
                     println!("{line}");
                 }
@@ -203,7 +203,7 @@ fn main() -> ExitCode {
             }
             let (_, d) = dem_run::derive(&l)?;
             let p = &d.params;
-            println!("config: {} (valid)", config.display());
+            println!("config: {} (valid)", l.path.display());
             println!("grains: {}", d.grains);
             println!("contact model: {:?}, alpha_n = {:.4}", p.normal_law, p.alpha_n);
             println!("contact time t_coll = {:.4e} s", p.t_coll);
