@@ -41,6 +41,23 @@ pub struct Header {
     pub t: f64,
 }
 
+impl Header {
+    /// `Err` naming the first of solver, backend and config hash in which this checkpoint
+    /// differs from the run that wants to continue from it (in `out`).
+    pub fn matches(&self, solver: &str, backend: &str, config_hash: &str, out: &Path) -> Result<()> {
+        for (what, have, want) in [("solver", self.solver.as_str(), solver), ("backend", self.backend.as_str(), backend), ("config hash", self.config_hash.as_str(), config_hash)] {
+            if have != want {
+                let why = if what == "config hash" { " (config.toml was changed)" } else { "" };
+                return Err(Error::Config(format!(
+                    "--resume {}: the checkpoint's {what} is {have}, this run's is {want}{why}: nothing was changed; start a new run instead",
+                    out.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Serialize, Deserialize)]
 struct Table {
     header: Header,

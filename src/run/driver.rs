@@ -155,21 +155,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
     let total = solver.total_steps();
     let (mut st, mut series, mut pvd) = if o.resume {
         let (header, sections) = checkpoint::read(&out.join(CHECKPOINT))?;
-        let refuse = |what: &str, have: &str, want: &str| {
-            Error::Config(format!(
-                "--resume {}: the checkpoint is of {what} {have}, this run is {want}: start a new run instead",
-                out.display()
-            ))
-        };
-        if header.solver != solver.solver() {
-            return Err(refuse("solver", &header.solver, solver.solver()));
-        }
-        if header.backend != solver.backend() {
-            return Err(refuse("backend", &header.backend, solver.backend()));
-        }
-        if header.config_hash != o.config_hash {
-            return Err(refuse("a config with hash", &header.config_hash, &format!("with config hash {} (config.toml was changed)", o.config_hash)));
-        }
+        header.matches(solver.solver(), solver.backend(), &o.config_hash, out)?;
         let st: DriverState = sections.get_json("driver")?;
         solver.restore(&sections)?;
         if st.series_len.len() != specs.len() {

@@ -64,6 +64,7 @@ impl RunOptions {
 /// driver's result (the summary, or why the run stopped).
 pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce(&LoadedConfig, &RunOptions) -> Result<S>) -> Result<(S, Result<Finished>)> {
     let out = &opts.out;
+    let config_hash = checkpoint::text_hash(&l.resolved_toml());
     let mut prior = Status::Running;
     let mut record = if opts.resume {
         let mut r = RunRecord::read(out)?;
@@ -79,19 +80,12 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
             )));
         }
         // the checkpoint must belong to this run before anything is touched
-        let h = checkpoint::read_header(&out.join(CHECKPOINT))?;
         let solver = if l.config.solvers.lbm { "lbm" } else { "dem" };
         let backend = match opts.backend {
             Backend::Cpu => "cpu",
             Backend::Gpu => "gpu",
         };
-        let hash = checkpoint::text_hash(&l.resolved_toml());
-        for (what, have, want) in [("solver", h.solver.as_str(), solver), ("backend", h.backend.as_str(), backend), ("config hash", h.config_hash.as_str(), hash.as_str())] {
-            if have != want {
-                let why = if what == "config hash" { " (config.toml was changed)" } else { "" };
-                return Err(Error::Config(format!("--resume {}: the checkpoint's {what} is {have}, this run's is {want}{why}: nothing was changed; start a new run instead", out.display())));
-            }
-        }
+        checkpoint::read_header(&out.join(CHECKPOINT))?.matches(solver, backend, &config_hash, out)?;
         r.resumed += 1;
         r
     } else {
@@ -110,7 +104,7 @@ pub fn execute<S: Solver>(l: &LoadedConfig, opts: &RunOptions, open: impl FnOnce
     };
     record.set_status(out, Status::Running)?;
     let mut solver = open(l, opts)?;
-    let d = driver::DriveOptions { out, run: &l.config.run, quiet: opts.quiet, config_hash: checkpoint::text_hash(&l.resolved_toml()), resume: opts.resume };
+    let d = driver::DriveOptions { out, run: &l.config.run, quiet: opts.quiet, config_hash, resume: opts.resume };
     let result = drive(&mut solver, &d);
     let status = match &result {
         Ok(_) => Status::Finished,
