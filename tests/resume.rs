@@ -153,8 +153,14 @@ fn dem_killed_and_resumed_ends_bit_for_bit_where_the_uninterrupted_run_ends() {
     assert!(!status.success());
     let record = std::fs::read_to_string(part.join("run.json")).unwrap();
     assert!(record.contains("\"running\""), "{record}");
-    // only complete files: no temporary file, every frame listed or removed on resume
-    assert!(files(&part).iter().all(|f| !f.display().to_string().ends_with(".tmp")), "{:?}", files(&part));
+    // only complete files under their final names (a write the kill cut short is a
+    // temporary file); the resume removes those and the frames the checkpoint does not list
+    for f in files(&part).iter().map(|f| f.display().to_string()).filter(|f| !f.ends_with(".tmp")) {
+        if f.ends_with(".vtu") || f.ends_with(".pvd") {
+            let text = std::fs::read_to_string(part.join(&f)).unwrap();
+            assert!(text.trim_end().ends_with("</VTKFile>"), "{f} is cut");
+        }
+    }
     let out = resume(&part);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_same_outputs(&full, &part);

@@ -10,7 +10,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{self, Header, Sections};
-use super::folder::{remove_unlisted_frames, CHECKPOINT};
+use super::folder::{tidy_for_resume, CHECKPOINT};
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::output::csv::CsvSeries;
@@ -168,7 +168,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
             .collect::<Result<Vec<_>>>()?;
         let pvd = PvdCollection::with_entries(out.join(solver.collection()), st.frames.clone());
         pvd.write()?;
-        remove_unlisted_frames(out, &st.frames)?;
+        tidy_for_resume(out, &st.frames)?;
         if !o.quiet {
             eprintln!("resuming at step {} (t = {:.6} s) from {}", header.step, header.t, out.join(CHECKPOINT).display());
         }

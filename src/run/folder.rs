@@ -100,15 +100,25 @@ pub fn prepare_out_dir(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out.join("vtk")).map_err(|e| Error::Io(format!("creating {}", out.display()), e))
 }
 
-/// Remove the frames in `vtk/` that a collection does not list (written after the
-/// checkpoint a run resumes from), and leftover temporary files.
-pub fn remove_unlisted_frames(out: &Path, listed: &[(f64, String)]) -> Result<()> {
-    let vtk = out.join("vtk");
-    let Ok(entries) = std::fs::read_dir(&vtk) else { return Ok(()) };
-    for e in entries.flatten() {
-        let name = format!("vtk/{}", e.file_name().to_string_lossy());
-        if !listed.iter().any(|(_, f)| *f == name) {
-            std::fs::remove_file(e.path()).map_err(|err| Error::Io(format!("removing {}", e.path().display()), err))?;
+/// Tidy a run folder for a resume: remove the frames in `vtk/` that the collection does
+/// not list (written after the checkpoint the run resumes from) and the temporary files a
+/// killed process left in the folder (`.NAME.PID.tmp` of a write it did not finish).
+pub fn tidy_for_resume(out: &Path, listed: &[(f64, String)]) -> Result<()> {
+    let remove = |p: &Path| std::fs::remove_file(p).map_err(|err| Error::Io(format!("removing {}", p.display()), err));
+    if let Ok(entries) = std::fs::read_dir(out.join("vtk")) {
+        for e in entries.flatten() {
+            let name = format!("vtk/{}", e.file_name().to_string_lossy());
+            if !listed.iter().any(|(_, f)| *f == name) {
+                remove(&e.path())?;
+            }
+        }
+    }
+    if let Ok(entries) = std::fs::read_dir(out) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with('.') && name.ends_with(".tmp") && e.path().is_file() {
+                remove(&e.path())?;
+            }
         }
     }
     Ok(())
