@@ -72,3 +72,22 @@ impl Default for RunConfig {
         }
     }
 }
+
+impl RunConfig {
+    /// Steps between outputs every `interval` seconds of simulated time at step `dt`
+    /// (at least 1); `u64::MAX` for an interval of 0 (only the first and the last).
+    pub fn steps_every(interval: f64, dt: f64) -> u64 {
+        if interval > 0.0 {
+            ((interval / dt).round() as u64).max(1)
+        } else {
+            u64::MAX
+        }
+    }
+
+    /// Steps between samples of the series at step `dt`: `series_interval`, or the shorter
+    /// `object_interval` when the scene has obstacles and sets one.
+    pub fn sample_steps(&self, dt: f64, obstacles: bool) -> u64 {
+        let interval = if self.object_interval > 0.0 && obstacles { self.series_interval.min(self.object_interval) } else { self.series_interval };
+        ((interval / dt).round() as u64).max(1)
+    }
+}

@@ -227,8 +227,8 @@ impl DemRun {
         let mut b = make_backend(opts, &ctx, params.clone(), geom.clone(), derived.grid, grains.clone(), c.run.steps_per_submit)?;
         let m0 = measure(&grains, params.gravity, gap, c.domain.size);
         let l_i = if geom.gate.is_some() { c.scene.gate_x } else { m0.front };
-        let sample_dt = if c.run.object_interval > 0.0 && geom.n_obstacles() > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
-        let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
+        let every = |interval: f64| crate::config::RunConfig::steps_every(interval, dt);
+        let sample_steps = c.run.sample_steps(dt, geom.n_obstacles() > 0);
         let summary = Summary {
             solver: "dem".into(),
             backend: b.backend().into(),
@@ -262,7 +262,7 @@ impl DemRun {
             n,
             gap,
             total_steps: derived.steps,
-            sample_steps: ((sample_dt / dt).round() as u64).max(1),
+            sample_steps,
             frame_steps: every(c.run.particle_output_interval),
             recycle_steps: every(c.run.recycle_interval),
             m0,

@@ -323,9 +323,8 @@ impl LbmRun {
         let fields0 = b.fields()?;
         let m0 = measure(&topo, &fields0, p.units.dx, gmag);
         let n_obst = names.len();
-        let sample_dt = if c.run.object_interval > 0.0 && n_obst > 0 { c.run.series_interval.min(c.run.object_interval) } else { c.run.series_interval };
-        let sample_steps = ((sample_dt / dt).round() as u64).max(1);
-        let every = |interval: f64| if interval > 0.0 { ((interval / dt).round() as u64).max(1) } else { u64::MAX };
+        let sample_steps = c.run.sample_steps(dt, n_obst > 0);
+        let every = |interval: f64| crate::config::RunConfig::steps_every(interval, dt);
         let summary = LbmSummary {
             solver: "lbm".into(),
             backend: b.backend().into(),
