@@ -64,6 +64,15 @@ impl Units {
     pub fn force_to_si(&self, f: f64) -> f64 {
         f * self.rho * self.dx.powi(4) / (self.dt * self.dt)
     }
+    /// Lattice density to kg/m^3: rho_lattice rho.
+    pub fn density_to_si(&self, rho: f64) -> f64 {
+        rho * self.rho
+    }
+    /// Density [kg/m^3] of a node from its pressure above the gas pressure p [Pa]
+    /// (p = (rho - 1) c_s^2 in lattice units): rho (1 + 3 p dt^2 / (rho dx^2)).
+    pub fn density_of_pressure(&self, p_pa: f64) -> f64 {
+        self.rho + 3.0 * p_pa * (self.dt / self.dx).powi(2)
+    }
     /// Lattice mass to kg: m rho dx^3.
     pub fn mass_to_si(&self, m: f64) -> f64 {
         m * self.rho * self.dx.powi(3)

@@ -82,17 +82,13 @@ fn check_run_output(out_dir: &Path, backend: &str) {
     let files: Vec<&str> = pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|r| r.trim_end_matches("\"/>")).collect();
     assert!(files.len() >= 3, "{pvd}");
     for f in files {
-        let vtk = vtkio::Vtk::import(out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-        match vtk.data {
-            vtkio::model::DataSet::UnstructuredGrid { pieces, .. } => {
-                let piece = pieces[0].load_piece_data(None).unwrap();
-                assert_eq!(piece.num_points(), 12);
-                let names: Vec<String> = piece.data.point.iter().map(|a| a.name().to_string()).collect();
-                for n in ["radius", "velocity", "angular_velocity", "force", "contacts"] {
-                    assert!(names.iter().any(|x| x == n), "{f} lacks {n}: {names:?}");
-                }
-            }
-            other => panic!("{f}: not an unstructured grid: {other:?}"),
+        let vtk = granflow::output::vtk_read::read(&out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(vtk.kind, "UnstructuredGrid", "{f}");
+        assert_eq!(vtk.array("Points", "Points").unwrap().tuples(), 12, "{f}");
+        let names = vtk.names("PointData");
+        for n in ["id", "radius", "mass", "type", "velocity", "angular_velocity", "force", "contacts"] {
+            assert!(names.contains(&n), "{f} lacks {n}: {names:?}");
+            assert_eq!(vtk.array("PointData", n).unwrap().tuples(), 12, "{f}: {n}");
         }
     }
 }
@@ -145,7 +141,8 @@ fn a_diverging_run_stops_with_its_cause_and_keeps_its_output() {
     let dt = s["dt"].as_f64().unwrap();
     let steps = s["steps"].as_u64().unwrap();
     assert!(last.contains(&format!("grains_{steps:010}.vtu")), "{last} against {steps} steps");
-    assert!(last.contains(&format!("timestep=\"{:.6}\"", steps as f64 * dt)), "{last}");
+    let t_last: f64 = last.split("timestep=\"").nth(1).and_then(|r| r.split('"').next()).unwrap().parse().unwrap();
+    assert!((t_last - steps as f64 * dt).abs() < 1e-12, "{last}");
     assert!((s["t_end"].as_f64().unwrap() - steps as f64 * dt).abs() < 1e-12);
     let stopped = s["stopped"].as_str().unwrap();
     assert!(!stopped.contains(&format!("(step {steps})")), "the last good step is not the diverged one: {stopped}");
@@ -234,16 +231,11 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
         let files: Vec<&str> = pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|r| r.trim_end_matches("\"/>")).collect();
         assert!(files.len() >= 3, "{pvd}");
         for f in files {
-            let vtk = vtkio::Vtk::import(out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-            match vtk.data {
-                vtkio::model::DataSet::ImageData { pieces, .. } => {
-                    let piece = pieces[0].load_piece_data(None).unwrap();
-                    let names: Vec<String> = piece.data.cell.iter().map(|a| a.name().to_string()).collect();
-                    for n in ["velocity", "pressure", "viscosity", "fill", "cell_type"] {
-                        assert!(names.iter().any(|x| x == n), "{f} lacks {n}: {names:?}");
-                    }
-                }
-                other => panic!("{f}: not image data: {other:?}"),
+            let vtk = granflow::output::vtk_read::read(&out_dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert_eq!(vtk.kind, "ImageData", "{f}");
+            let names = vtk.names("CellData");
+            for n in ["velocity", "pressure", "density", "viscosity", "fill", "cell_type", "mass"] {
+                assert!(names.contains(&n), "{f} lacks {n}: {names:?}");
             }
         }
     }

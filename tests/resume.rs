@@ -157,8 +157,9 @@ fn dem_killed_and_resumed_ends_bit_for_bit_where_the_uninterrupted_run_ends() {
     // temporary file); the resume removes those and the frames the checkpoint does not list
     for f in files(&part).iter().map(|f| f.display().to_string()).filter(|f| !f.ends_with(".tmp")) {
         if f.ends_with(".vtu") || f.ends_with(".pvd") {
-            let text = std::fs::read_to_string(part.join(&f)).unwrap();
-            assert!(text.trim_end().ends_with("</VTKFile>"), "{f} is cut");
+            let bytes = std::fs::read(part.join(&f)).unwrap();
+            assert!(bytes.ends_with(b"</VTKFile>\n"), "{f} is cut");
+            granflow::output::vtk_read::read(&part.join(&f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         }
     }
     let out = resume(&part);

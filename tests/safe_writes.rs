@@ -40,8 +40,9 @@ fn assert_complete(out: &Path, collection: &str) {
     if let Ok(pvd) = std::fs::read_to_string(out.join(collection)) {
         assert!(pvd.trim_end().ends_with("</VTKFile>"), "{collection} is cut: {pvd}");
         for f in pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|f| f.trim_end_matches("\"/>")) {
-            let text = std::fs::read_to_string(out.join(f)).unwrap_or_else(|e| panic!("{f} listed but unreadable: {e}"));
-            assert!(text.trim_end().ends_with("</VTKFile>"), "{f} is cut");
+            let bytes = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f} listed but unreadable: {e}"));
+            assert!(bytes.ends_with(b"</VTKFile>\n"), "{f} is cut");
+            granflow::output::vtk_read::read(&out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         }
     }
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
@@ -115,7 +116,7 @@ fn a_full_disk_leaves_complete_files_and_a_summary_naming_the_file() {
     assert!(s["steps"].as_u64().unwrap() > 0, "the summary holds the last good state: {s}");
     assert!(std::fs::read_to_string(out.join("run.json")).unwrap().contains("\"stopped\""));
     drop(fs);
-    // the LBM column: its first frame alone does not fit
+    // the LBM column runs out of space within the run
     let fs = Tmpfs::mount("200k").unwrap();
     let out = fs.0.join("lbm");
     let status = Command::new(exe()).args(lbm_args(&out)).output().unwrap();

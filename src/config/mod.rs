@@ -19,6 +19,7 @@ mod scene;
 mod obstacles;
 mod lbm;
 mod rheology;
+mod output;
 mod load;
 mod validate;
 
@@ -29,6 +30,7 @@ pub use scene::*;
 pub use obstacles::*;
 pub use lbm::*;
 pub use rheology::*;
+pub use output::*;
 pub use load::*;
 pub use validate::*;
 
@@ -58,6 +60,9 @@ pub struct Config {
     /// LBM rheology: the apparent viscosity law (physics.md 2.3).
     #[serde(default)]
     pub rheology: RheologyConfig,
+    /// VTK frames: fields, precision, compression, cropping, pieces.
+    #[serde(default)]
+    pub output: OutputConfig,
 }
 
 /// Solver switches of the original code (1 = on). Only what is on runs.

@@ -17,6 +17,7 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     let c = &l.config;
     let d = &c.dem;
     let finite = |v: f64| v.is_finite();
+    c.output.validate()?;
     check(!c.solvers.coriolis, "solvers.coriolis", true, "rotating frames are not implemented")?;
     check(!c.solvers.centrifugal, "solvers.centrifugal", true, "rotating frames are not implemented")?;
     check(c.solvers.dem || c.solvers.lbm, "solvers.dem", false, "no solver is switched on: nothing would run")?;

@@ -20,7 +20,8 @@ use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use super::measure::{measure, surface_slope_deg, Measures};
 use crate::output::summary::{ObstaclePeak, Summary};
-use crate::output::vtk::write_grains_vtu;
+use crate::output::frames::Frame;
+use crate::output::grains_vtu::grain_frame;
 use crate::run::checkpoint::Sections;
 use crate::run::{Backend, Finished, RunEnd, RunOptions, Sample, Solver};
 use crate::scene::{self, particle_file, Scene};
@@ -183,6 +184,7 @@ pub struct DemRun {
     track: DemTrack,
     last_good: Snapshot,
     last_m: Measures,
+    output: crate::config::OutputConfig,
     /// The summary of the finished run.
     pub summary: Summary,
 }
@@ -252,7 +254,10 @@ impl DemRun {
             l_i,
             ..Default::default()
         };
-        let last_good = b.snapshot()?;
+        // the forces of the t = 0 frame: one evaluation of the initial state (the backend
+        // evaluates only when it steps)
+        let mut last_good = b.snapshot()?;
+        last_good.forces = crate::dem::step::first_forces(&params, &geom, derived.grid, &last_good.grains);
         Ok(Self {
             b,
             params,
@@ -269,6 +274,7 @@ impl DemRun {
             track,
             last_good,
             last_m: m0,
+            output: c.output.clone(),
             summary,
         })
     }
@@ -360,11 +366,12 @@ impl Solver for DemRun {
         self.last_m = m;
         Ok(Sample { t, rows, moving, line })
     }
-    fn write_frame(&mut self, out: &Path) -> Result<(f64, String)> {
+    fn frame(&mut self) -> Result<Frame> {
         let step = self.track.last_step;
-        let name = format!("vtk/grains_{step:010}.vtu");
-        write_grains_vtu(&out.join(&name), &self.last_good.grains, &self.last_good.forces)?;
-        Ok((step as f64 * self.params.dt, name))
+        Ok(grain_frame(step, step as f64 * self.params.dt, &self.last_good.grains, &self.last_good.forces, &self.output))
+    }
+    fn background_frames(&self) -> bool {
+        self.output.background
     }
     fn save(&mut self, s: &mut Sections) -> Result<()> {
         s.put_json("dem.track", &self.track)?;

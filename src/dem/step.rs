@@ -173,6 +173,15 @@ impl CpuDem {
 
 }
 
+/// The forces and contact counts of `grains` as they stand, from one evaluation of the
+/// CPU reference with no contact history (what the first step of a run starts from):
+/// what the frame at t = 0 shows.
+pub fn first_forces(params: &DemParams, geom: &Geometry, grid: Grid, grains: &Grains) -> GrainForces {
+    let mut d = CpuDem::new(params.clone(), geom.clone(), grid, grains.clone());
+    d.evaluate(&mut |_, _| {});
+    d.forces
+}
+
 impl DemBackend for CpuDem {
     fn backend(&self) -> &'static str {
         "cpu"

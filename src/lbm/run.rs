@@ -20,7 +20,8 @@ use super::step::{passes, CpuLbm, LbmBackend, PlainCpuLbm};
 use crate::config::LoadedConfig;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::output::vti::write_fluid_vti;
+use crate::output::fluid_vti::fluid_frame;
+use crate::output::frames::Frame;
 use crate::run::checkpoint::Sections;
 use crate::run::{Backend, Finished, RunEnd, RunOptions, Sample, Solver};
 use crate::units::CS2;
@@ -287,6 +288,7 @@ pub struct LbmRun {
     track: LbmTrack,
     last_good: Vec<NodeFields>,
     last_m: LbmMeasures,
+    output: crate::config::OutputConfig,
     /// The summary of the finished run.
     pub summary: LbmSummary,
 }
@@ -357,6 +359,7 @@ impl LbmRun {
             window_samples: ((c.lbm.force_window / (sample_steps as f64 * dt)).round() as usize).max(1),
             track: LbmTrack { summary: summary.clone(), windows: vec![Default::default(); n_obst], energy_min: (m0.kinetic + m0.potential, 0.0), ..Default::default() },
             last_good: fields0,
+            output: c.output.clone(),
             last_m: m0,
             summary,
             names,
@@ -523,11 +526,12 @@ impl Solver for LbmRun {
         self.last_m = m;
         Ok(Sample { t, rows, moving: m.kinetic > self.run.rest_energy_ratio * pe0, line })
     }
-    fn write_frame(&mut self, out: &Path) -> Result<(f64, String)> {
+    fn frame(&mut self) -> Result<Frame> {
         let step = self.track.last_step;
-        let name = format!("vtk/fluid_{step:010}.vti");
-        write_fluid_vti(&out.join(&name), self.topo.dims, self.p.units.dx, &self.last_good)?;
-        Ok((step as f64 * self.p.units.dt, name))
+        Ok(fluid_frame(step, step as f64 * self.p.units.dt, self.topo.dims, self.p.units.dx, &self.last_good, &self.output))
+    }
+    fn background_frames(&self) -> bool {
+        self.output.background
     }
     fn save(&mut self, s: &mut Sections) -> Result<()> {
         s.put_json("lbm.track", &self.track)?;

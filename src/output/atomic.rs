@@ -54,8 +54,3 @@ pub fn sync_folder(path: &Path) {
     }
 }
 
-/// An I/O error from a library writer that reports its own error type (vtkio), kept with
-/// its message.
-pub fn other(e: impl std::fmt::Display) -> std::io::Error {
-    std::io::Error::other(e.to_string())
-}

@@ -14,7 +14,8 @@ use super::folder::{tidy_for_resume, CHECKPOINT};
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::output::csv::CsvSeries;
-use crate::output::vtk::PvdCollection;
+use crate::output::frames::{Frame, FrameWriter};
+use crate::output::pvd::PvdCollection;
 
 /// What a solver reports after each sample interval.
 #[derive(Debug, Clone)]
@@ -56,7 +57,7 @@ pub struct Finished {
 }
 
 /// A solver as the run driver sees it: prepare (its constructor), advance, measure
-/// (`sample`), snapshot (`write_frame`), checkpoint (`save`), restore, finish.
+/// (`sample`), snapshot (`frame`), checkpoint (`save`), restore, finish.
 pub trait Solver {
     /// "dem" or "lbm".
     fn solver(&self) -> &'static str;
@@ -81,9 +82,11 @@ pub trait Solver {
     /// last good state. Solver-specific files that fall due (restart particles, maps) are
     /// written into `out` here.
     fn sample(&mut self, step: u64, out: &Path) -> Result<Sample>;
-    /// Write the last good state as a frame into `out/vtk`; returns its time [s] and its
-    /// path relative to `out`.
-    fn write_frame(&mut self, out: &Path) -> Result<(f64, String)>;
+    /// The last good state as a frame (a copy of its output fields, written into
+    /// `out/vtk` by the frame writer, maybe on its own thread).
+    fn frame(&mut self) -> Result<Frame>;
+    /// Write the frames on a background thread (`output.background`).
+    fn background_frames(&self) -> bool;
     /// Put the state and the running measurements into a checkpoint.
     fn save(&mut self, s: &mut Sections) -> Result<()>;
     /// Take the state and the running measurements from a checkpoint of the same scene.
@@ -153,7 +156,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
     let specs = solver.series();
     let dt = solver.dt();
     let total = solver.total_steps();
-    let (mut st, mut series, mut pvd) = if o.resume {
+    let (mut st, mut series, mut frames) = if o.resume {
         let (header, sections) = checkpoint::read(&out.join(CHECKPOINT))?;
         header.matches(solver.solver(), solver.backend(), &o.config_hash, out)?;
         let st: DriverState = sections.get_json("driver")?;
@@ -169,10 +172,11 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
         let pvd = PvdCollection::with_entries(out.join(solver.collection()), st.frames.clone());
         pvd.write()?;
         tidy_for_resume(out, &st.frames)?;
+        let frames = FrameWriter::new(out, pvd, solver.background_frames());
         if !o.quiet {
             eprintln!("resuming at step {} (t = {:.6} s) from {}", header.step, header.t, out.join(CHECKPOINT).display());
         }
-        (st, series, pvd)
+        (st, series, frames)
     } else {
         let mut series = specs
             .iter()
@@ -184,10 +188,9 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
                 s.row(r)?;
             }
         }
-        let mut pvd = PvdCollection::new(out.join(solver.collection()));
-        let (t, name) = solver.write_frame(out)?;
-        pvd.add(t, &name)?;
-        (DriverState { next_line: o.run.screen_interval, ..Default::default() }, series, pvd)
+        let mut frames = FrameWriter::new(out, PvdCollection::new(out.join(solver.collection())), solver.background_frames());
+        frames.submit(solver.frame()?)?;
+        (DriverState { next_line: o.run.screen_interval, ..Default::default() }, series, frames)
     };
 
     let sample_steps = solver.sample_steps().max(1);
@@ -200,12 +203,13 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
     let t_start = Instant::now();
     let mut last_checkpoint = Instant::now();
     let mut stop: Option<Error> = None;
-    let checkpoint = |solver: &mut dyn Solver, st: &mut DriverState, series: &mut [CsvSeries], pvd: &PvdCollection| -> Result<()> {
+    let checkpoint = |solver: &mut dyn Solver, st: &mut DriverState, series: &mut [CsvSeries], frames: &mut FrameWriter| -> Result<()> {
         for s in series.iter_mut() {
             s.sync()?;
         }
+        frames.flush()?;
         st.series_len = series.iter().map(|s| s.len()).collect();
-        st.frames = pvd.entries().to_vec();
+        st.frames = frames.entries();
         st.wall_s = wall0 + t_start.elapsed().as_secs_f64();
         let mut sections = Sections::default();
         sections.put_json("driver", st)?;
@@ -240,8 +244,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
                 }
             }
             if step / frame_steps != (step - k) / frame_steps {
-                let (tf, name) = solver.write_frame(out)?;
-                pvd.add(tf, &name)?;
+                frames.submit(solver.frame()?)?;
             }
             Ok(())
         })();
@@ -267,7 +270,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
             break;
         }
         if super::signals::requested() {
-            stop = Some(match checkpoint(solver, &mut st, &mut series, &pvd) {
+            stop = Some(match checkpoint(solver, &mut st, &mut series, &mut frames) {
                 Ok(()) => Error::Interrupted(format!(
                     "stopped by a signal at step {step} (t = {t:.6} s); checkpoint written: continue with `granflow-gpu run --resume {}`",
                     out.display()
@@ -278,7 +281,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
         }
         let every = o.run.checkpoint_interval;
         if every > 0.0 && last_checkpoint.elapsed().as_secs_f64() >= every && st.step < total {
-            if let Err(e) = checkpoint(solver, &mut st, &mut series, &pvd) {
+            if let Err(e) = checkpoint(solver, &mut st, &mut series, &mut frames) {
                 stop = Some(e);
                 break;
             }
@@ -294,7 +297,15 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
     // summary when nothing failed before.
     let summary_path = out.join("summary.json");
     let mut written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);
-    let last = solver.write_frame(out).and_then(|(t, name)| pvd.add(t, &name)).and_then(|_| solver.write_final(out));
+    // an error of an earlier frame written in the background shows here, after the last
+    // (the last sample's frame may be written already: then it is not written again)
+    let earlier = frames.flush();
+    let last = solver
+        .frame()
+        .and_then(|f| if frames.entries().last().is_some_and(|(_, name)| *name == f.name) { Ok(()) } else { frames.submit(f) })
+        .and_then(|_| frames.flush())
+        .and(earlier)
+        .and_then(|_| solver.write_final(out));
     if let (Err(e), None) = (&last, &stop) {
         end.stopped = Some(e.to_string());
         written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);

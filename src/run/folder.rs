@@ -108,7 +108,15 @@ pub fn tidy_for_resume(out: &Path, listed: &[(f64, String)]) -> Result<()> {
     if let Ok(entries) = std::fs::read_dir(out.join("vtk")) {
         for e in entries.flatten() {
             let name = format!("vtk/{}", e.file_name().to_string_lossy());
-            if !listed.iter().any(|(_, f)| *f == name) {
+            // a folder of pieces belongs to the `.pvtu` / `.pvti` of the same stem
+            let is_dir = e.path().is_dir();
+            let kept = listed.iter().any(|(_, f)| if is_dir { Path::new(f).with_extension("") == Path::new(&name) } else { *f == name });
+            if kept {
+                continue;
+            }
+            if is_dir {
+                std::fs::remove_dir_all(e.path()).map_err(|err| Error::Io(format!("removing {}", e.path().display()), err))?;
+            } else {
                 remove(&e.path())?;
             }
         }

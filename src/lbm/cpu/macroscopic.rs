@@ -12,6 +12,8 @@ pub struct NodeFields {
     pub velocity: [f64; 3],
     /// Pressure above the gas pressure, (rho - 1) / 3 [Pa].
     pub pressure: f64,
+    /// Density rho [kg/m^3] (0 in gas and solid nodes).
+    pub density: f64,
     /// Dynamic viscosity of the last collision, rho (tau - 1/2) / 3 [Pa s].
     pub viscosity: f64,
     /// Fill (1 liquid, 0 gas).
@@ -38,6 +40,7 @@ pub fn macroscopic(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellSt
             NodeFields {
                 velocity: c.u.map(|v| u.velocity_to_si(v)),
                 pressure: u.stress_to_si((c.rho - 1.0) / 3.0),
+                density: u.density_to_si(c.rho),
                 viscosity: u.viscosity_to_si(c.rho * (c.tau - 0.5) / 3.0),
                 fill: surface[n].fill,
                 cell_type: ty,

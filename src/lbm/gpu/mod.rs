@@ -18,7 +18,7 @@ use crate::gpu::GpuContext;
 use super::cpu::macroscopic::NodeFields;
 use super::lattice::Q;
 use super::params::LbmParams;
-use super::state::{CellState, Lattice, Surface};
+use super::state::{CellState, Lattice, Surface, INTERFACE, LIQUID};
 use super::step::LbmBackend;
 
 /// The uniform parameters of every LBM pass (`struct Params` in `shaders/lbm/common.wgsl`).
@@ -376,13 +376,16 @@ impl LbmBackend for GpuLbm {
         self.ctx.queue.submit([enc.finish()]);
         let v: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.fields)?;
         let n = self.n;
+        let units = self.params.units;
         Ok((0..n)
             .map(|k| {
                 let a = v[k];
                 let b = v[n + k];
+                let ty = b[2] as u32;
                 NodeFields {
                     velocity: [a[0] as f64, a[1] as f64, a[2] as f64],
                     pressure: a[3] as f64,
+                    density: if ty == INTERFACE || ty == LIQUID { units.density_of_pressure(a[3] as f64) } else { 0.0 },
                     viscosity: b[0] as f64,
                     fill: b[1] as f64,
                     cell_type: b[2] as u32,

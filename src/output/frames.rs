@@ -1,0 +1,125 @@
+//! Frames written beside the solver: the solver hands over a [`Frame`] that owns a copy
+//! of its data, a background thread writes it and adds it to the `.pvd` collection, and
+//! the solver goes on. At most one frame waits while another is written (bounded memory:
+//! the solver blocks on a third), and a frame is listed in the collection only once its
+//! files are complete.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+
+use super::pvd::PvdCollection;
+use crate::error::{Error, Result};
+
+/// A frame ready to be written: its time, its entry in the collection and the writer of
+/// its files (which owns the data).
+pub struct Frame {
+    /// Time [s].
+    pub t: f64,
+    /// File listed in the collection, relative to the run folder (`vtk/grains_...vtu`).
+    pub name: String,
+    /// Writes the frame's files into the run folder.
+    pub write: Box<dyn FnOnce(&Path) -> Result<()> + Send>,
+}
+
+/// Frames in flight and the first error of the background thread.
+#[derive(Default)]
+struct Pending {
+    count: usize,
+    error: Option<Error>,
+}
+
+type Shared = Arc<(Mutex<Pending>, Condvar)>;
+
+/// Writes frames into a run folder, on a background thread (`output.background`) or in
+/// the caller's, and keeps the collection.
+pub struct FrameWriter {
+    out: PathBuf,
+    pvd: Arc<Mutex<PvdCollection>>,
+    worker: Option<(SyncSender<Frame>, JoinHandle<()>)>,
+    pending: Shared,
+}
+
+impl FrameWriter {
+    /// A writer into `out` that adds to `pvd`; `background` starts the writing thread.
+    pub fn new(out: &Path, pvd: PvdCollection, background: bool) -> Self {
+        let pvd = Arc::new(Mutex::new(pvd));
+        let pending: Shared = Arc::default();
+        let worker = background.then(|| {
+            let (tx, rx) = sync_channel::<Frame>(0);
+            let (out, pvd, pending) = (out.to_path_buf(), pvd.clone(), pending.clone());
+            let handle = std::thread::Builder::new()
+                .name("frame-writer".into())
+                .spawn(move || {
+                    for f in rx {
+                        let r = write_and_list(&out, &pvd, f);
+                        let (m, cv) = &*pending;
+                        let mut p = m.lock().expect("frame writer state");
+                        if let (Err(e), None) = (r, &p.error) {
+                            p.error = Some(e);
+                        }
+                        p.count -= 1;
+                        cv.notify_all();
+                    }
+                })
+                .expect("start the frame writer thread");
+            (tx, handle)
+        });
+        Self { out: out.to_path_buf(), pvd, worker, pending }
+    }
+
+    /// Hand over a frame. In the background it waits while the thread still holds a
+    /// frame not yet started; an error of an earlier frame is returned here.
+    pub fn submit(&mut self, frame: Frame) -> Result<()> {
+        let Some((tx, _)) = &self.worker else {
+            return write_and_list(&self.out, &self.pvd, frame);
+        };
+        self.take_error()?;
+        self.pending.0.lock().expect("frame writer state").count += 1;
+        if tx.send(frame).is_err() {
+            return Err(Error::Output("the frame writer thread has stopped".into()));
+        }
+        Ok(())
+    }
+
+    /// Wait until every frame handed over is written and listed; the first error.
+    pub fn flush(&mut self) -> Result<()> {
+        let (m, cv) = &*self.pending;
+        let mut p = m.lock().expect("frame writer state");
+        while p.count > 0 {
+            p = cv.wait(p).expect("frame writer state");
+        }
+        match p.error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The collection's entries (time [s], file) written so far.
+    pub fn entries(&self) -> Vec<(f64, String)> {
+        self.pvd.lock().expect("collection").entries().to_vec()
+    }
+
+    fn take_error(&self) -> Result<()> {
+        match self.pending.0.lock().expect("frame writer state").error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for FrameWriter {
+    fn drop(&mut self) {
+        if let Some((tx, handle)) = self.worker.take() {
+            drop(tx);
+            let _ = handle.join();
+        }
+    }
+}
+
+/// Write a frame, then list it.
+fn write_and_list(out: &Path, pvd: &Mutex<PvdCollection>, f: Frame) -> Result<()> {
+    (f.write)(out)?;
+    pvd.lock().expect("collection").add(f.t, &f.name)
+}
