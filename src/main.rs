@@ -211,6 +211,10 @@ fn main() -> ExitCode {
             println!("steps: {} (run.max_time = {} s)", d.steps, l.config.run.max_time);
             println!("grid: {:?} cells of {:.3e} m", d.grid.dims, d.grid.cell_size);
             println!("estimated GPU memory: {:.2} MiB", d.gpu_bytes as f64 / 1048576.0);
+            println!("{}", granflow::run::memory::host_fit_line(d.grains as u64, granflow::dem::params::host_bytes_per_grain(p.max_contacts as u32), "grains"));
+            for line in dem_run::adapter_fit(d.grains, p) {
+                println!("{line}");
+            }
             println!("passes per step: {}", d.passes.join(", "));
             println!(
                 "GPU dispatches per step: {} (steps_per_submit = {} steps in one compute pass per submission)",

@@ -137,6 +137,10 @@ fn assert_same_outputs(a: &Path, b: &Path) {
         for k in ["wall_s", "particle_steps_per_s", "mlups", "mlups_fluid", "stage_seconds", "settle_wall_s"] {
             o.remove(k);
         }
+        // seconds of writing differ; the frames and bytes written do not
+        let f = o.get_mut("frames").and_then(|f| f.as_object_mut()).expect("frames in the summary");
+        f.remove("write_s");
+        f.remove("slowest_s");
     }
     assert_eq!(sa, sb);
 }

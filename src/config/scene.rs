@@ -43,6 +43,12 @@ pub struct SceneConfig {
     /// Grid rows along z.
     #[serde(default = "default_rows")]
     pub rows: u32,
+    /// Grid layers along y: 1 (the default) is the quasi-two-dimensional column of
+    /// scenes.md section 1, one grain between the glass walls at y = W/2 +- `jitter_y`;
+    /// more fills a wide channel with `columns x layers x rows` grains at the grid
+    /// spacing, centres at `(j + 0.5) spacing` in y (a three-dimensional column).
+    #[serde(default = "default_layers")]
+    pub layers: u32,
     /// Mean grain diameter d [m].
     #[serde(default = "default_diameter")]
     pub diameter: f64,
@@ -103,6 +109,9 @@ fn default_columns() -> u32 {
 }
 fn default_rows() -> u32 {
     85
+}
+fn default_layers() -> u32 {
+    1
 }
 fn default_diameter() -> f64 {
     2.0e-3

@@ -116,8 +116,16 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
             &format!("the top row reaches z = {z_top:.4} m, above the domain ({} m)", c.domain.size[2]),
         )?;
         let w = c.domain.size[1];
+        check(s.layers >= 1, "scene.layers", s.layers, "need at least one layer")?;
+        let y_last = (s.layers as f64 - 0.5) * spacing + s.jitter_y + rmax;
         check(
-            2.0 * rmax <= w && s.jitter_y <= 0.5 * w - rmax + 1e-12,
+            s.layers == 1 || y_last <= w,
+            "scene.layers",
+            s.layers,
+            &format!("the last grid layer reaches y = {y_last:.5} m, through the wall at {w} m"),
+        )?;
+        check(
+            s.layers > 1 || (2.0 * rmax <= w && s.jitter_y <= 0.5 * w - rmax + 1e-12),
             "scene.jitter_y",
             s.jitter_y,
             &format!("grains of diameter up to {:.5} m with this jitter do not fit in the cell thickness {w} m", 2.0 * rmax),

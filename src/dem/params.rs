@@ -141,7 +141,7 @@ pub fn host_bytes_per_grain(max_contacts: u32) -> u64 {
 pub fn validate(c: &crate::config::Config) -> std::result::Result<(), String> {
     let s = &c.scene;
     if s.kind == crate::config::SceneKind::Column {
-        let grains = s.columns as u64 * s.rows as u64;
+        let grains = s.columns as u64 * s.rows as u64 * s.layers.max(1) as u64;
         crate::run::memory::check_host("scene.columns", grains, host_bytes_per_grain(c.dem.max_contacts), "grains")?;
     }
     Ok(())

@@ -79,6 +79,26 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     Ok((sc, d))
 }
 
+/// For each adapter found: the largest grain count whose largest storage binding (the
+/// contact table, or the grains) fits its limit, against this scene's. wgpu does not report
+/// an adapter's memory: compare the estimated GPU memory with the card's.
+pub fn adapter_fit(n: usize, p: &DemParams) -> Vec<String> {
+    let per_grain = crate::dem::gpu::needs(1, p).max_binding_bytes.max(1);
+    crate::gpu::context::list_adapters()
+        .iter()
+        .map(|(info, lim)| {
+            let binding = lim.max_storage_buffer_binding_size;
+            let largest = (binding / per_grain).min(65535 * 64);
+            format!(
+                "adapter {}: largest scene {largest} grains within its {} MiB storage binding and one dispatch; this one ({n}) {}",
+                crate::gpu::context::describe(info),
+                binding >> 20,
+                if n as u64 <= largest { "fits" } else { "does NOT fit" }
+            )
+        })
+        .collect()
+}
+
 fn make_backend(
     opts: &RunOptions,
     ctx: &Option<Arc<GpuContext>>,

@@ -166,9 +166,7 @@ pub fn validate(c: &Config) -> Result<(), String> {
     let nodes: usize = dims.iter().product();
     check(nodes >= 8, "lbm.unit_length", l.unit_length, &format!("the domain is only {dims:?} nodes"))?;
     check(nodes < (1 << 31) / 19, "lbm.unit_length", l.unit_length, &format!("{dims:?} = {nodes} nodes do not fit 32-bit population indices"))?;
-    // the general kernel's host state, plus the output fields of two samples
-    let per_node = super::features::Kernel::General.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64;
-    crate::run::memory::check_host("lbm.unit_length", nodes as u64, per_node, "nodes")?;
+    crate::run::memory::check_host("lbm.unit_length", nodes as u64, host_bytes_per_node(), "nodes")?;
     // rheology
     check(r.viscosity >= 0.0 && r.viscosity.is_finite(), "rheology.viscosity", r.viscosity, "must be >= 0 [Pa s]")?;
     check(r.plastic_viscosity >= 0.0, "rheology.plastic_viscosity", r.plastic_viscosity, "must be >= 0 [Pa s]")?;
@@ -231,4 +229,11 @@ pub fn validate(c: &Config) -> Result<(), String> {
     }
     check(c.obstacles.len() <= 4, "obstacles", c.obstacles.len(), "at most 4 obstacles")?;
     Ok(())
+}
+
+/// Host memory per node of a run on the CPU path [bytes], an upper bound for every
+/// kernel: the general kernel's state plus the output fields of two samples (the last good
+/// one and the new one).
+pub fn host_bytes_per_node() -> u64 {
+    super::features::Kernel::General.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64
 }

@@ -104,6 +104,7 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
     if r.is_constant() {
         v.push("rheology: constant tau (no per-node evaluation)".into());
     }
+    v.push(crate::run::memory::host_fit_line(p.nodes() as u64, super::params::host_bytes_per_node(), "nodes"));
     v.extend(adapter_fit(p));
     v
 }

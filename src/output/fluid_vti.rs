@@ -117,13 +117,14 @@ pub fn fluid_frame(step: u64, t: f64, dims: [usize; 3], dx: f64, fields: &[NodeF
             let dir = out.join("vtk").join(&stem);
             std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::Io(format!("creating {}", dir.display()), e))?;
             let mut sources = Vec::new();
+            let mut bytes = 0;
             for (k, (s, a)) in parts.iter().enumerate() {
                 let piece = format!("p{k:04}.vti");
                 let img = Image { whole: extent(s), ..image };
-                write_vti(&dir.join(&piece), &img, &img.whole, &field, a, z)?;
+                bytes += write_vti(&dir.join(&piece), &img, &img.whole, &field, a, z)?;
                 sources.push((extent(s), format!("{stem}/{piece}")));
             }
-            write_pvti(&out.join(file), &image, &image.whole, &field, &parts[0].1, &sources)
+            Ok(bytes + write_pvti(&out.join(file), &image, &image.whole, &field, &parts[0].1, &sources)?)
         }),
     }
 }

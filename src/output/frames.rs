@@ -19,8 +19,33 @@ pub struct Frame {
     pub t: f64,
     /// File listed in the collection, relative to the run folder (`vtk/grains_...vtu`).
     pub name: String,
-    /// Writes the frame's files into the run folder.
-    pub write: Box<dyn FnOnce(&Path) -> Result<()> + Send>,
+    /// Writes the frame's files into the run folder; returns their size [bytes].
+    pub write: Box<dyn FnOnce(&Path) -> Result<u64> + Send>,
+}
+
+/// What the frame writer has done so far (`frames` in summary.json).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameStats {
+    /// Frames written.
+    pub written: u64,
+    /// Seconds spent writing them (on the writer's thread when in the background).
+    pub write_s: f64,
+    /// Bytes written.
+    pub bytes: u64,
+    /// Bytes of the largest frame.
+    pub largest_bytes: u64,
+    /// Seconds of the slowest frame.
+    pub slowest_s: f64,
+}
+
+impl FrameStats {
+    fn add(&mut self, bytes: u64, s: f64) {
+        self.written += 1;
+        self.write_s += s;
+        self.bytes += bytes;
+        self.largest_bytes = self.largest_bytes.max(bytes);
+        self.slowest_s = self.slowest_s.max(s);
+    }
 }
 
 /// Frames in flight and the first error of the background thread.
@@ -28,6 +53,7 @@ pub struct Frame {
 struct Pending {
     count: usize,
     error: Option<Error>,
+    stats: FrameStats,
 }
 
 type Shared = Arc<(Mutex<Pending>, Condvar)>;
@@ -53,11 +79,14 @@ impl FrameWriter {
                 .name("frame-writer".into())
                 .spawn(move || {
                     for f in rx {
+                        let t0 = std::time::Instant::now();
                         let r = write_and_list(&out, &pvd, f);
                         let (m, cv) = &*pending;
                         let mut p = m.lock().expect("frame writer state");
-                        if let (Err(e), None) = (r, &p.error) {
-                            p.error = Some(e);
+                        match r {
+                            Ok(bytes) => p.stats.add(bytes, t0.elapsed().as_secs_f64()),
+                            Err(e) if p.error.is_none() => p.error = Some(e),
+                            Err(_) => {}
                         }
                         p.count -= 1;
                         cv.notify_all();
@@ -69,11 +98,20 @@ impl FrameWriter {
         Self { out: out.to_path_buf(), pvd, worker, pending }
     }
 
+    /// Start from the counts of an earlier part of the run (resume).
+    pub fn with_stats(self, stats: FrameStats) -> Self {
+        self.pending.0.lock().expect("frame writer state").stats = stats;
+        self
+    }
+
     /// Hand over a frame. In the background it waits while the thread still holds a
     /// frame not yet started; an error of an earlier frame is returned here.
     pub fn submit(&mut self, frame: Frame) -> Result<()> {
         let Some((tx, _)) = &self.worker else {
-            return write_and_list(&self.out, &self.pvd, frame);
+            let t0 = std::time::Instant::now();
+            let bytes = write_and_list(&self.out, &self.pvd, frame)?;
+            self.pending.0.lock().expect("frame writer state").stats.add(bytes, t0.elapsed().as_secs_f64());
+            return Ok(());
         };
         self.take_error()?;
         self.pending.0.lock().expect("frame writer state").count += 1;
@@ -94,6 +132,11 @@ impl FrameWriter {
             Some(e) => Err(e),
             None => Ok(()),
         }
+    }
+
+    /// What has been written so far.
+    pub fn stats(&self) -> FrameStats {
+        self.pending.0.lock().expect("frame writer state").stats
     }
 
     /// The collection's entries (time [s], file) written so far.
@@ -118,8 +161,9 @@ impl Drop for FrameWriter {
     }
 }
 
-/// Write a frame, then list it.
-fn write_and_list(out: &Path, pvd: &Mutex<PvdCollection>, f: Frame) -> Result<()> {
-    (f.write)(out)?;
-    pvd.lock().expect("collection").add(f.t, &f.name)
+/// Write a frame, then list it; its size [bytes].
+fn write_and_list(out: &Path, pvd: &Mutex<PvdCollection>, f: Frame) -> Result<u64> {
+    let bytes = (f.write)(out)?;
+    pvd.lock().expect("collection").add(f.t, &f.name)?;
+    Ok(bytes)
 }

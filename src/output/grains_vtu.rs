@@ -75,12 +75,13 @@ pub fn grain_frame(step: u64, t: f64, g: &Grains, f: &GrainForces, o: &OutputCon
             let dir = out.join("vtk").join(&stem);
             std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::Io(format!("creating {}", dir.display()), e))?;
             let mut sources = Vec::new();
+            let mut bytes = 0;
             for (k, (points, arrays)) in parts.iter().enumerate() {
                 let piece = format!("p{k:04}.vtu");
-                write_points_vtu(&dir.join(&piece), points, &field, arrays, z)?;
+                bytes += write_points_vtu(&dir.join(&piece), points, &field, arrays, z)?;
                 sources.push(format!("{stem}/{piece}"));
             }
-            write_pvtu(&out.join(file), &parts[0].0, &field, &parts[0].1, &sources)
+            Ok(bytes + write_pvtu(&out.join(file), &parts[0].0, &field, &parts[0].1, &sources)?)
         }),
     }
 }

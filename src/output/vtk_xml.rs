@@ -257,15 +257,23 @@ impl Appended {
     }
 
     /// Write the head, the appended section and the end of the file.
-    fn write(self, w: &mut impl Write, head: &str) -> io::Result<()> {
+    fn write(&self, w: &mut impl Write, head: &str) -> io::Result<()> {
         w.write_all(head.as_bytes())?;
-        w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
+        w.write_all(APPENDED_START)?;
         for r in &self.records {
             w.write_all(r)?;
         }
-        w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+        w.write_all(APPENDED_END)
+    }
+
+    /// Size of the file [`Appended::write`] writes [bytes].
+    fn file_bytes(&self, head: &str) -> u64 {
+        (head.len() + APPENDED_START.len() + APPENDED_END.len()) as u64 + self.offset
     }
 }
+
+const APPENDED_START: &[u8] = b"  <AppendedData encoding=\"raw\">\n   _";
+const APPENDED_END: &[u8] = b"\n  </AppendedData>\n</VTKFile>\n";
 
 /// The `<VTKFile>` opening line of a file of `kind`.
 fn file_header(kind: &str, compression: Compression) -> String {
@@ -302,8 +310,8 @@ impl Image {
 }
 
 /// Write a `.vti` (image data) of one piece with `extent` (within `image.whole`) and its
-/// cell arrays, atomically.
-pub fn write_vti(path: &Path, image: &Image, extent: &Extent, field: &FieldData, cells: &[Array], compression: Compression) -> Result<()> {
+/// cell arrays, atomically; returns the file's size [bytes].
+pub fn write_vti(path: &Path, image: &Image, extent: &Extent, field: &FieldData, cells: &[Array], compression: Compression) -> Result<u64> {
     let mut app = Appended::new(compression);
     let mut head = file_header("ImageData", compression);
     head.push_str(&format!("  <ImageData {}>\n", image.attributes(extent)));
@@ -313,7 +321,8 @@ pub fn write_vti(path: &Path, image: &Image, extent: &Extent, field: &FieldData,
         head.push_str(&app.array(a, "        "));
     }
     head.push_str("      </CellData>\n    </Piece>\n  </ImageData>\n");
-    super::atomic::write_file(path, |w| app.write(w, &head))
+    super::atomic::write_file(path, |w| app.write(w, &head))?;
+    Ok(app.file_bytes(&head))
 }
 
 /// The name, type and components of each array of a parallel file.
@@ -325,8 +334,8 @@ fn p_arrays(arrays: &[Array], tag: &str, indent: &str) -> String {
 }
 
 /// Write a `.pvti` listing `pieces` (extent, file relative to the `.pvti`) of one image;
-/// `cells` gives the arrays' names and types (values are not read).
-pub fn write_pvti(path: &Path, image: &Image, whole: &Extent, field: &FieldData, cells: &[Array], pieces: &[(Extent, String)]) -> Result<()> {
+/// `cells` gives the arrays' names and types (values are not read). Returns its size [bytes].
+pub fn write_pvti(path: &Path, image: &Image, whole: &Extent, field: &FieldData, cells: &[Array], pieces: &[(Extent, String)]) -> Result<u64> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
     s.push_str(&format!("  <PImageData GhostLevel=\"0\" {}>\n", image.attributes(whole)));
     s.push_str(&field.xml("    "));
@@ -337,12 +346,13 @@ pub fn write_pvti(path: &Path, image: &Image, whole: &Extent, field: &FieldData,
         s.push_str(&format!("    <Piece Extent=\"{}\" Source=\"{}\"/>\n", extent_text(e), escape(f)));
     }
     s.push_str("  </PImageData>\n</VTKFile>\n");
-    super::atomic::write_bytes(path, s.as_bytes())
+    super::atomic::write_bytes(path, s.as_bytes())?;
+    Ok(s.len() as u64)
 }
 
 /// Write a `.vtu` of points (one vertex cell each) with point arrays, atomically.
-/// `points` holds 3 values per point.
-pub fn write_points_vtu(path: &Path, points: &Values, field: &FieldData, arrays: &[Array], compression: Compression) -> Result<()> {
+/// `points` holds 3 values per point. Returns the file's size [bytes].
+pub fn write_points_vtu(path: &Path, points: &Values, field: &FieldData, arrays: &[Array], compression: Compression) -> Result<u64> {
     let n = points.len() / 3;
     let mut app = Appended::new(compression);
     let mut head = file_header("UnstructuredGrid", compression);
@@ -360,12 +370,13 @@ pub fn write_points_vtu(path: &Path, points: &Values, field: &FieldData, arrays:
     head.push_str(&app.array(&Array::new("offsets", 1, Values::I64((1..=n as i64).collect())), "        "));
     head.push_str(&app.array(&Array::new("types", 1, Values::U8(vec![1; n])), "        "));
     head.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
-    super::atomic::write_file(path, |w| app.write(w, &head))
+    super::atomic::write_file(path, |w| app.write(w, &head))?;
+    Ok(app.file_bytes(&head))
 }
 
 /// Write a `.pvtu` listing piece files (relative to the `.pvtu`); `points` and `arrays`
-/// give the types and names (values are not read).
-pub fn write_pvtu(path: &Path, points: &Values, field: &FieldData, arrays: &[Array], pieces: &[String]) -> Result<()> {
+/// give the types and names (values are not read). Returns its size [bytes].
+pub fn write_pvtu(path: &Path, points: &Values, field: &FieldData, arrays: &[Array], pieces: &[String]) -> Result<u64> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
     s.push_str("  <PUnstructuredGrid GhostLevel=\"0\">\n");
     s.push_str(&field.xml("    "));
@@ -378,7 +389,8 @@ pub fn write_pvtu(path: &Path, points: &Values, field: &FieldData, arrays: &[Arr
         s.push_str(&format!("    <Piece Source=\"{}\"/>\n", escape(f)));
     }
     s.push_str("  </PUnstructuredGrid>\n</VTKFile>\n");
-    super::atomic::write_bytes(path, s.as_bytes())
+    super::atomic::write_bytes(path, s.as_bytes())?;
+    Ok(s.len() as u64)
 }
 
 #[cfg(test)]

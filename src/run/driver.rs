@@ -108,6 +108,9 @@ struct DriverState {
     next_line: f64,
     series_len: Vec<u64>,
     frames: Vec<(f64, String)>,
+    /// What the frame writer had done by the checkpoint.
+    #[serde(default)]
+    frame_stats: crate::output::frames::FrameStats,
 }
 
 /// What the driver needs besides the solver.
@@ -172,7 +175,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
         let pvd = PvdCollection::with_entries(out.join(solver.collection()), st.frames.clone());
         pvd.write()?;
         tidy_for_resume(out, &st.frames)?;
-        let frames = FrameWriter::new(out, pvd, solver.background_frames());
+        let frames = FrameWriter::new(out, pvd, solver.background_frames()).with_stats(st.frame_stats);
         if !o.quiet {
             eprintln!("resuming at step {} (t = {:.6} s) from {}", header.step, header.t, out.join(CHECKPOINT).display());
         }
@@ -210,6 +213,7 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
         frames.flush()?;
         st.series_len = series.iter().map(|s| s.len()).collect();
         st.frames = frames.entries();
+        st.frame_stats = frames.stats();
         st.wall_s = wall0 + t_start.elapsed().as_secs_f64();
         let mut sections = Sections::default();
         sections.put_json("driver", st)?;
@@ -296,7 +300,13 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
     // kept: its frame and the solver's final files. A failure there is recorded in the
     // summary when nothing failed before.
     let summary_path = out.join("summary.json");
-    let mut written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);
+    let with_frames = |mut v: serde_json::Value, stats: crate::output::frames::FrameStats| {
+        if let Some(o) = v.as_object_mut() {
+            o.insert("frames".into(), serde_json::to_value(stats).unwrap_or_default());
+        }
+        v
+    };
+    let mut written = crate::output::summary::write(&summary_path, &with_frames(solver.finish(&end).summary, frames.stats()));
     // an error of an earlier frame written in the background shows here, after the last
     // (the last sample's frame may be written already: then it is not written again)
     let earlier = frames.flush();
@@ -308,9 +318,22 @@ fn run_loop(solver: &mut dyn Solver, o: &DriveOptions, reserve: &Path) -> Result
         .and_then(|_| solver.write_final(out));
     if let (Err(e), None) = (&last, &stop) {
         end.stopped = Some(e.to_string());
-        written = crate::output::summary::write(&summary_path, &solver.finish(&end).summary);
+        written = crate::output::summary::write(&summary_path, &with_frames(solver.finish(&end).summary, frames.stats()));
     }
-    let finished = solver.finish(&end);
+    let stats = frames.stats();
+    if let (Ok(()), None) = (&last, &stop) {
+        // the summary again, with the last frame counted
+        written = written.and_then(|_| crate::output::summary::write(&summary_path, &with_frames(solver.finish(&end).summary, stats)));
+    }
+    let mut finished = solver.finish(&end);
+    finished.lines.push(format!(
+        "frames: {} written, {:.1} MiB, {:.2} s of writing (largest {:.1} MiB, slowest {:.2} s)",
+        stats.written,
+        stats.bytes as f64 / 1048576.0,
+        stats.write_s,
+        stats.largest_bytes as f64 / 1048576.0,
+        stats.slowest_s
+    ));
     Ok(match (stop, last, written) {
         (Some(e), _, w) => {
             if let Err(w) = w {

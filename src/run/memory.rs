@@ -28,4 +28,20 @@ pub fn check_host(key: &str, count: u64, bytes_per_item: u64, item: &str) -> std
     ))
 }
 
+/// The `check` line on host memory: what `count` items of `bytes_per_item` need against
+/// what is available now, and the largest count that fits.
+pub fn host_fit_line(count: u64, bytes_per_item: u64, item: &str) -> String {
+    let need = count.saturating_mul(bytes_per_item);
+    match available_host_bytes() {
+        Some(avail) => format!(
+            "host memory: {:.2} GiB for {count} {item} ({bytes_per_item} B each) of {:.1} GiB available: {}; the largest that fits: about {} {item}",
+            need as f64 / GIB,
+            avail as f64 / GIB,
+            if need <= avail { "fits" } else { "does NOT fit" },
+            avail / bytes_per_item.max(1)
+        ),
+        None => format!("host memory: {:.2} GiB for {count} {item} ({bytes_per_item} B each); the available memory cannot be read here", need as f64 / GIB),
+    }
+}
+
 const GIB: f64 = 1024.0 * 1024.0 * 1024.0;

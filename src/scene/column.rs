@@ -11,9 +11,10 @@ use crate::dem::geometry::Geometry;
 use crate::dem::state::Grains;
 use crate::error::Result;
 
-/// Grid grains of the preparation: `columns x rows` at spacing
+/// Grid grains of the preparation: `columns x layers x rows` at spacing
 /// `spacing_factor (d + spread d)`, centres at `(i + 0.5) spacing` (counted from 0),
-/// x jitter +-`jitter_x`, y = W/2 +- `jitter_y`, diameters uniform in `d (1 +- spread)`,
+/// x jitter +-`jitter_x`, y = W/2 +- `jitter_y` (one layer) or `(j + 0.5) spacing +-
+/// jitter_y` (`layers` > 1), diameters uniform in `d (1 +- spread)`,
 /// all at rest. Reproducible from `seed`.
 pub fn grid_grains(l: &LoadedConfig) -> Grains {
     let c = &l.config;
@@ -23,12 +24,15 @@ pub fn grid_grains(l: &LoadedConfig) -> Grains {
     let w = c.domain.size[1];
     let mut g = Grains::default();
     for k in 0..s.rows {
-        for i in 0..s.columns {
-            let d = s.diameter * (1.0 + s.diameter_spread * rng.random_range(-1.0..=1.0));
-            let jx = s.jitter_x * rng.random_range(-1.0..=1.0);
-            let jy = s.jitter_y * rng.random_range(-1.0..=1.0);
-            let pos = DVec3::new((i as f64 + 0.5) * spacing + jx, 0.5 * w + jy, (k as f64 + 0.5) * spacing);
-            g.push(pos, 0.5 * d, c.dem.density, DVec3::ZERO, DVec3::ZERO);
+        for j in 0..s.layers {
+            let y = if s.layers == 1 { 0.5 * w } else { (j as f64 + 0.5) * spacing };
+            for i in 0..s.columns {
+                let d = s.diameter * (1.0 + s.diameter_spread * rng.random_range(-1.0..=1.0));
+                let jx = s.jitter_x * rng.random_range(-1.0..=1.0);
+                let jy = s.jitter_y * rng.random_range(-1.0..=1.0);
+                let pos = DVec3::new((i as f64 + 0.5) * spacing + jx, y + jy, (k as f64 + 0.5) * spacing);
+                g.push(pos, 0.5 * d, c.dem.density, DVec3::ZERO, DVec3::ZERO);
+            }
         }
     }
     g
@@ -76,6 +80,9 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
     }
     if d.implicit_damping {
         text.push_str("|implicit");
+    }
+    if s.layers != 1 {
+        text.push_str(&format!("|layers{}", s.layers));
     }
     if d.integrator != crate::config::Integrator::Gear {
         text.push_str(&format!("|{:?}", d.integrator));
