@@ -148,8 +148,10 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
         eprintln!("settling {} grains behind the gate (dt = {dt:.3e} s) ...", sc.grains.len());
     }
     loop {
-        b.advance(chunk)?;
-        t += chunk as f64 * dt;
+        // chunks of 0.01 s, the last one cut at settle_max_time
+        let k = chunk.min(((s.settle_max_time - t) / dt).ceil().max(1.0) as u64);
+        b.advance(k)?;
+        t += k as f64 * dt;
         let snap = b.snapshot()?;
         check_finite(&snap, t)?;
         let m = measure(&snap.grains, gravity, gap, l.config.domain.size);

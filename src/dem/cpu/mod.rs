@@ -11,14 +11,17 @@ pub mod team;
 pub mod verlet_drift;
 pub mod verlet_kick;
 
-/// Below this many grains a pass runs on the calling thread. Measured on the settled
-/// column (1275 grains, 2 cores, `granflow-gpu bench`): one thread 181 us/step, two threads
-/// 258-310 us/step, since each parallel stage wakes the other worker and the two cores slow
-/// each other (two single-thread runs side by side: 214 -> 300 us/step each).
-pub const PARALLEL_MIN: usize = 8192;
+/// From this many grains the passes run on the rayon pool instead of the team. Measured on
+/// 2 cores (`granflow-gpu bench`): on the settled column (1275 grains) one thread 181
+/// us/step, two threads on the pool 258-310 us/step, since each parallel stage wakes the
+/// other worker; on the 3D channel of configs/large/ the team beats the pool at every size
+/// measured: 1884 against 2554 us/step at 10 648 grains, 23 605 against 38 978 at 97 336
+/// (docs/large.md). So the pool runs a step only with one thread, or past this bound
+/// (never, until a machine measures otherwise).
+pub const PARALLEL_MIN: usize = usize::MAX;
 
 /// From this many grains, with two or more threads, the CPU solver steps with a team of
-/// threads in lockstep (`team`) below [`PARALLEL_MIN`].
+/// threads in lockstep (`team`), below [`PARALLEL_MIN`].
 pub const TEAM_MIN: usize = 512;
 
 /// Translational acceleration of a grain of radius [m] and mass [kg] under its contact
