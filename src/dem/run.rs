@@ -231,16 +231,18 @@ impl DemRun {
     /// Prepare a DEM scene: derive, open the adapter, settle when no settled state is
     /// stored, open the gate, build the backend and measure the initial state.
     pub fn open(l: &LoadedConfig, opts: &RunOptions) -> Result<Self> {
-        let (sc, derived) = derive(l)?;
+        let (mut sc, derived) = derive(l)?;
         let ctx = match opts.backend {
             Backend::Gpu => Some(Arc::new(GpuContext::new(opts.adapter.as_deref(), crate::dem::gpu::needs(sc.grains.len(), &derived.params))?)),
             Backend::Cpu => None,
         };
         let c = &l.config;
         let (grains, settle_wall_s) = if sc.needs_settling {
-            settle(l, opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?
+            let settled = settle(l, opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?;
+            sc.grains = Grains::default();
+            settled
         } else {
-            (sc.grains.clone(), 0.0)
+            (std::mem::take(&mut sc.grains), 0.0)
         };
         let params = derived.params.clone();
         let dt = params.dt;
@@ -248,8 +250,12 @@ impl DemRun {
         geom.open_gate();
         let n = grains.len();
         let gap = 0.1 * 2.0 * (grains.radius.iter().sum::<f64>() / n as f64);
-        let mut b = make_backend(opts, &ctx, params.clone(), geom.clone(), derived.grid, grains.clone(), c.run.steps_per_submit)?;
         let m0 = measure(&grains, params.gravity, gap, c.domain.size);
+        // the forces of the t = 0 frame: one evaluation of the initial state (the backend
+        // evaluates only when it steps), before the backend exists so that the two do not
+        // hold memory at once
+        let forces0 = crate::dem::step::first_forces(&params, &geom, derived.grid, &grains);
+        let mut b = make_backend(opts, &ctx, params.clone(), geom.clone(), derived.grid, grains, c.run.steps_per_submit)?;
         let l_i = if geom.gate.is_some() { c.scene.gate_x } else { m0.front };
         let every = |interval: f64| crate::config::RunConfig::steps_every(interval, dt);
         let sample_steps = c.run.sample_steps(dt, geom.n_obstacles() > 0);
@@ -276,10 +282,8 @@ impl DemRun {
             l_i,
             ..Default::default()
         };
-        // the forces of the t = 0 frame: one evaluation of the initial state (the backend
-        // evaluates only when it steps)
         let mut last_good = b.snapshot()?;
-        last_good.forces = crate::dem::step::first_forces(&params, &geom, derived.grid, &last_good.grains);
+        last_good.forces = forces0;
         Ok(Self {
             b,
             params,
