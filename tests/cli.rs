@@ -19,21 +19,7 @@ fn small_config(dir: &Path) -> PathBuf {
 }
 
 fn small_sets(dir: &Path) -> Vec<String> {
-    [
-        "scene.columns=4",
-        "scene.rows=3",
-        "scene.gate_x=0.012",
-        "scene.settle_max_time=0.02",
-        "run.max_time=0.02",
-        "run.series_interval=0.002",
-        "run.particle_output_interval=0.01",
-        "dem.critical_ratio=0.01",
-        "scene.settle_critical_ratio=0.01",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain(std::iter::once(format!("scene.prepared_dir=\"{}\"", dir.join("prepared").display())))
-    .collect()
+    common::small_column_sets(dir)
 }
 
 fn run(args: &[String]) -> std::process::Output {

@@ -10,6 +10,8 @@ use std::process::Command;
 
 use granflow::output::vtk_read::{read, read_pvd, VtkFile};
 
+mod common;
+
 fn exe() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_granflow-gpu"))
 }
@@ -25,21 +27,7 @@ fn run(config: &str, out: &Path, sets: &[String]) {
 }
 
 fn dem_sets(dir: &Path, extra: &[&str]) -> Vec<String> {
-    let mut v: Vec<String> = [
-        "scene.columns=4",
-        "scene.rows=3",
-        "scene.gate_x=0.012",
-        "scene.settle_max_time=0.02",
-        "run.max_time=0.02",
-        "run.series_interval=0.002",
-        "run.particle_output_interval=0.01",
-        "dem.critical_ratio=0.01",
-        "scene.settle_critical_ratio=0.01",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    v.push(format!("scene.prepared_dir=\"{}\"", dir.join("prepared").display()));
+    let mut v = common::small_column_sets(dir);
     v.extend(extra.iter().map(|s| s.to_string()));
     v
 }

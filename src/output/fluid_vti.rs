@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use super::frames::Frame;
+use super::frames::{write_pieces, Frame};
 use super::vtk_xml::{write_pvti, write_vti, Array, Compression, Extent, FieldData, Image, Values};
 use crate::config::OutputConfig;
 use crate::lbm::cpu::macroscopic::NodeFields;
@@ -114,16 +114,11 @@ pub fn fluid_frame(step: u64, t: f64, dims: [usize; 3], dx: f64, fields: &[NodeF
         t,
         name,
         write: Box::new(move |out: &Path| {
-            let dir = out.join("vtk").join(&stem);
-            std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::Io(format!("creating {}", dir.display()), e))?;
-            let mut sources = Vec::new();
-            let mut bytes = 0;
-            for (k, (s, a)) in parts.iter().enumerate() {
-                let piece = format!("p{k:04}.vti");
-                let img = Image { whole: extent(s), ..image };
-                bytes += write_vti(&dir.join(&piece), &img, &img.whole, &field, a, z)?;
-                sources.push((extent(s), format!("{stem}/{piece}")));
-            }
+            let (names, bytes) = write_pieces(out, &stem, "vti", parts.len(), |k, path| {
+                let img = Image { whole: extent(&parts[k].0), ..image };
+                write_vti(path, &img, &img.whole, &field, &parts[k].1, z)
+            })?;
+            let sources: Vec<(Extent, String)> = parts.iter().zip(names).map(|(p, n)| (extent(&p.0), n)).collect();
             Ok(bytes + write_pvti(&out.join(file), &image, &image.whole, &field, &parts[0].1, &sources)?)
         }),
     }

@@ -23,6 +23,22 @@ pub struct Frame {
     pub write: Box<dyn FnOnce(&Path) -> Result<u64> + Send>,
 }
 
+/// Write the pieces of a parallel frame: `count` files `p0000.EXT` ... in the folder
+/// `out/vtk/STEM/`, each by `write(k, path)`; returns their sources relative to `vtk/`
+/// (as the `.pvtu` / `.pvti` lists them) and their bytes.
+pub fn write_pieces(out: &Path, stem: &str, ext: &str, count: usize, mut write: impl FnMut(usize, &Path) -> Result<u64>) -> Result<(Vec<String>, u64)> {
+    let dir = out.join("vtk").join(stem);
+    std::fs::create_dir_all(&dir).map_err(|e| Error::Io(format!("creating {}", dir.display()), e))?;
+    let mut sources = Vec::with_capacity(count);
+    let mut bytes = 0;
+    for k in 0..count {
+        let piece = format!("p{k:04}.{ext}");
+        bytes += write(k, &dir.join(&piece))?;
+        sources.push(format!("{stem}/{piece}"));
+    }
+    Ok((sources, bytes))
+}
+
 /// What the frame writer has done so far (`frames` in summary.json).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrameStats {

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::frames::Frame;
+use super::frames::{write_pieces, Frame};
 use super::vtk_xml::{write_points_vtu, write_pvtu, Array, Compression, FieldData, Values};
 use crate::config::OutputConfig;
 use crate::dem::state::{GrainForces, Grains};
@@ -72,15 +72,7 @@ pub fn grain_frame(step: u64, t: f64, g: &Grains, f: &GrainForces, o: &OutputCon
         t,
         name,
         write: Box::new(move |out: &Path| {
-            let dir = out.join("vtk").join(&stem);
-            std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::Io(format!("creating {}", dir.display()), e))?;
-            let mut sources = Vec::new();
-            let mut bytes = 0;
-            for (k, (points, arrays)) in parts.iter().enumerate() {
-                let piece = format!("p{k:04}.vtu");
-                bytes += write_points_vtu(&dir.join(&piece), points, &field, arrays, z)?;
-                sources.push(format!("{stem}/{piece}"));
-            }
+            let (sources, bytes) = write_pieces(out, &stem, "vtu", parts.len(), |k, path| write_points_vtu(path, &parts[k].0, &field, &parts[k].1, z))?;
             Ok(bytes + write_pvtu(&out.join(file), &parts[0].0, &field, &parts[0].1, &sources)?)
         }),
     }

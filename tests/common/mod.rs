@@ -101,3 +101,24 @@ pub fn loose_pile(seed: u64) -> (Grains, Geometry) {
     (g, geom)
 }
 
+
+/// `--set` overrides that make `configs/column.toml` a 12-grain column of 0.02 s (4 x 3
+/// grains, settled for 0.02 s, stored in `dir/prepared`): the small DEM run of the CLI and
+/// output tests.
+pub fn small_column_sets(dir: &std::path::Path) -> Vec<String> {
+    [
+        "scene.columns=4",
+        "scene.rows=3",
+        "scene.gate_x=0.012",
+        "scene.settle_max_time=0.02",
+        "run.max_time=0.02",
+        "run.series_interval=0.002",
+        "run.particle_output_interval=0.01",
+        "dem.critical_ratio=0.01",
+        "scene.settle_critical_ratio=0.01",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain(std::iter::once(format!("scene.prepared_dir=\"{}\"", dir.join("prepared").display())))
+    .collect()
+}
