@@ -1,6 +1,6 @@
 //! `granflow-gpu`: command-line front end (run, check, info).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +27,16 @@ enum BackendChoice {
     Gpu,
     /// The f64 CPU reference.
     Cpu,
+}
+
+/// Add the `--accuracy` choice to a run's summary (`accuracy`).
+fn record_choice(summary: &Path, c: &granflow::sweep::accuracy::Choice) -> granflow::error::Result<()> {
+    let Ok(text) = std::fs::read_to_string(summary) else { return Ok(()) };
+    let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Output(format!("{}: {e}", summary.display())))?;
+    if let Some(o) = v.as_object_mut() {
+        o.insert("accuracy".into(), serde_json::to_value(c).unwrap_or_default());
+    }
+    granflow::output::summary::write(summary, &v)
 }
 
 /// The backend `choice` names; `auto` looks for a hardware adapter (matching `adapter`).
@@ -93,6 +103,16 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Choose the setting for a requested accuracy, e.g. `H=0.2cm,L=0.5cm` (outputs H,
+        /// L in m, cm or mm, angle in deg): the cheapest setting of a sweep of this scene
+        /// whose error (against its finest setting, seed scatter included) is within every
+        /// limit; applied after --set and recorded in summary.json.
+        #[arg(long, value_name = "OUTPUT=ERROR,...", conflicts_with = "resume")]
+        accuracy: Option<String>,
+        /// The sweep to choose from (its folder or sweep.csv); default: the shipped sweep of
+        /// this config in docs/sweeps/.
+        #[arg(long, value_name = "SWEEP", requires = "accuracy")]
+        accuracy_from: Option<PathBuf>,
     },
     /// Validate a config and print the derived quantities.
     Check {
@@ -171,7 +191,22 @@ fn load(config: &std::path::Path, set: &[String]) -> Result<LoadedConfig> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { config, resume, backend, out, set, adapter, quiet } => (|| {
+        Cmd::Run { config, resume, backend, out, set, adapter, quiet, accuracy, accuracy_from } => (|| {
+            let mut set = set;
+            let mut choice = None;
+            if let (Some(request), Some(config)) = (&accuracy, &config) {
+                use granflow::sweep::accuracy;
+                let limits = accuracy::parse_request(request)?;
+                let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sweeps");
+                let found = granflow::config::find(config)?;
+                let table = accuracy::find_table(&found, accuracy_from.as_deref(), &shipped)?;
+                let c = accuracy::choose(&accuracy::read_table(&table)?, &table, &limits)?;
+                for line in c.lines() {
+                    println!("{line}");
+                }
+                set.extend(c.setting.iter().map(|(k, v)| format!("{k}={v}")));
+                choice = Some(c);
+            }
             let (l, opts) = match (config, resume) {
                 (_, Some(dir)) => {
                     let (text, config_path, opts) = run::resume_options(&dir, quiet)?;
@@ -185,7 +220,11 @@ fn main() -> ExitCode {
                 }
                 (None, None) => unreachable!("clap requires a config or --resume"),
             };
-            let f = run_scene(&l, &opts)?;
+            let result = run_scene(&l, &opts);
+            if let Some(c) = &choice {
+                record_choice(&opts.out.join("summary.json"), c)?;
+            }
+            let f = result?;
             println!("output: {}", opts.out.display());
             for line in f.lines {
                 println!("{line}");
@@ -316,6 +355,14 @@ fn main() -> ExitCode {
             let keys: Vec<String> = spec.grid.keys().chain(spec.zip.keys()).cloned().collect();
             let stats = report::stats(&spec.settings(), &rows, spec.outputs.len());
             report::write(&out, &keys, &spec.outputs, &rows, &stats)?;
+            // what `run --accuracy` needs to know of this sweep
+            let record = granflow::sweep::accuracy::SweepRecord {
+                base: base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
+                backend: spec.backend.clone(),
+                keys: keys.clone(),
+                outputs: spec.outputs.clone(),
+            };
+            granflow::output::atomic::write_bytes(&out.join("sweep.json"), serde_json::to_string_pretty(&record).unwrap_or_default().as_bytes())?;
             print!("{}", std::fs::read_to_string(out.join("sweep.md")).unwrap_or_default());
             println!("\nsweep: {} (sweep.csv, sweep.md, sweep.svg)", out.display());
             Ok(())

@@ -88,3 +88,52 @@ fn the_shipped_sweeps_name_valid_runs() {
         assert_eq!(text.lines().filter(|l| l.contains(": --set")).count(), runs, "{name}:\n{text}");
     }
 }
+
+#[test]
+fn run_accuracy_chooses_the_cheapest_setting_of_a_sweep_and_the_chosen_run_meets_the_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("acc.toml");
+    let text = SWEEP.replace("[0.02, 0.05]", "[0.01, 0.02, 0.05]").replace("\"run.max_time\" = 0.2", "\"run.max_time\" = 0.15");
+    std::fs::write(&file, &text).unwrap();
+    let out = dir.path().join("sweep");
+    let s = Command::new(exe()).args(["sweep", &file.display().to_string(), "--jobs", "2", "--out", &out.display().to_string()]).current_dir(dir.path()).output().unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(record["base"], "column.toml");
+    // the finest setting's mean (cr 0.01, seeds 1 and 2)
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let finest: Vec<(f64, f64)> = csv.lines().skip(1).filter(|l| l.split(',').nth(1) == Some("0.01")).map(|l| {
+        let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+        (f[6], f[7])
+    }).collect();
+    let (h_f, l_f) = (finest.iter().map(|x| x.0).sum::<f64>() / 2.0, finest.iter().map(|x| x.1).sum::<f64>() / 2.0);
+    // the scene of the sweep, a seed it did not run
+    let sets = ["scene.columns=6", "scene.rows=5", "scene.gate_x=0.018", "scene.settle_max_time=0.05", "run.max_time=0.15", "run.particle_output_interval=0.0", "scene.seed=3"];
+    let run = |request: &str, name: &str| {
+        let mut c = Command::new(exe());
+        c.args(["run", "column.toml", "--backend", "cpu", "--quiet", "--accuracy", request, "--accuracy-from"]).arg(&out).arg("--out").arg(dir.path().join(name));
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        c.current_dir(dir.path()).output().unwrap()
+    };
+    let (lim_h, lim_l) = (0.004, 0.012);
+    let o = run("H=4mm,L=1.2cm", "chosen");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout} {}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("accuracy H <= 4mm, L <= 1.2cm: chose dem.critical_ratio = "), "{stdout}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("chosen/summary.json")).unwrap()).unwrap();
+    let chosen = s["accuracy"]["setting"][0][1].as_str().unwrap().to_string();
+    assert_eq!(s["critical_ratio"].as_f64().unwrap(), chosen.parse::<f64>().unwrap(), "the run used the chosen setting");
+    // the chosen run, with a seed the sweep did not run, is within the request of the finest setting
+    let (h, l) = (s["H_f"].as_f64().unwrap(), s["L_f"].as_f64().unwrap());
+    assert!((h - h_f).abs() <= lim_h && (l - l_f).abs() <= lim_l, "cr {chosen}: H_f {h} L_f {l} against the finest {h_f} {l_f}");
+    // a request below the finest setting's seed scatter is refused before anything runs
+    let o = run("H=0.001mm", "refused");
+    assert_eq!(o.status.code(), Some(granflow::error::exit_code::CONFIG as i32));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no setting of"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!dir.path().join("refused").exists());
+    // another scene's sweep is refused
+    let o = Command::new(exe()).args(["run", "column_lbm.toml", "--accuracy", "H=1cm", "--accuracy-from"]).arg(&out).current_dir(dir.path()).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("that sweep ran column.toml, not column_lbm.toml"), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -8,8 +8,10 @@
 //!
 //! - [`spec`]: the sweep file and the runs it names;
 //! - [`runner`]: the parallel runs and their progress;
-//! - [`report`]: the tables and the plot.
+//! - [`report`]: the tables and the plot;
+//! - [`accuracy`]: `run --accuracy`, the cheapest setting of a sweep within a request.
 
+pub mod accuracy;
 pub mod report;
 pub mod runner;
 pub mod spec;
