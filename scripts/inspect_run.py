@@ -51,7 +51,7 @@ def describe(name, mesh):
 
 def picture(folder, png):
     pv.OFF_SCREEN = True
-    plotter = pv.Plotter(off_screen=True, window_size=(1400, 800))
+    plotter = pv.Plotter(off_screen=True, window_size=(1000, 600))
     shown = False
     if os.path.exists(os.path.join(folder, "grains.pvd")):
         _, g = last_frame(folder, "grains.pvd")
