@@ -208,6 +208,12 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
             assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
         }
         assert_eq!(s["steps"], 5000);
+        // the frictional column at rest is mostly at the tau_max clamp
+        for k in ["pinned_tau_min_share", "pinned_tau_max_share", "max_pinned_tau_min_share", "max_pinned_tau_max_share"] {
+            let v = s[k].as_f64().unwrap_or_else(|| panic!("summary lacks {k}: {s}"));
+            assert!((0.0..=1.0).contains(&v), "{k} = {v}");
+        }
+        assert!(s["max_pinned_tau_max_share"].as_f64().unwrap() > 0.0, "{s}");
         assert!(s["mass_relative_change"].as_f64().unwrap().abs() < 1e-4, "{s}");
         // a collapse only loses mechanical energy
         assert!(s["energy_growth"].is_null(), "{b}: {}", s["energy_growth"]);

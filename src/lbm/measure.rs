@@ -29,6 +29,31 @@ pub struct LbmMeasures {
     pub detached_mass: f64,
 }
 
+/// Shares of the fluid (interface and liquid) nodes whose relaxation time sits at the
+/// clamp: (at tau_min, at tau_max), physics.md 2.3. The clamp hides what the rheology asked
+/// for there: a share at tau_max is material stiffer than the lattice can hold (a Bingham
+/// plug, a frictional body at rest), at tau_min material more fluid than BGK can run.
+/// tau is recovered from each node's viscosity and density, eta = rho (tau - 1/2) / 3;
+/// a node counts as pinned within 1e-4 of (tau_bound - 1/2).
+pub fn pinned_shares(fields: &[NodeFields], units: &crate::units::Units, tau_min: f64, tau_max: f64) -> (f64, f64) {
+    let (mut n, mut lo, mut hi) = (0usize, 0usize, 0usize);
+    for f in fields {
+        if (f.cell_type == 1 || f.cell_type == 2) && f.density > 0.0 {
+            n += 1;
+            let excess = 3.0 * units.kinematic_viscosity_to_lattice(f.viscosity / f.density);
+            if excess <= (tau_min - 0.5) * (1.0 + 1e-4) {
+                lo += 1;
+            } else if excess >= (tau_max - 0.5) * (1.0 - 1e-4) {
+                hi += 1;
+            }
+        }
+    }
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    (lo as f64 / n as f64, hi as f64 / n as f64)
+}
+
 /// Measure the fields. `g` is |g| [m/s^2], `dx` the spacing [m].
 pub fn measure(topo: &Topology, fields: &[NodeFields], dx: f64, g: f64) -> LbmMeasures {
     let mut m = LbmMeasures::default();
@@ -149,6 +174,30 @@ pub fn surface_slope_deg(topo: &Topology, topo_h: &[f64], dx: f64, l_f: f64) -> 
 mod tests {
     use super::*;
     use crate::config::BoundaryKind;
+
+    #[test]
+    fn pinned_shares_count_the_fluid_nodes_at_each_clamp() {
+        let u = crate::units::Units { dx: 1.6e-3, dt: 2e-6, rho: 1713.0 };
+        // a node of lattice density rho and relaxation time tau, as macroscopic writes it
+        let node = |ty: u32, rho: f64, tau: f64| NodeFields {
+            cell_type: ty,
+            density: u.density_to_si(rho),
+            viscosity: u.viscosity_to_si(rho * (tau - 0.5) / 3.0),
+            ..Default::default()
+        };
+        let (tmin, tmax) = (0.500001, 1.8);
+        let f = vec![
+            node(2, 1.0001, tmin),
+            node(2, 0.9999, tmax),
+            node(1, 1.0, tmax),
+            node(2, 1.0, 0.9),
+            node(0, 0.0, 0.5), // gas: not counted
+            node(3, 0.0, 0.5), // solid: not counted
+        ];
+        let (lo, hi) = pinned_shares(&f, &u, tmin, tmax);
+        assert_eq!((lo, hi), (0.25, 0.5));
+        assert_eq!(pinned_shares(&f[4..], &u, tmin, tmax), (0.0, 0.0));
+    }
 
     #[test]
     fn main_deposit_excludes_a_detached_blob() {

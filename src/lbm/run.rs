@@ -231,6 +231,19 @@ pub struct LbmSummary {
     /// energy: a flowing granular material only loses energy, so this flags a numerical
     /// fault (the run goes on; the Mach limit stops it if it runs away).
     pub energy_growth: Option<String>,
+    /// Share of the fluid nodes with tau pinned at tau_min in the last sample
+    /// (`measure::pinned_shares`).
+    #[serde(default)]
+    pub pinned_tau_min_share: f64,
+    /// Share of the fluid nodes with tau pinned at tau_max in the last sample.
+    #[serde(default)]
+    pub pinned_tau_max_share: f64,
+    /// Largest share pinned at tau_min over the samples.
+    #[serde(default)]
+    pub max_pinned_tau_min_share: f64,
+    /// Largest share pinned at tau_max over the samples.
+    #[serde(default)]
+    pub max_pinned_tau_max_share: f64,
 }
 
 /// Growth of the mechanical energy above its minimum, as a fraction of the initial
@@ -521,7 +534,21 @@ impl Solver for LbmRun {
         if step > 0 && step / self.topo_steps != tr.last_step / self.topo_steps {
             write_topography(&out.join(format!("topography_{step:010}.csv")), &self.topo, &fields, self.p.units.dx)?;
         }
-        let line = format!("H = {:.4} m  L = {:.4} m  mass change {:.2e}  Mach {mach:.4}", m.height, m.front, (m.mass - self.m0.mass) / self.m0.mass);
+        let r = &self.p.rheology;
+        let (at_min, at_max) = super::measure::pinned_shares(&fields, &self.p.units, r.tau_min, r.tau_max);
+        let sm = &mut tr.summary;
+        sm.pinned_tau_min_share = at_min;
+        sm.pinned_tau_max_share = at_max;
+        sm.max_pinned_tau_min_share = sm.max_pinned_tau_min_share.max(at_min);
+        sm.max_pinned_tau_max_share = sm.max_pinned_tau_max_share.max(at_max);
+        let line = format!(
+            "H = {:.4} m  L = {:.4} m  mass change {:.2e}  Mach {mach:.4}  tau pinned {:.1}% min {:.1}% max",
+            m.height,
+            m.front,
+            (m.mass - self.m0.mass) / self.m0.mass,
+            100.0 * at_min,
+            100.0 * at_max
+        );
         tr.last_step = step;
         self.last_good = fields;
         self.last_m = m;
@@ -582,6 +609,13 @@ impl Solver for LbmRun {
             format!(
                 "{} steps in {:.1} s on {} ({}): {:.2} MLUPS ({:.2} fluid MLUPS); mass change {:.2e}",
                 s.steps, s.wall_s, s.backend, s.adapter, s.mlups, s.mlups_fluid, s.mass_relative_change
+            ),
+            format!(
+                "fluid nodes with tau at the clamp: {:.1}% at tau_min, {:.1}% at tau_max (largest over the samples {:.1}%, {:.1}%)",
+                100.0 * s.pinned_tau_min_share,
+                100.0 * s.pinned_tau_max_share,
+                100.0 * s.max_pinned_tau_min_share,
+                100.0 * s.max_pinned_tau_max_share
             ),
         ];
         let summary = serde_json::to_value(&s).unwrap_or_default();
