@@ -199,8 +199,32 @@ fn main() -> ExitCode {
                 let limits = accuracy::parse_request(request)?;
                 let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sweeps");
                 let found = granflow::config::find(config)?;
-                let table = accuracy::find_table(&found, accuracy_from.as_deref(), &shipped)?;
-                let c = accuracy::choose(&accuracy::read_table(&table)?, &table, &limits)?;
+                let c = match accuracy::find_table(&found, accuracy_from.as_deref(), &shipped)? {
+                    Some(table) => accuracy::choose(&accuracy::read_table(&table)?, &table, &limits)?,
+                    None => {
+                        // no sweep: two short runs on coarser lattices (LBM only)
+                        let l0 = load(config, &set)?;
+                        let plan = accuracy::probe_plan(&l0)?;
+                        let main_out = out.clone().unwrap_or_else(|| default_out(config));
+                        let folder = PathBuf::from(format!("{}.probe", main_out.display()));
+                        if !quiet {
+                            eprintln!("no sweep of {} found: probing two coarser lattices into {}", found.display(), folder.display());
+                        }
+                        let mut summaries = Vec::new();
+                        for (dx, dt) in plan {
+                            let mut s2 = set.clone();
+                            s2.push(format!("lbm.unit_length={dx:e}"));
+                            s2.push(format!("lbm.unit_time={dt:e}"));
+                            let lp = load(config, &s2)?;
+                            let o = RunOptions { backend: Backend::Cpu, out: folder.join(format!("dx={dx:e}")), adapter: None, quiet: true, resume: false, overrides: s2 };
+                            run_scene(&lp, &o)?;
+                            let text = std::fs::read_to_string(o.out.join("summary.json")).map_err(|e| Error::Io(format!("reading {}", o.out.display()), e))?;
+                            summaries.push(serde_json::from_str::<serde_json::Value>(&text).map_err(|e| Error::Output(e.to_string()))?);
+                        }
+                        let probes: [serde_json::Value; 2] = [summaries[0].clone(), summaries[1].clone()];
+                        accuracy::choose_from_probe(&folder, l0.config.lbm.unit_length, l0.config.lbm.unit_time, &probes, &limits)?
+                    }
+                };
                 for line in c.lines() {
                     println!("{line}");
                 }

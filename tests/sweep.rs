@@ -137,3 +137,40 @@ fn run_accuracy_chooses_the_cheapest_setting_of_a_sweep_and_the_chosen_run_meets
     let o = Command::new(exe()).args(["run", "column_lbm.toml", "--accuracy", "H=1cm", "--accuracy-from"]).arg(&out).current_dir(dir.path()).output().unwrap();
     assert!(String::from_utf8_lossy(&o.stderr).contains("that sweep ran column.toml, not column_lbm.toml"), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn run_accuracy_probes_two_coarser_lattices_of_an_lbm_scene_without_a_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    // the liquid dam break, one cell deep (periodic), 0.25 s
+    let sets = ["domain.size=[0.42,0.004,0.44]", "scene.block_max=[0.114,0.004,0.114]", "lbm.boundaries=[\"wall\",\"wall\",\"periodic\",\"periodic\",\"wall\",\"wall\"]", "run.max_time=0.25"];
+    let run = |extra: &[&str], name: &str| {
+        let mut c = Command::new(exe());
+        c.args(["run", "liquid_column.toml", "--backend", "cpu", "--quiet"]).args(extra).arg("--out").arg(dir.path().join(name));
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        c.current_dir(dir.path()).output().unwrap()
+    };
+    let o = run(&["--accuracy", "H=2cm,L=3cm"], "chosen");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout} {}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("from a probe of two coarser lattices"), "{stdout}");
+    let probe: Vec<_> = std::fs::read_dir(dir.path().join("chosen.probe")).unwrap().flatten().collect();
+    assert_eq!(probe.len(), 2, "two probe runs");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("chosen/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["accuracy"]["method"], "probe");
+    let dx: f64 = s["accuracy"]["setting"][0][1].as_str().unwrap().parse().unwrap();
+    assert_eq!(s["unit_length"].as_f64().unwrap(), dx, "the run used the chosen lattice");
+    // against the config's own lattice (4 mm), the chosen run is within the request
+    let o = run(&[], "reference");
+    assert!(o.status.success());
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("reference/summary.json")).unwrap()).unwrap();
+    for (k, lim) in [("H_f_main", 0.02), ("L_f_main", 0.03)] {
+        let (a, b) = (s[k].as_f64().unwrap(), r[k].as_f64().unwrap());
+        assert!((a - b).abs() <= lim, "{k}: {a} at dx {dx} against {b} at 4 mm");
+    }
+    // a DEM scene without a sweep is not probed, with the reason
+    let o = Command::new(exe()).args(["run", "column_hertz.toml", "--accuracy", "H=1cm"]).current_dir(dir.path()).output().unwrap();
+    assert_eq!(o.status.code(), Some(granflow::error::exit_code::CONFIG as i32));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a DEM scene is not probed"), "{}", String::from_utf8_lossy(&o.stderr));
+}

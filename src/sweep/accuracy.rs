@@ -10,6 +10,17 @@
 //!
 //! The sweep: `--accuracy-from` (a sweep folder or its `sweep.csv`), else a shipped
 //! table of `docs/sweeps/` whose `.json` names this config file (`base`).
+//!
+//! Without a sweep, an LBM scene is probed ([`probe_plan`], [`choose_from_probe`]): two
+//! short runs on lattices 4 and 2 times coarser than the config's (diffusive scaling, dt ~
+//! dx^2) give the first-order error e(dx) = |f(4 dx0) - f(2 dx0)| dx / (2 dx0), floored at
+//! one cell for H and L (they are measured in whole cells); the coarsest of 2 dx0, dx0,
+//! dx0/2, dx0/4 within the request runs. The estimate is rough: where the two coarse
+//! lattices agree by chance (H in whole cells) it is the floor alone, and a liquid column
+//! measured so was off by 1.4 cm where one cell (8 mm) was predicted (docs/accuracy.md). A DEM scene is not probed: the column
+//! is chaotic, and two single runs differ by the seed scatter more than by the step
+//! (docs/accuracy.md), so two runs cannot tell the step's error; it needs a sweep with
+//! seeds.
 
 use std::path::{Path, PathBuf};
 
@@ -127,8 +138,8 @@ pub fn read_table(path: &Path) -> Result<Table> {
 }
 
 /// The table to choose from: `given` (a sweep folder or a `sweep.csv`), else the shipped
-/// table of `docs/sweeps/` made for the config file `config`.
-pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result<PathBuf> {
+/// table of `docs/sweeps/` made for the config file `config`; None when there is neither.
+pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result<Option<PathBuf>> {
     let name = config.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     if let Some(g) = given {
         let csv = if g.is_dir() { g.join("sweep.csv") } else { g.to_path_buf() };
@@ -139,7 +150,7 @@ pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result
                 return Err(Error::Config(format!("--accuracy-from {}: that sweep ran {}, not {name}", g.display(), r.base)));
             }
         }
-        return Ok(csv);
+        return Ok(Some(csv));
     }
     let mut found = Vec::new();
     if let Ok(entries) = std::fs::read_dir(shipped) {
@@ -155,19 +166,81 @@ pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result
         }
     }
     found.sort();
-    found.into_iter().next().ok_or_else(|| {
-        Error::Config(format!(
-            "--accuracy: no sweep of {name} is shipped ({}); run one (`granflow-gpu sweep SWEEP.toml` with base = \"{name}\") and pass its folder with --accuracy-from",
-            shipped.display()
-        ))
+    Ok(found.into_iter().next())
+}
+
+/// The two probe runs of an LBM scene: (unit_length, unit_time) 4 and 2 times coarser in
+/// dx (16 and 4 times in dt). `Err` for a DEM scene, with the reason.
+pub fn probe_plan(l: &crate::config::LoadedConfig) -> Result<[(f64, f64); 2]> {
+    let c = &l.config;
+    let name = l.path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    if !c.solvers.lbm {
+        return Err(Error::Config(format!(
+            "--accuracy: no sweep of {name} is shipped or given, and a DEM scene is not probed: the column is chaotic, two single runs differ by the seed scatter more than by the step; run a sweep with seeds (`granflow-gpu sweep SWEEP.toml` with base = \"{name}\", e.g. configs/sweeps/column_verlet.toml) and pass its folder with --accuracy-from"
+        )));
+    }
+    let (dx, dt) = (c.lbm.unit_length, c.lbm.unit_time);
+    Ok([(4.0 * dx, 16.0 * dt), (2.0 * dx, 4.0 * dt)])
+}
+
+/// Choose a lattice from the two probe runs' summaries (`probe_plan`'s order) for the
+/// config's `(dx0, dt0)`.
+pub fn choose_from_probe(folder: &Path, dx0: f64, dt0: f64, probes: &[serde_json::Value; 2], request: &[Limit]) -> Result<Choice> {
+    let mut cols = Vec::new();
+    for l in request {
+        let col = columns(&l.name)
+            .iter()
+            .rev()
+            .find(|c| probes[0].get(**c).and_then(|v| v.as_f64()).is_some())
+            .ok_or_else(|| Error::Config(format!("--accuracy {}: the probe runs do not report it", l.name)))?;
+        cols.push(*col);
+    }
+    let h2 = 2.0 * dx0;
+    let delta: Vec<f64> = cols.iter().map(|c| (probes[0][*c].as_f64().unwrap_or(f64::NAN) - probes[1][*c].as_f64().unwrap_or(f64::NAN)).abs()).collect();
+    let error = |h: f64| -> Vec<f64> {
+        delta.iter().zip(request).map(|(d, l)| {
+            let e = d * h / h2;
+            if l.name == "angle" { e } else { e.max(h) }
+        }).collect()
+    };
+    let candidates = [2.0, 1.0, 0.5, 0.25];
+    let pick = candidates.iter().find(|&&k| error(k * dx0).iter().zip(request).all(|(e, l)| e.is_finite() && *e <= l.value));
+    let wall = |p: &serde_json::Value| p["wall_s"].as_f64().unwrap_or(f64::NAN);
+    let Some(&k) = pick else {
+        let e = error(0.25 * dx0);
+        return Err(Error::Config(format!(
+            "--accuracy: the probe (lattices of {:.4} and {:.4} m) predicts errors of {} at dx = {:.5} m, a quarter of the config's: more than asked; ask for more, or sweep finer lattices",
+            4.0 * dx0,
+            2.0 * dx0,
+            cols.iter().zip(&e).map(|(c, e)| format!("{c} {e:.3e}")).collect::<Vec<_>>().join(", "),
+            0.25 * dx0
+        )));
+    };
+    let setting = vec![("lbm.unit_length".to_string(), format!("{:e}", k * dx0)), ("lbm.unit_time".to_string(), format!("{:e}", k * k * dt0))];
+    // the cost of a run grows as dx^-(d + 2) in d dimensions, dx^-5 in 3D; from the probe at 2 dx0
+    let dims = probes[1]["dims"].as_array().map(|a| a.iter().filter(|v| v.as_u64().unwrap_or(1) > 1).count()).unwrap_or(3) as i32;
+    let est = wall(&probes[1]) * (2.0 / k).powi(dims + 2);
+    Ok(Choice {
+        table: folder.to_path_buf(),
+        method: "probe".into(),
+        request: request.to_vec(),
+        setting,
+        expected_error: cols.iter().map(|c| c.to_string()).zip(error(k * dx0)).collect(),
+        sweep_wall_s: est,
+        finest_wall_s: f64::NAN,
+        finest: Vec::new(),
+        settings: 2,
+        probe: delta.iter().zip(&cols).map(|(d, c)| (c.to_string(), *d)).collect(),
     })
 }
 
 /// The chosen setting and why.
 #[derive(Debug, Clone, Serialize)]
 pub struct Choice {
-    /// The table it came from.
+    /// The table it came from (or the probe runs' folder).
     pub table: PathBuf,
+    /// "sweep" or "probe".
+    pub method: String,
     /// The request.
     pub request: Vec<Limit>,
     /// The setting: (key, value as written), applied as `--set` overrides.
@@ -182,6 +255,8 @@ pub struct Choice {
     pub finest: Vec<(String, String)>,
     /// Settings looked at.
     pub settings: usize,
+    /// Probe only: per output, |f(4 dx0) - f(2 dx0)|.
+    pub probe: Vec<(String, f64)>,
 }
 
 impl Choice {
@@ -190,6 +265,13 @@ impl Choice {
         let set = |s: &[(String, String)]| s.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ");
         let errs = self.expected_error.iter().map(|(c, e)| format!("{c} {e:.3e}")).collect::<Vec<_>>().join(", ");
         let req = self.request.iter().map(|l| format!("{} <= {}", l.name, l.text)).collect::<Vec<_>>().join(", ");
+        if self.method == "probe" {
+            let d = self.probe.iter().map(|(c, d)| format!("{c} {d:.3e}")).collect::<Vec<_>>().join(", ");
+            return vec![
+                format!("accuracy {req}: chose {} from a probe of two coarser lattices ({})", set(&self.setting), self.table.display()),
+                format!("  probe differences {d}; expected error (first order, at least one cell for H and L; rough): {errs}; estimated {:.0} s", self.sweep_wall_s),
+            ];
+        }
         vec![
             format!("accuracy {req}: chose {} from {} ({} settings)", set(&self.setting), self.table.display(), self.settings),
             format!(
@@ -259,6 +341,7 @@ pub fn choose(t: &Table, table: &Path, request: &[Limit]) -> Result<Choice> {
     };
     Ok(Choice {
         table: table.to_path_buf(),
+        method: "sweep".into(),
         request: request.to_vec(),
         setting: pairs(best),
         expected_error: cols.iter().zip(errors(best)).map(|(&k, e)| (t.outputs[k].clone(), e)).collect(),
@@ -266,6 +349,7 @@ pub fn choose(t: &Table, table: &Path, request: &[Limit]) -> Result<Choice> {
         finest_wall_s: wall(&finest),
         finest: pairs(&finest),
         settings: settings.len(),
+        probe: Vec::new(),
     })
 }
 
