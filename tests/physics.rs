@@ -280,35 +280,15 @@ fn pile_energy_with(integrator: granflow::config::Integrator, cr: f64, iters: u3
 
 /// [`pile_energy`] with the reference parameters changed by `f`.
 fn pile_energy_cfg(f: impl FnOnce(&mut granflow::config::DemConfig), t1: f64) -> (f64, f64) {
-    let p = params([0.0, 0.0, -9.81], 0.95e-3, f);
-    let size = [0.0132, 0.0024, 0.03];
-    let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
-    let mut list = Vec::new();
-    let mut seed = 12345u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
-    };
-    let h = 2.205e-3;
-    for k in 0..10 {
-        for i in 0..6 {
-            let r = 1e-3 * (1.0 + 0.1 * rnd());
-            let pos = DVec3::new((i as f64 + 0.5) * h + 1e-4 * rnd(), 1.2e-3 + 2e-4 * rnd(), (k as f64 + 0.5) * h);
-            list.push((pos, r, DVec3::ZERO, DVec3::ZERO));
-        }
-    }
-    let dt = p.dt;
-    let mut s = cpu(p, geom, size, grains(&list));
-    let energies = |s: &granflow::dem::step::CpuDem| {
-        let g = &s.grains;
-        let kin: f64 = (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum();
-        let pot: f64 = (0..g.len()).map(|i| g.mass[i] * 9.81 * g.pos(i).z).sum();
+    let (mut s, dt) = common::small_pile(params([0.0, 0.0, -9.81], 0.95e-3, f));
+    let ratio = |s: &granflow::dem::step::CpuDem| {
+        let (kin, pot) = common::energies(s);
         kin / pot
     };
     s.advance((t1 / dt) as u64).unwrap();
-    let a = energies(&s);
+    let a = ratio(&s);
     s.advance((0.05 / dt) as u64).unwrap();
-    (a, energies(&s))
+    (a, ratio(&s))
 }
 
 /// A small pile settling at critical_ratio 0.01 without implicit damping.

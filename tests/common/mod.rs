@@ -122,3 +122,36 @@ pub fn small_column_sets(dir: &std::path::Path) -> Vec<String> {
     .chain(std::iter::once(format!("scene.prepared_dir=\"{}\"", dir.join("prepared").display())))
     .collect()
 }
+
+/// The small pile of the settling tests: 6 x 10 grains of radius 1 mm +- 10% on a grid of
+/// 2.205 mm in a 13.2 x 2.4 mm cell with walls and floor, under gravity, reproducible.
+/// Returns the solver and its step [s].
+pub fn small_pile(p: DemParams) -> (CpuDem, f64) {
+    let size = [0.0132, 0.0024, 0.03];
+    let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
+    let mut list = Vec::new();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
+    };
+    let h = 2.205e-3;
+    for k in 0..10 {
+        for i in 0..6 {
+            let r = 1e-3 * (1.0 + 0.1 * rnd());
+            let pos = DVec3::new((i as f64 + 0.5) * h + 1e-4 * rnd(), 1.2e-3 + 2e-4 * rnd(), (k as f64 + 0.5) * h);
+            list.push((pos, r, DVec3::ZERO, DVec3::ZERO));
+        }
+    }
+    let dt = p.dt;
+    (cpu(p, geom, size, grains(&list)), dt)
+}
+
+/// Kinetic (translation and rotation) and potential energy (above z = 0, gravity 9.81
+/// m/s^2 along -z) of a solver's grains [J].
+pub fn energies(s: &CpuDem) -> (f64, f64) {
+    let g = &s.grains;
+    let kin: f64 = (0..g.len()).map(|i| 0.5 * g.mass[i] * g.vel(i).length_squared() + 0.5 * g.inertia[i] * g.omega(i).length_squared()).sum();
+    let pot: f64 = (0..g.len()).map(|i| g.mass[i] * 9.81 * g.pos(i).z).sum();
+    (kin, pot)
+}
