@@ -58,16 +58,26 @@ fn a_10_m_s_impact_on_a_wall_rebounds_without_passing_it() {
     }
 }
 
+/// Elastic energy of the grains' overlaps with the walls of the small pile's cell (its
+/// last column starts up to 28 um into the +x wall), linear springs of stiffness `k` [J].
+fn wall_spring_energy(s: &granflow::dem::step::CpuDem, k: f64) -> f64 {
+    let size = [0.0132, 0.0024, 0.03];
+    let g = &s.grains;
+    (0..g.len())
+        .map(|i| {
+            let (x, r) = (g.pos(i).to_array(), g.radius[i]);
+            (0..3).map(|a| (r - x[a]).max(0.0).powi(2) + if a < 2 { (x[a] + r - size[a]).max(0.0).powi(2) } else { 0.0 }).sum::<f64>() * 0.5 * k
+        })
+        .sum()
+}
+
 /// The small pile at restitution 0.01 and 0.99 and friction 0 and 1 (grains and walls),
-/// without rolling resistance, over 0.15 s of settling: kinetic plus potential energy
-/// (the springs' energy is not counted, so exact dynamics could only lose) rises above its
-/// start by less than `run.energy_growth_tolerance` (2e-2 of the potential energy, where
-/// the run driver stops a run as diverged), and ends below its start. The rise is the
-/// integrators' discretisation error during the first impacts; measured with Verlet at cr
-/// 0.03: 3.8e-4 at e = 0.01 and 9.9e-3 at e = 0.99, the energy at the end 0.80 - 0.85 of
-/// the start. Gear at cr 0.01 gives the same rises (3.9e-4, 1.05e-2): they do not shrink
-/// with the step, so they are not the integrator's error; where they come from is open
-/// (docs/validation.md, "Energy at the extremes").
+/// without rolling resistance, over 0.15 s of settling: kinetic plus potential energy never
+/// rises above the start's total energy (kinetic, potential and the elastic energy of the
+/// start's overlaps with a wall, 1.2e-2 of E_pot) by more than 1e-5 of E_pot, and ends below
+/// it. (Without the elastic part the sum rises by up to 1.2e-2 of E_pot in the first 0.5
+/// ms at e = 0.99, as the overlapping grains are pushed off the wall: that is the start's
+/// spring energy, the same for every step.)
 #[test]
 fn restitution_and_friction_extremes_gain_no_energy() {
     for (name, set) in settings() {
@@ -82,8 +92,8 @@ fn restitution_and_friction_extremes_gain_no_energy() {
                 });
                 let (mut s, dt) = small_pile(p);
                 let (k0, p0) = energies(&s);
-                let e0 = k0 + p0;
-                let mut rise: f64 = 0.0;
+                let e0 = k0 + p0 + wall_spring_energy(&s, 3e4);
+                let mut rise = f64::NEG_INFINITY;
                 for _ in 0..30 {
                     s.advance((0.005 / dt) as u64).unwrap();
                     let (k, pe) = energies(&s);
@@ -92,7 +102,7 @@ fn restitution_and_friction_extremes_gain_no_energy() {
                 }
                 let (k1, p1) = energies(&s);
                 eprintln!("{name}, e = {e}, mu = {mu}: largest rise {:.2e} of E_pot, end {:.3e} of the start", rise / p0, (k1 + p1) / e0);
-                assert!(rise < 2e-2 * p0, "{name}, e = {e}, mu = {mu}: energy rose by {rise:.3e} J ({:.2e} of E_pot)", rise / p0);
+                assert!(rise <= 1e-5 * p0, "{name}, e = {e}, mu = {mu}: energy rose by {rise:.3e} J ({:.2e} of E_pot)", rise / p0);
                 assert!(k1 + p1 < e0, "{name}, e = {e}, mu = {mu}: no energy lost");
             }
         }
@@ -100,7 +110,8 @@ fn restitution_and_friction_extremes_gain_no_energy() {
 }
 
 /// Contact stiffness scaled by 0.01 and 100 (the step follows t_coll): the pile settles
-/// without gaining energy, the soft one with overlaps of its weight (larger, under 20% of
+/// without gaining energy (against the start's total, the wall overlaps' spring energy
+/// included), the soft one with overlaps of its weight (larger, under 20% of
 /// a radius), the stiff one with overlaps 100 times smaller than the column's.
 #[test]
 fn stiffness_from_x0_01_to_x100_settles_the_pile() {
@@ -113,18 +124,19 @@ fn stiffness_from_x0_01_to_x100_settles_the_pile() {
             });
             let (mut s, dt) = small_pile(p);
             let (k0, p0) = energies(&s);
-            let mut rise: f64 = 0.0;
+            let e0 = k0 + p0 + wall_spring_energy(&s, k);
+            let mut rise = f64::NEG_INFINITY;
             for _ in 0..10 {
                 s.advance((0.01 / dt) as u64).unwrap();
                 let (kk, pe) = energies(&s);
-                rise = rise.max(kk + pe - k0 - p0);
+                rise = rise.max(kk + pe - e0);
             }
             let g = &s.grains;
             // the deepest floor overlap
             let deepest = (0..g.len()).map(|i| g.radius[i] - g.pos(i).z).fold(f64::NEG_INFINITY, f64::max);
             let (kin, pot) = energies(&s);
             eprintln!("{name}, k = {k}: deepest floor overlap {deepest:.3e} m, E_kin/E_pot {:.2e}, rise {:.2e}", kin / pot, rise / p0);
-            assert!(rise <= 1e-3 * p0, "{name}, k = {k}: energy rose by {:.2e} of E_pot", rise / p0);
+            assert!(rise <= 1e-5 * p0, "{name}, k = {k}: energy rose by {:.2e} of E_pot", rise / p0);
             assert!(deepest < 0.2 * 0.95e-3, "{name}, k = {k}: floor overlap {deepest:.3e} m");
             overlaps.push(deepest);
         }
