@@ -143,3 +143,43 @@ fn stiffness_from_x0_01_to_x100_settles_the_pile() {
         assert!(overlaps[0] > 100.0 * overlaps[1], "{name}: the soft pile's overlaps {:.3e} against the stiff one's {:.3e}", overlaps[0], overlaps[1]);
     }
 }
+
+/// The largest grain speed [m/s].
+fn max_speed(s: &granflow::dem::step::CpuDem) -> f64 {
+    (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max)
+}
+
+/// The small pile settled for 0.5 s, then left alone for 10 s (Verlet at cr 0.03, the
+/// column's setting), with rolling resistance and without: the energy does not grow after
+/// settling (each 0.5 s it stays below the settled value plus 1e-6 of E_pot), and with
+/// rolling resistance every grain creeps below 1 mm/s over the last second.
+#[test]
+fn a_settled_pile_left_for_10_s_creeps_below_1_mm_s_and_gains_no_energy() {
+    for (rolling, t_end) in [(0.02, 10.0), (0.0, 5.0)] {
+        let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+            c.integrator = Integrator::Verlet;
+            c.critical_ratio = 0.03;
+            c.rolling_coefficient = rolling;
+        });
+        let (mut s, dt) = small_pile(p);
+        s.advance((0.5 / dt) as u64).unwrap();
+        let (k, pe) = energies(&s);
+        let settled = k + pe;
+        let mut rise = f64::NEG_INFINITY;
+        let mut creep: f64 = 0.0;
+        let chunks = ((t_end - 0.5) / 0.5f64).round() as usize;
+        for c in 0..chunks {
+            s.advance((0.5 / dt) as u64).unwrap();
+            let (k, pe) = energies(&s);
+            rise = rise.max(k + pe - settled);
+            if c + 2 >= chunks {
+                creep = creep.max(max_speed(&s));
+            }
+        }
+        eprintln!("rolling {rolling}, {t_end} s: largest energy rise after settling {:.2e} of E_pot, largest speed over the last second {creep:.2e} m/s", rise / pe);
+        assert!(rise <= 1e-6 * pe, "rolling {rolling}: energy grew by {:.2e} of E_pot", rise / pe);
+        if rolling > 0.0 {
+            assert!(creep < 1e-3, "rolling {rolling}: creep {creep:.3e} m/s");
+        }
+    }
+}
