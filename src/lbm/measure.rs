@@ -1,7 +1,7 @@
 //! Measurements of an LBM state (scenes.md section 5): H(t), L(t), mass, speeds, energies.
 
 use super::cpu::macroscopic::NodeFields;
-use super::state::{Topology, GAS, SOLID};
+use super::state::{Topology, GAS, INTERFACE, LIQUID, SOLID};
 
 /// What is measured on the fields of one output time (SI units).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -29,6 +29,11 @@ pub struct LbmMeasures {
     pub detached_mass: f64,
 }
 
+/// True for an interface or liquid node.
+pub fn is_fluid(f: &NodeFields) -> bool {
+    f.cell_type == INTERFACE || f.cell_type == LIQUID
+}
+
 /// Shares of the fluid (interface and liquid) nodes whose relaxation time sits at the
 /// clamp: (at tau_min, at tau_max), physics.md 2.3. The clamp hides what the rheology asked
 /// for there: a share at tau_max is material stiffer than the lattice can hold (a Bingham
@@ -38,7 +43,7 @@ pub struct LbmMeasures {
 pub fn pinned_shares(fields: &[NodeFields], units: &crate::units::Units, tau_min: f64, tau_max: f64) -> (f64, f64) {
     let (mut n, mut lo, mut hi) = (0usize, 0usize, 0usize);
     for f in fields {
-        if (f.cell_type == 1 || f.cell_type == 2) && f.density > 0.0 {
+        if is_fluid(f) && f.density > 0.0 {
             n += 1;
             let excess = 3.0 * units.kinematic_viscosity_to_lattice(f.viscosity / f.density);
             if excess <= (tau_min - 0.5) * (1.0 + 1e-4) {

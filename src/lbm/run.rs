@@ -320,7 +320,7 @@ struct LbmTrack {
 }
 
 fn fluid_count(f: &[NodeFields]) -> usize {
-    f.iter().filter(|x| x.cell_type == 1 || x.cell_type == 2).count()
+    f.iter().filter(|x| super::measure::is_fluid(x)).count()
 }
 
 impl LbmRun {

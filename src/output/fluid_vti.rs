@@ -11,6 +11,7 @@ use super::frames::{write_pieces, Frame};
 use super::vtk_xml::{write_pvti, write_vti, Array, Compression, Extent, FieldData, Image, Values};
 use crate::config::OutputConfig;
 use crate::lbm::cpu::macroscopic::NodeFields;
+use crate::lbm::state::GAS;
 
 /// Meaning of the `cell_type` codes (field data `cell_type_legend` of every fluid file).
 pub const CELL_TYPE_LEGEND: [&str; 4] = ["0 gas (no material)", "1 interface (partly filled, fill = m / rho)", "2 liquid (full)", "3 solid (obstacle node)"];
@@ -33,7 +34,7 @@ pub fn material_box(dims: [usize; 3], fields: &[NodeFields], margin: usize) -> [
     let mut hi = [0usize; 3];
     let (nx, ny) = (dims[0], dims[1]);
     for (n, f) in fields.iter().enumerate() {
-        if f.cell_type != 0 || f.mass > 0.0 {
+        if f.cell_type != GAS || f.mass > 0.0 {
             let p = [n % nx, (n / nx) % ny, n / (nx * ny)];
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);
@@ -73,18 +74,13 @@ fn arrays(dims: [usize; 3], fields: &[NodeFields], b: &[[usize; 2]; 3], o: &Outp
     out
 }
 
-/// Point extent of the node box `b`.
-fn extent(b: &[[usize; 2]; 3]) -> Extent {
-    *b
-}
-
 /// The frame of the lattice at `step`, time `t` [s]: a copy of the chosen fields of the
 /// crop box, to be written as `vtk/fluid_STEP.vti`, or `vtk/fluid_STEP.pvti` with its slabs
 /// in `vtk/fluid_STEP/` when `output.pieces` > 1. `dims` are the lattice's nodes, `dx` its
 /// spacing [m].
 pub fn fluid_frame(step: u64, t: f64, dims: [usize; 3], dx: f64, fields: &[NodeFields], o: &OutputConfig) -> Frame {
     let b = if o.crop { material_box(dims, fields, o.crop_margin) } else { [[0, dims[0]], [0, dims[1]], [0, dims[2]]] };
-    let image = Image { whole: extent(&b), origin: [0.0; 3], spacing: dx };
+    let image = Image { whole: b, origin: [0.0; 3], spacing: dx };
     let field = FieldData::default()
         .numbers("TimeValue", &[t])
         .numbers("step", &[step as f64])
@@ -115,10 +111,10 @@ pub fn fluid_frame(step: u64, t: f64, dims: [usize; 3], dx: f64, fields: &[NodeF
         name,
         write: Box::new(move |out: &Path| {
             let (names, bytes) = write_pieces(out, &stem, "vti", parts.len(), |k, path| {
-                let img = Image { whole: extent(&parts[k].0), ..image };
+                let img = Image { whole: parts[k].0, ..image };
                 write_vti(path, &img, &img.whole, &field, &parts[k].1, z)
             })?;
-            let sources: Vec<(Extent, String)> = parts.iter().zip(names).map(|(p, n)| (extent(&p.0), n)).collect();
+            let sources: Vec<(Extent, String)> = parts.iter().zip(names).map(|(p, n)| (p.0, n)).collect();
             Ok(bytes + write_pvti(&out.join(file), &image, &image.whole, &field, &parts[0].1, &sources)?)
         }),
     }

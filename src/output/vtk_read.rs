@@ -58,6 +58,8 @@ pub struct VtkFile {
     pub elements: BTreeMap<String, BTreeMap<String, String>>,
     /// Attributes of each `<Piece>` (`Extent`, `NumberOfPoints`, `Source`).
     pub pieces: Vec<BTreeMap<String, String>>,
+    /// Attributes of each `<DataSet>` of a collection (`timestep`, `file`).
+    pub datasets: Vec<BTreeMap<String, String>>,
     /// Data arrays in file order.
     pub arrays: Vec<ReadArray>,
     /// String arrays of the field data.
@@ -130,6 +132,7 @@ pub fn read(path: &Path) -> Result<VtkFile> {
                     }
                 }
                 "Piece" => f.pieces.push(attrs.clone()),
+                "DataSet" => f.datasets.push(attrs.clone()),
                 "Array" | "DataArray" if parent == "FieldData" => {
                     ascii = Some((attrs.get("Name").cloned().unwrap_or_default(), attrs.get("type").is_some_and(|t| t == "String")));
                 }
@@ -235,30 +238,15 @@ fn decode(path: &Path, vtk_type: &str, data: &[u8], compressed: bool) -> Result<
 /// The (time [s], file) entries of a `.pvd` collection.
 pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>> {
     let f = read(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io(format!("reading {}", path.display()), e))?;
     if f.kind != "Collection" {
         return Err(bad(path, format!("type {} is not Collection", f.kind)));
     }
-    let mut out = Vec::new();
-    let mut reader = quick_xml::Reader::from_str(&text);
-    loop {
-        match reader.read_event().map_err(|e| bad(path, e))? {
-            Event::Empty(e) | Event::Start(e) if e.name().as_ref() == b"DataSet" => {
-                let mut t = None;
-                let mut file = None;
-                for a in e.attributes().flatten() {
-                    let v = a.unescape_value().map_err(|err| bad(path, err))?.to_string();
-                    match a.key.as_ref() {
-                        b"timestep" => t = v.parse::<f64>().ok(),
-                        b"file" => file = Some(v),
-                        _ => {}
-                    }
-                }
-                out.push((t.ok_or_else(|| bad(path, "DataSet without a timestep"))?, file.ok_or_else(|| bad(path, "DataSet without a file"))?));
-            }
-            Event::Eof => break,
-            _ => {}
-        }
-    }
-    Ok(out)
+    f.datasets
+        .iter()
+        .map(|d| {
+            let t = d.get("timestep").and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(path, "DataSet without a timestep"))?;
+            let file = d.get("file").cloned().ok_or_else(|| bad(path, "DataSet without a file"))?;
+            Ok((t, file))
+        })
+        .collect()
 }

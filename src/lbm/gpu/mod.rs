@@ -388,7 +388,7 @@ impl LbmBackend for GpuLbm {
                     density: if ty == INTERFACE || ty == LIQUID { units.density_of_pressure(a[3] as f64) } else { 0.0 },
                     viscosity: b[0] as f64,
                     fill: b[1] as f64,
-                    cell_type: b[2] as u32,
+                    cell_type: ty,
                     mass: b[3] as f64,
                 }
             })
