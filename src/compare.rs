@@ -210,10 +210,14 @@ pub fn table(runs: &[RunRecord]) -> String {
     out
 }
 
-/// Plot H(t)/H_i and L(t)/L_i of every run into an SVG file (two panels, one line per run).
+/// Plot H(t)/H_i and L(t)/L_i of every run into an SVG or PNG file, by its extension
+/// (two panels, one line per run).
 pub fn plot(runs: &[RunRecord], path: &Path) -> Result<()> {
-    let err = |e: String| Error::Input(format!("{}: {e}", path.display()));
-    let root = SVGBackend::new(path, (1000, 800)).into_drawing_area();
+    crate::figure!(path, (1000, 800), |root| draw(&root, runs, path))
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, runs: &[RunRecord], path: &Path) -> Result<()> {
+    let err = crate::output::figure::drawing_error(path);
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((2, 1));
     let t_max = runs.iter().flat_map(|r| r.history.last().map(|s| s.0)).fold(0.0, f64::max).max(1e-6);

@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod figure;
 pub mod fluid_vti;
 pub mod frames;
 pub mod grains_vtu;
