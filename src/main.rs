@@ -130,7 +130,7 @@ enum Cmd {
         /// Output folders of finished runs (with summary.json and series.csv).
         #[arg(required = true)]
         runs: Vec<PathBuf>,
-        /// Also plot H(t)/H_i and L(t)/L_i of every run into this SVG file.
+        /// Also plot H(t)/H_i and L(t)/L_i of every run into this file (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
     },
@@ -378,7 +378,7 @@ fn main() -> ExitCode {
             let rows = report::rows(&out, &runs, &spec.outputs);
             let keys: Vec<String> = spec.grid.keys().chain(spec.zip.keys()).cloned().collect();
             let stats = report::stats(&spec.settings(), &rows, spec.outputs.len());
-            report::write(&out, &keys, &spec.outputs, &rows, &stats)?;
+            report::write(&out, &keys, &spec.outputs, &rows, &stats, spec.stability.as_deref())?;
             // what `run --accuracy` needs to know of this sweep
             let record = granflow::sweep::accuracy::SweepRecord {
                 base: base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
@@ -388,7 +388,7 @@ fn main() -> ExitCode {
             };
             granflow::output::atomic::write_bytes(&out.join("sweep.json"), serde_json::to_string_pretty(&record).unwrap_or_default().as_bytes())?;
             print!("{}", std::fs::read_to_string(out.join("sweep.md")).unwrap_or_default());
-            println!("\nsweep: {} (sweep.csv, sweep.md, sweep.svg)", out.display());
+            println!("\nsweep: {} (sweep.csv, sweep.md, plots as .svg and .png)", out.display());
             Ok(())
         })(),
         Cmd::Info => {

@@ -67,6 +67,9 @@ fn a_bad_sweep_file_is_refused_before_any_run() {
         (SWEEP.replace("[0.02, 0.05]", "[]"), "non-empty array"),
         (SWEEP.replace("backend = \"cpu\"", "backend = \"tpu\""), "tpu"),
         (SWEEP.replace("column.toml", "nothing.toml"), "nothing.toml"),
+        // a stability sweep takes a refused value of a swept key as a result, not a bad key
+        (SWEEP.replace("seeds = [1, 2]", "stability = \"dem.critical_ratio\"").replace("\"scene.rows\"", "\"scene.rowz\""), "scene.rowz"),
+        (SWEEP.replace("seeds = [1, 2]", "stability = \"dem.restitution\""), "not a key of [grid]"),
     ] {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, &text).unwrap();
@@ -80,7 +83,7 @@ fn a_bad_sweep_file_is_refused_before_any_run() {
 
 #[test]
 fn the_shipped_sweeps_name_valid_runs() {
-    for (name, runs) in [("column_verlet", 12), ("column_verlet_3cr", 9), ("column_gear", 12), ("column_lbm", 3)] {
+    for (name, runs) in [("column_verlet", 12), ("column_verlet_3cr", 9), ("column_gear", 12), ("column_lbm", 3), ("stability_dem_restitution", 180), ("stability_dem_stiffness", 165), ("stability_lbm_viscosity", 80), ("column_stiffness", 9)] {
         let file = format!("{}/configs/sweeps/{name}.toml", env!("CARGO_MANIFEST_DIR"));
         let out = Command::new(exe()).args(["sweep", &file, "--list"]).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
@@ -173,4 +176,36 @@ fn run_accuracy_probes_two_coarser_lattices_of_an_lbm_scene_without_a_sweep() {
     let o = Command::new(exe()).args(["run", "column_hertz.toml", "--accuracy", "H=1cm"]).current_dir(dir.path()).output().unwrap();
     assert_eq!(o.status.code(), Some(granflow::error::exit_code::CONFIG as i32));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a DEM scene is not probed"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A stability sweep: Gear at critical ratios 0.05 and 0.45 for two restitutions, one of
+/// which the config checks refuse. The map names 0.05 as the largest stable ratio and
+/// 0.45 as the first unstable one with its divergence; the refused setting is a result
+/// (not started, named with the check's reason), not a refused sweep; the plots exist in
+/// both formats.
+#[test]
+fn a_stability_sweep_finds_the_largest_stable_value_and_records_refused_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = SWEEP.replace("[0.02, 0.05]", "[0.05, 0.45]").replace("seeds = [1, 2]", "seeds = [1]\nstability = \"dem.critical_ratio\"")
+        .replace("[set]\n", "[set]\n\"dem.integrator\" = \"gear\"\n")
+        + "\"dem.restitution\" = [0.5, 1.5]\n";
+    let file = dir.path().join("stability.toml");
+    std::fs::write(&file, &text).unwrap();
+    let out = dir.path().join("sweep");
+    let run = Command::new(exe()).args(["sweep", &file.display().to_string(), "--jobs", "2", "--out", &out.display().to_string()]).current_dir(dir.path()).output().unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(err.contains("4 runs, 2 to do"), "{err}");
+    assert!(err.contains("refused critical_ratio=0.05+restitution=1.5+seed=1"), "{err}");
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    let row = md.lines().find(|l| l.starts_with("| `dem.restitution=0.5`")).unwrap_or_else(|| panic!("{md}"));
+    assert!(row.contains("| 0.05+ 0.45x | 0.05 | 0.45 | run diverged"), "{row}");
+    let refused = md.lines().find(|l| l.starts_with("| `dem.restitution=1.5`")).unwrap_or_else(|| panic!("{md}"));
+    assert!(refused.contains("below the smallest tried") && refused.contains("refused by the config checks: key `dem.restitution`"), "{refused}");
+    for f in ["stability.png", "sweep.png", "sweep_outputs.png"] {
+        let bytes = std::fs::read(out.join(f)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000, "{f}: {} bytes", bytes.len());
+    }
+    assert!(std::fs::read_to_string(out.join("stability.svg")).unwrap().contains("largest stable dem.critical_ratio"));
+    assert!(!out.join("stability.tmp.png").exists());
 }

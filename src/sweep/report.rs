@@ -4,29 +4,35 @@
 //!   wall time, and the error of the mean against the finest setting (the one with the
 //!   most steps per simulated second); an error within the finest setting's own seed
 //!   scatter (half range) is "not distinguishable";
-//! - `sweep.svg`: the error of the first output against the mean wall time per setting;
-//! - `sweep_outputs.svg`: each output (mean and seed half range) against the first key.
+//! - `sweep.svg` and `sweep.png`: the error of the first output against the mean wall
+//!   time per setting;
+//! - `sweep_outputs.svg` and `.png`: each output (mean and seed half range) against the
+//!   first key.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::Value;
 
 use super::spec::{setting_label, Setting, SweepRun};
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::output::figure::drawing_error;
 
 /// One run's numbers.
 #[derive(Debug, Clone)]
 pub struct RunRow {
     /// The run.
     pub run: SweepRun,
-    /// "finished", "stopped: ...", or "missing".
+    /// "finished", "stopped: ...", "refused: ..." (the config checks), or "missing".
     pub status: String,
     /// Wall time [s].
     pub wall_s: f64,
     /// Steps per simulated second (the step's fineness).
     pub steps_per_s: f64,
+    /// Steps run (of a stopped run: to its last good sample).
+    pub steps: f64,
     /// The outputs (NaN where absent, e.g. t_stop of a run that never came to rest).
     pub values: Vec<f64>,
 }
@@ -56,6 +62,7 @@ pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
             let s: Option<Value> = text.and_then(|t| serde_json::from_str(&t).ok());
             let num = |key: &str| s.as_ref().and_then(|s| s.get(key)).and_then(Value::as_f64).unwrap_or(f64::NAN);
             let status = match &s {
+                _ if r.refused.is_some() => format!("refused: {}", r.refused.as_deref().unwrap_or_default()),
                 None => "missing".to_string(),
                 Some(v) => match v.get("stopped").and_then(Value::as_str) {
                     Some(why) => format!("stopped: {why}"),
@@ -63,7 +70,7 @@ pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
                 },
             };
             let (steps, t_end) = (num("steps"), num("t_end"));
-            RunRow { run: r.clone(), status, wall_s: num("wall_s"), steps_per_s: steps / t_end, values: outputs.iter().map(|k| num(k)).collect() }
+            RunRow { run: r.clone(), status, wall_s: num("wall_s"), steps_per_s: steps / t_end, steps, values: outputs.iter().map(|k| num(k)).collect() }
         })
         .collect()
 }
@@ -95,8 +102,10 @@ pub fn finest(stats: &[SettingStats]) -> Option<usize> {
     (0..stats.len()).filter(|&k| stats[k].runs > 0).max_by(|&a, &b| stats[a].steps_per_s.total_cmp(&stats[b].steps_per_s))
 }
 
-/// Write `sweep.csv`, `sweep.md` and `sweep.svg` into `out`.
-pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], stats: &[SettingStats]) -> Result<()> {
+/// Write `sweep.csv`, `sweep.md` and the plots (SVG and PNG) into `out`.
+/// With `stability` (a swept key), `sweep.md` gains its stability table and the map is
+/// plotted as `stability.svg` / `.png` ([`super::stability`]).
+pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], stats: &[SettingStats], stability: Option<&str>) -> Result<()> {
     let mut csv = String::new();
     let _ = writeln!(csv, "run,{},seed,status,wall_s,steps_per_simulated_s,{}", keys.join(","), outputs.join(","));
     for r in rows {
@@ -143,20 +152,32 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
             let _ = writeln!(md, "- `{}`: {}", r.run.name, r.status);
         }
     }
-    crate::output::atomic::write_bytes(&out.join("sweep.md"), md.as_bytes())?;
-    if let (Some(f), Some(first)) = (reference, outputs.first()) {
-        plot(&out.join("sweep.svg"), first, stats, f)?;
+    let limits = stability.map(|key| (key, super::stability::limits(key, rows)));
+    if let Some((key, l)) = &limits {
+        md.push_str(&super::stability::section(key, l));
     }
-    if let Some(key) = keys.first() {
-        plot_outputs(&out.join("sweep_outputs.svg"), key, outputs, stats)?;
+    crate::output::atomic::write_bytes(&out.join("sweep.md"), md.as_bytes())?;
+    for ext in ["svg", "png"] {
+        if let Some((key, l)) = &limits {
+            let path = out.join(format!("stability.{ext}"));
+            crate::figure!(&path, (900, 600), |root| super::stability::plot(&root, &path, key, l))?;
+        }
+        if let (Some(f), Some(first)) = (reference, outputs.first()) {
+            let path = out.join(format!("sweep.{ext}"));
+            crate::figure!(&path, (900, 600), |root| plot(&root, &path, first, stats, f))?;
+        }
+        if let Some(key) = keys.first() {
+            let path = out.join(format!("sweep_outputs.{ext}"));
+            crate::figure!(&path, (900, 300 * outputs.len().max(1) as u32), |root| plot_outputs(&root, &path, key, outputs, stats))?;
+        }
     }
     Ok(())
 }
 
 /// Each output (mean with its seed half range as an error bar) against the first swept
 /// key, one panel per output.
-fn plot_outputs(path: &Path, key: &str, outputs: &[String], stats: &[SettingStats]) -> Result<()> {
-    let err = |e: String| Error::Output(format!("{}: {e}", path.display()));
+fn plot_outputs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, key: &str, outputs: &[String], stats: &[SettingStats]) -> Result<()> {
+    let err = drawing_error(path);
     let x_of = |s: &SettingStats| s.setting.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)));
     let xs: Vec<f64> = stats.iter().filter_map(x_of).collect();
     if xs.is_empty() {
@@ -164,7 +185,6 @@ fn plot_outputs(path: &Path, key: &str, outputs: &[String], stats: &[SettingStat
     }
     let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
     let pad = 0.1 * (x_hi - x_lo).max(x_hi.abs() * 0.1).max(1e-12);
-    let root = SVGBackend::new(path, (900, 300 * outputs.len().max(1) as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     for (k, panel) in root.split_evenly((outputs.len().max(1), 1)).iter().enumerate() {
         let pts: Vec<(f64, f64, f64)> = stats.iter().filter(|s| s.runs > 0).filter_map(|s| x_of(s).map(|x| (x, s.mean[k], s.spread[k]))).filter(|p| p.1.is_finite()).collect();
@@ -259,8 +279,8 @@ mod tests {
 
 /// Error of the first output against wall time, one point per setting (the finest at
 /// error 0), with the finest setting's seed scatter as a horizontal line.
-fn plot(path: &Path, output: &str, stats: &[SettingStats], finest: usize) -> Result<()> {
-    let err = |e: String| Error::Output(format!("{}: {e}", path.display()));
+fn plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, output: &str, stats: &[SettingStats], finest: usize) -> Result<()> {
+    let err = drawing_error(path);
     let points: Vec<(f64, f64, String)> = stats
         .iter()
         .filter(|s| s.runs > 0 && s.wall_s.is_finite())
@@ -270,9 +290,8 @@ fn plot(path: &Path, output: &str, stats: &[SettingStats], finest: usize) -> Res
     let x_max = points.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-3) * 1.1;
     let floor = stats[finest].spread[0];
     let y_max = points.iter().map(|p| p.1).fold(floor, f64::max).max(1e-12) * 1.2;
-    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root).margin(16).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0.0..x_max, 0.0..y_max).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(root).margin(16).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(0.0..x_max, 0.0..y_max).map_err(|e| err(e.to_string()))?;
     chart.configure_mesh().x_desc("mean wall time per run [s]").y_desc(format!("error of {output} against the finest setting")).draw().map_err(|e| err(e.to_string()))?;
     chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, floor), (x_max, floor)], RED.stroke_width(1)))).map_err(|e| err(e.to_string()))?.label("seed scatter of the finest setting").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
     chart

@@ -2,7 +2,8 @@
 //! diverges or is killed does not take the sweep with it), up to `jobs` at a time, each
 //! with one thread (`RAYON_NUM_THREADS=1`). A run whose folder records `finished` is
 //! skipped; one that was interrupted is continued with `--resume`; one that stopped
-//! (diverged) is kept as it is: its stop is a result.
+//! (diverged) is kept as it is: its stop is a result. A run the config checks refuse (in a
+//! stability sweep) is not started.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -32,8 +33,11 @@ pub fn run_all(exe: &Path, base: &Path, backend: &str, runs: &[SweepRun], out: &
     let outcomes = Arc::new(Mutex::new(vec![Outcome::Skipped; runs.len()]));
     let walls = Arc::new(Mutex::new(Vec::<f64>::new()));
     let start = Instant::now();
-    let todo = runs.iter().filter(|r| status(&out.join("runs").join(&r.name)) != Some(Status::Finished)).count();
+    let todo = runs.iter().filter(|r| r.refused.is_none() && !matches!(status(&out.join("runs").join(&r.name)), Some(Status::Finished | Status::Stopped))).count();
     eprintln!("sweep: {} runs, {} to do, {jobs} at a time", runs.len(), todo);
+    for r in runs.iter().filter(|r| r.refused.is_some()) {
+        eprintln!("  refused {}: {}", r.name, r.refused.as_deref().unwrap_or_default());
+    }
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             let (next, outcomes, walls) = (next.clone(), outcomes.clone(), walls.clone());
@@ -47,6 +51,7 @@ pub fn run_all(exe: &Path, base: &Path, backend: &str, runs: &[SweepRun], out: &
                 let Some(r) = runs.get(k) else { break };
                 let dir = out.join("runs").join(&r.name);
                 let outcome = match status(&dir) {
+                    _ if r.refused.is_some() => Outcome::Stopped,
                     Some(Status::Finished) => Outcome::Skipped,
                     Some(Status::Stopped) => Outcome::Stopped,
                     st => {

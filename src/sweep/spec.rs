@@ -10,6 +10,7 @@
 //! [grid]                          # keys crossed: one run per combination and seed
 //! "dem.critical_ratio" = [0.01, 0.02, 0.03]
 //! "dem.integrator" = ["verlet", "gear"]
+//! stability = "dem.critical_ratio"  # optional: the largest stable value per setting of the rest
 //! [zip]                           # keys taken together (same length), crossed with the grid
 //! "lbm.unit_length" = [3.2e-3, 1.6e-3]
 //! "lbm.unit_time" = [8e-6, 2e-6]
@@ -46,6 +47,15 @@ pub struct SweepSpec {
     /// dx with its dt), crossed with the grid.
     #[serde(default)]
     pub zip: toml::Table,
+    /// A numeric grid key whose largest stable value is sought per setting of the other
+    /// keys (the stability map, [`super::stability`]).
+    #[serde(default)]
+    pub stability: Option<String>,
+    /// Runs whose config the value checks refuse on a swept key (name, reason): with
+    /// `stability` they are results (the setting is outside what the program accepts)
+    /// and are not started; without it, or for any other error, the sweep is refused.
+    #[serde(skip)]
+    pub refused: Vec<(String, String)>,
 }
 
 fn default_backend() -> String {
@@ -70,6 +80,8 @@ pub struct SweepRun {
     pub name: String,
     /// The `--set` overrides: the sweep's `[set]`, the setting, the seed.
     pub overrides: Vec<String>,
+    /// Why the config checks refuse this run, if they do (stability sweeps only).
+    pub refused: Option<String>,
 }
 
 /// A value as written in an override (`0.01`, `"verlet"`).
@@ -87,7 +99,7 @@ impl SweepSpec {
     pub fn read(path: &Path) -> Result<(Self, PathBuf)> {
         let bad = |m: String| Error::Config(format!("{}: {m}", path.display()));
         let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
-        let spec: SweepSpec = toml::from_str(&text).map_err(|e| bad(e.message().to_string()))?;
+        let mut spec: SweepSpec = toml::from_str(&text).map_err(|e| bad(e.message().to_string()))?;
         if spec.grid.is_empty() && spec.zip.is_empty() {
             return Err(bad("`grid` and `zip` name no key: nothing to sweep".into()));
         }
@@ -103,14 +115,31 @@ impl SweepSpec {
                 _ => return Err(bad(format!("grid key `{k}` must be a non-empty array of values"))),
             }
         }
+        if let Some(k) = &spec.stability {
+            match spec.grid.get(k).and_then(|v| v.as_array()) {
+                Some(a) if a.iter().all(|v| v.is_float() || v.is_integer()) => {}
+                Some(_) => return Err(bad(format!("stability = \"{k}\": its grid values must be numbers"))),
+                None => return Err(bad(format!("stability = \"{k}\": not a key of [grid]"))),
+            }
+        }
         if !["cpu", "gpu"].contains(&spec.backend.as_str()) {
             return Err(bad(format!("backend = \"{}\": must be \"cpu\" or \"gpu\"", spec.backend)));
         }
         let beside = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
         let base = if beside.exists() { beside } else { crate::config::find(&spec.base)? };
-        // every run's config must load: a bad key or value stops the sweep before it starts
+        // every run's config must load: a bad key or value stops the sweep before it
+        // starts, except in a stability sweep, where a refused setting is a result
         for r in spec.runs() {
-            crate::scene::load(&base, &r.overrides).map_err(|e| bad(format!("run {}: {e}", r.name)))?;
+            if let Err(e) = crate::scene::load(&base, &r.overrides) {
+                // a value check on a swept key ("key `K` = V: why") is a result of a
+                // stability sweep; anything else (a bad key, a bad [set]) is a mistake
+                let text = e.to_string();
+                let on_swept_key = spec.grid.keys().chain(spec.zip.keys()).any(|k| text.contains(&format!("key `{k}`")));
+                if spec.stability.is_none() || !on_swept_key {
+                    return Err(bad(format!("run {}: {e}", r.name)));
+                }
+                spec.refused.push((r.name.clone(), text));
+            }
         }
         Ok((spec, base))
     }
@@ -148,7 +177,8 @@ impl SweepSpec {
                     name.push_str(&format!("+seed={seed}"));
                 }
                 let name = name.chars().map(|c| if c.is_ascii_alphanumeric() || "=+.-_".contains(c) { c } else { '_' }).collect();
-                v.push(SweepRun { setting: s.clone(), seed: *seed, name, overrides });
+                let refused = self.refused.iter().find(|(n, _)| *n == name).map(|(_, why)| why.clone());
+                v.push(SweepRun { setting: s.clone(), seed: *seed, name, overrides, refused });
             }
         }
         v
