@@ -101,3 +101,58 @@ fn a_collapse_with_a_viscosity_contrast_of_1e4_keeps_mass_and_gains_no_energy() 
         assert!(v.rise < 5e-3, "{collision}: energy rose by {} of E_pot", v.rise);
     }
 }
+
+/// `granflow-gpu run` on the two-dimensional dam break of
+/// configs/sweeps/stability_lbm_viscosity.toml with `extra` overrides; its exit status,
+/// stderr and summary.json.
+fn dam_break(dir: &std::path::Path, name: &str, extra: &[&str]) -> (Option<i32>, String, serde_json::Value) {
+    let out = dir.join(name);
+    let mut args: Vec<String> = ["run", "liquid_column.toml", "--backend", "cpu", "--quiet", "--out"].iter().map(|s| s.to_string()).collect();
+    args.push(out.display().to_string());
+    for s in [
+        "domain.size=[0.2, 0.002, 0.12]",
+        "lbm.unit_length=0.002",
+        "lbm.unit_density=1000.0",
+        "lbm.boundaries=[\"wall\", \"wall\", \"periodic\", \"periodic\", \"wall\", \"wall\"]",
+        "scene.block_max=[0.05, 0.002, 0.05]",
+        "run.max_time=0.3",
+        "run.fluid_output_interval=0.05",
+    ]
+    .iter()
+    .chain(extra)
+    {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_granflow-gpu")).args(&args).env("RAYON_NUM_THREADS", "1").output().unwrap();
+    let summary = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap_or_default()).unwrap_or(serde_json::Value::Null);
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string(), summary)
+}
+
+/// Mach near the limit: a dam break whose front reaches Mach 0.28 (limit 0.3) finishes
+/// with its mass to 1e-6 and no energy growth; an under-resolved water dam break (BGK,
+/// tau - 1/2 = 7.5e-5) runs away and stops at the first sample above the limit with the
+/// cause and the exit code DIVERGED, keeping its last good frame.
+#[test]
+fn mach_near_the_limit_runs_and_past_it_stops_with_its_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err, s) = dam_break(dir.path(), "near", &["lbm.unit_time=3.0e-4", "rheology.viscosity=0.1"]);
+    assert_eq!(code, Some(0), "{err}");
+    let mach = s["max_mach"].as_f64().unwrap();
+    eprintln!("near the limit: largest Mach {mach:.3}, mass change {:.1e}", s["mass_relative_change"].as_f64().unwrap());
+    assert!(mach > 0.25 && mach < 0.3, "largest Mach {mach}");
+    assert!(s["mass_relative_change"].as_f64().unwrap().abs() < 1e-6);
+    assert!(s["energy_growth"].is_null(), "{}", s["energy_growth"]);
+
+    let (code, err, s) = dam_break(dir.path(), "past", &["lbm.unit_time=1.0e-4", "rheology.viscosity=0.001"]);
+    assert_eq!(code, Some(granflow::error::exit_code::DIVERGED as i32), "{err}");
+    let stopped = s["stopped"].as_str().unwrap_or_else(|| panic!("{s}"));
+    assert!(stopped.contains("Mach number") && stopped.contains("above lbm.mach_limit = 0.3"), "{stopped}");
+    // stopped at a sample (every 0.005 s = 50 steps) within 0.15 s: bounded, not at the end
+    let steps = s["steps"].as_u64().unwrap();
+    eprintln!("past the limit: {stopped}; last good step {steps}");
+    assert!(steps < 1500, "ran {steps} steps");
+    let pvd = std::fs::read_to_string(dir.path().join("past").join("fluid.pvd")).unwrap();
+    let last = pvd.lines().filter(|l| l.contains("<DataSet")).last().unwrap_or_else(|| panic!("{pvd}"));
+    assert!(dir.path().join("past").join(last.split("file=\"").nth(1).unwrap().split('"').next().unwrap()).exists(), "{last}");
+}
