@@ -364,8 +364,13 @@ fn main() -> ExitCode {
             let (spec, base) = SweepSpec::read(&sweep)?;
             if list {
                 println!("base: {}", base.display());
+                // a closed pipe (`| head`) ends the listing quietly
+                use std::io::Write as _;
+                let mut out = std::io::stdout().lock();
                 for r in spec.runs() {
-                    println!("{}: --set {}", r.name, r.overrides.join(" --set "));
+                    if writeln!(out, "{}: --set {}", r.name, r.overrides.join(" --set ")).is_err() {
+                        break;
+                    }
                 }
                 return Ok(());
             }

@@ -189,7 +189,7 @@ impl DemBackend for CpuDem {
     fn adapter(&self) -> String {
         let threads = self.threads();
         let how = if threads < 2 { "" } else if self.grains.len() < super::cpu::PARALLEL_MIN { " in lockstep" } else { " (pool)" };
-        format!("CPU reference, f64, {threads} thread{}{how}", if threads == 1 { "" } else { "s" })
+        crate::run::cpu_reference_name(threads, how)
     }
     fn advance(&mut self, steps: u64) -> Result<()> {
         let n = self.grains.len();

@@ -227,7 +227,7 @@ impl LbmBackend for CpuLbm {
         "cpu"
     }
     fn adapter(&self) -> String {
-        format!("CPU reference, f64, {} threads", rayon::current_num_threads())
+        crate::run::cpu_reference_name(rayon::current_num_threads(), "")
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         let n = if self.params.free_surface { 4 } else { 1 };
@@ -294,7 +294,7 @@ impl LbmBackend for PlainCpuLbm {
         "cpu"
     }
     fn adapter(&self) -> String {
-        format!("CPU reference, f64, {} threads, plain kernel", rayon::current_num_threads())
+        crate::run::cpu_reference_name(rayon::current_num_threads(), ", plain kernel")
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         vec![(PLAIN_STAGE, self.seconds)]

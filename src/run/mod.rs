@@ -145,3 +145,9 @@ pub fn deposit_line(h_i: f64, h_f: f64, l_f: f64, angle_deg: f64, t_stop: Option
         t_stop.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "-".into())
     )
 }
+
+/// The adapter name of the f64 CPU path, as `summary.json` and the run line give it:
+/// `CPU reference, f64, N thread(s)` and the solver's `detail` (e.g. ", plain kernel").
+pub fn cpu_reference_name(threads: usize, detail: &str) -> String {
+    format!("CPU reference, f64, {threads} thread{}{detail}", if threads == 1 { "" } else { "s" })
+}
