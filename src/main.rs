@@ -379,7 +379,7 @@ fn main() -> ExitCode {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
             let runs = spec.runs();
             let exe = std::env::current_exe().map_err(|e| Error::Io("finding this program".into(), e))?;
-            runner::run_all(&exe, &base, &spec.backend, &runs, &out, jobs)?;
+            runner::run_all(&exe, &base, &runs, &out, jobs)?;
             let rows = report::rows(&out, &runs, &spec.outputs);
             let keys: Vec<String> = spec.grid.keys().chain(spec.zip.keys()).cloned().collect();
             let stats = report::stats(&spec.settings(), &rows, spec.outputs.len());

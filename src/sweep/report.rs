@@ -97,9 +97,14 @@ pub fn stats(settings: &[Setting], rows: &[RunRow], outputs: usize) -> Vec<Setti
         .collect()
 }
 
-/// The finest setting: the most steps per simulated second among those with runs.
+/// The finest setting: the most steps per simulated second among those with runs; of
+/// equally fine ones the first in the sweep's order (with the grid key `backend` =
+/// ["cpu", "gpu"], the f64 CPU path is the reference).
 pub fn finest(stats: &[SettingStats]) -> Option<usize> {
-    (0..stats.len()).filter(|&k| stats[k].runs > 0).max_by(|&a, &b| stats[a].steps_per_s.total_cmp(&stats[b].steps_per_s))
+    (0..stats.len()).filter(|&k| stats[k].runs > 0).fold(None, |best: Option<usize>, k| match best {
+        Some(b) if stats[k].steps_per_s <= stats[b].steps_per_s => Some(b),
+        _ => Some(k),
+    })
 }
 
 /// Write `sweep.csv`, `sweep.md` and the plots (SVG and PNG) into `out`.

@@ -27,7 +27,7 @@ pub enum Outcome {
 
 /// Run every run of the sweep into `out/runs/`, `jobs` at a time; prints a line when a run
 /// starts and ends, with the overall ETA. Returns the outcome of each run.
-pub fn run_all(exe: &Path, base: &Path, backend: &str, runs: &[SweepRun], out: &Path, jobs: usize) -> Result<Vec<Outcome>> {
+pub fn run_all(exe: &Path, base: &Path, runs: &[SweepRun], out: &Path, jobs: usize) -> Result<Vec<Outcome>> {
     std::fs::create_dir_all(out.join("runs")).map_err(|e| Error::Io(format!("creating {}", out.display()), e))?;
     let next = Arc::new(Mutex::new(0usize));
     let outcomes = Arc::new(Mutex::new(vec![Outcome::Skipped; runs.len()]));
@@ -57,7 +57,7 @@ pub fn run_all(exe: &Path, base: &Path, backend: &str, runs: &[SweepRun], out: &
                     st => {
                         let t = Instant::now();
                         eprintln!("  start {}", r.name);
-                        let ok = one(exe, base, backend, r, &dir, st.is_some() && dir.join(crate::run::folder::CHECKPOINT).exists());
+                        let ok = one(exe, base, r, &dir, st.is_some() && dir.join(crate::run::folder::CHECKPOINT).exists());
                         let wall = t.elapsed().as_secs_f64();
                         let mut w = walls.lock().unwrap();
                         w.push(wall);
@@ -84,7 +84,7 @@ fn status(dir: &Path) -> Option<Status> {
 }
 
 /// One run (a new one, or a resume); true when it finished.
-fn one(exe: &Path, base: &Path, backend: &str, r: &SweepRun, dir: &PathBuf, resume: bool) -> bool {
+fn one(exe: &Path, base: &Path, r: &SweepRun, dir: &PathBuf, resume: bool) -> bool {
     let mut cmd = Command::new(exe);
     cmd.env("RAYON_NUM_THREADS", "1").arg("run");
     if resume {
@@ -92,7 +92,7 @@ fn one(exe: &Path, base: &Path, backend: &str, r: &SweepRun, dir: &PathBuf, resu
     } else {
         // a folder without a checkpoint (killed before its first one) starts again
         let _ = std::fs::remove_dir_all(dir);
-        cmd.arg(base).arg("--backend").arg(backend).arg("--out").arg(dir);
+        cmd.arg(base).arg("--backend").arg(&r.backend).arg("--out").arg(dir);
         for o in &r.overrides {
             cmd.arg("--set").arg(o);
         }

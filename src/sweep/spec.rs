@@ -2,7 +2,7 @@
 //!
 //! ```toml
 //! base = "column.toml"            # the config every run starts from (found as `run` does)
-//! backend = "cpu"                 # "cpu" or "gpu"
+//! backend = "cpu"                 # "cpu" or "gpu" (a grid key `backend` = ["cpu", "gpu"] sweeps it)
 //! outputs = ["H_f", "L_f", "t_stop"]   # summary.json numbers to tabulate
 //! seeds = [1, 2, 3]               # scene.seed values (leave out for a deterministic solver)
 //! [set]                           # overrides of every run
@@ -82,7 +82,13 @@ pub struct SweepRun {
     pub overrides: Vec<String>,
     /// Why the config checks refuse this run, if they do (stability sweeps only).
     pub refused: Option<String>,
+    /// Its backend: the grid key `backend` (f64 CPU path against f32 GPU path), else the
+    /// sweep's.
+    pub backend: String,
 }
+
+/// The grid key that is not a config key: the run's `--backend`.
+pub const BACKEND_KEY: &str = "backend";
 
 /// A value as written in an override (`0.01`, `"verlet"`).
 pub fn value_text(v: &toml::Value) -> String {
@@ -124,6 +130,11 @@ impl SweepSpec {
         }
         if !["cpu", "gpu"].contains(&spec.backend.as_str()) {
             return Err(bad(format!("backend = \"{}\": must be \"cpu\" or \"gpu\"", spec.backend)));
+        }
+        if let Some(v) = spec.grid.get(BACKEND_KEY).and_then(|v| v.as_array()) {
+            if let Some(bad_value) = v.iter().find(|b| !matches!(b.as_str(), Some("cpu" | "gpu"))) {
+                return Err(bad(format!("grid key `backend` = {bad_value}: each value must be \"cpu\" or \"gpu\"")));
+            }
         }
         let beside = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
         let base = if beside.exists() { beside } else { crate::config::find(&spec.base)? };
@@ -170,7 +181,8 @@ impl SweepSpec {
         for s in self.settings() {
             for seed in &seeds {
                 let mut overrides = fixed.clone();
-                overrides.extend(s.iter().map(|(k, x)| format!("{k}={}", value_text(x))));
+                overrides.extend(s.iter().filter(|(k, _)| k != BACKEND_KEY).map(|(k, x)| format!("{k}={}", value_text(x))));
+                let backend = s.iter().find(|(k, _)| k == BACKEND_KEY).and_then(|(_, v)| v.as_str()).unwrap_or(&self.backend).to_string();
                 let mut name: String = s.iter().map(|(k, x)| format!("{}={}", k.rsplit('.').next().unwrap_or(k), value_text(x).trim_matches('"'))).collect::<Vec<_>>().join("+");
                 if let Some(seed) = seed {
                     overrides.push(format!("scene.seed={seed}"));
@@ -178,7 +190,7 @@ impl SweepSpec {
                 }
                 let name = name.chars().map(|c| if c.is_ascii_alphanumeric() || "=+.-_".contains(c) { c } else { '_' }).collect();
                 let refused = self.refused.iter().find(|(n, _)| *n == name).map(|(_, why)| why.clone());
-                v.push(SweepRun { setting: s.clone(), seed: *seed, name, overrides, refused });
+                v.push(SweepRun { setting: s.clone(), seed: *seed, name, overrides, refused, backend });
             }
         }
         v
