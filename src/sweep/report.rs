@@ -25,7 +25,8 @@ use crate::output::figure::drawing_error;
 pub struct RunRow {
     /// The run.
     pub run: SweepRun,
-    /// "finished", "stopped: ...", "refused: ..." (the config checks), or "missing".
+    /// "finished", "stopped: ...", "refused: ..." (the config checks), "failed: ..." (it
+    /// ended before writing a summary: the error its log ends with), or "missing".
     pub status: String,
     /// Wall time [s].
     pub wall_s: f64,
@@ -63,7 +64,10 @@ pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
             let num = |key: &str| s.as_ref().and_then(|s| s.get(key)).and_then(Value::as_f64).unwrap_or(f64::NAN);
             let status = match &s {
                 _ if r.refused.is_some() => format!("refused: {}", r.refused.as_deref().unwrap_or_default()),
-                None => "missing".to_string(),
+                None => match failure(out, &r.name) {
+                    Some(why) => format!("failed: {why}"),
+                    None => "missing".to_string(),
+                },
                 Some(v) => match v.get("stopped").and_then(Value::as_str) {
                     Some(why) => format!("stopped: {why}"),
                     None => "finished".into(),
@@ -73,6 +77,13 @@ pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
             RunRow { run: r.clone(), status, wall_s: num("wall_s"), steps_per_s: steps / t_end, steps, values: outputs.iter().map(|k| num(k)).collect() }
         })
         .collect()
+}
+
+/// The error a run's log (`runs/NAME.log`) reports, for a run that ended without a
+/// summary (e.g. its prepared state was refused).
+fn failure(out: &Path, name: &str) -> Option<String> {
+    let log = std::fs::read_to_string(out.join("runs").join(format!("{name}.log"))).ok()?;
+    log.lines().rev().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
 }
 
 /// Statistics per setting over its finished runs, in the order of the settings.

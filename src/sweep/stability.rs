@@ -63,7 +63,7 @@ pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
             let (mut largest_stable, mut first_unstable, mut open, mut refused) = (None, None, true, false);
             for v in values {
                 let at: Vec<&&RunRow> = mine.iter().filter(|r| value_of(r) == Some(v)).collect();
-                let unstable = |r: &RunRow| r.status.starts_with("stopped") || r.status.starts_with("refused");
+                let unstable = |r: &RunRow| r.status.starts_with("stopped") || r.status.starts_with("refused") || r.status.starts_with("failed");
                 let state = if at.iter().any(|r| unstable(r)) {
                     Some(false)
                 } else if at.iter().all(|r| r.status == "finished") {
@@ -82,6 +82,7 @@ pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
                         refused = r.status.starts_with("refused");
                         first_unstable = Some((v, match r.status.strip_prefix("stopped: ") {
                             Some(why) => format!("{why} (after {} steps)", r.steps),
+                            None if r.status.starts_with("failed") => format!("{} (before its first step)", r.status),
                             // the check's message without its "config error: FILE: " prefix
                             None => {
                                 let why = r.status.find("key `").map(|i| &r.status[i..]).unwrap_or(&r.status);
