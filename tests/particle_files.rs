@@ -51,3 +51,19 @@ fn a_wrong_count_or_a_bad_number_is_reported_with_the_line() {
     let e = read(&p, ParticleFormat::Original, 3750.0, [0.0; 3], 1.0).unwrap_err().to_string();
     assert!(e.contains("bad.dat:2") && e.contains("not a number"), "{e}");
 }
+
+/// A state this program settled is its own output: soft contacts settle with deep overlaps
+/// (the column at k_n = 300 N/m: 14% of a radius), which the overlap limit of particle files
+/// from elsewhere would refuse. `read_prepared` takes it (with a warning); `read` still
+/// refuses it as input.
+#[test]
+fn a_settled_state_with_deep_soft_overlaps_is_read_back_but_refused_as_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("soft.particles");
+    // two grains of 1 mm overlapping by 0.14 mm
+    std::fs::write(&path, "# granflow particles v1\n2\n0.001 0.01 0.0012 0.01 0 0 0 0 0 0\n0.001 0.01186 0.0012 0.01 0 0 0 0 0 0\n").unwrap();
+    let err = granflow::scene::particle_file::read(&path, granflow::config::ParticleFormat::Granflow, 2500.0, [0.0; 3], 1.0).unwrap_err().to_string();
+    assert!(err.contains("14% of the smaller radius"), "{err}");
+    let g = granflow::scene::particle_file::read_prepared(&path, 2500.0).unwrap();
+    assert_eq!(g.len(), 2);
+}

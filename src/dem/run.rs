@@ -183,7 +183,7 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
             break;
         }
     }
-    let g = particle_file::read(path, crate::config::ParticleFormat::Granflow, l.config.dem.density, [0.0; 3], 1.0)?;
+    let g = particle_file::read_prepared(path, l.config.dem.density)?;
     Ok((g, t0.elapsed().as_secs_f64()))
 }
 

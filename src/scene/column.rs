@@ -111,7 +111,7 @@ pub fn build(l: &LoadedConfig, mut geom: Geometry) -> Result<Scene> {
     let dir = if c.scene.prepared_dir.is_absolute() { c.scene.prepared_dir.clone() } else { std::env::current_dir().unwrap_or_default().join(&c.scene.prepared_dir) };
     let path = dir.join(format!("{}.particles", preparation_key(l)));
     if path.exists() {
-        let grains = particle_file::read(&path, crate::config::ParticleFormat::Granflow, c.dem.density, [0.0; 3], 1.0)?;
+        let grains = particle_file::read_prepared(&path, c.dem.density)?;
         return Ok(Scene { grains, geom, needs_settling: false, prepared_path: Some(path) });
     }
     Ok(Scene { grains: grid_grains(l), geom, needs_settling: true, prepared_path: Some(path) })

@@ -35,6 +35,44 @@ pub const MAX_OVERLAP: f64 = 0.1;
 /// [`MAX_OVERLAP`] of the smaller radius. Errors name the file, the line, the grain and the
 /// column.
 pub fn read(path: &Path, format: ParticleFormat, rho: f64, translate: [f64; 3], scale: f64) -> Result<Grains> {
+    let (g, line_of) = parse(path, format, rho, translate, scale)?;
+    if let Some((i, j, depth)) = deepest_overlap(&g) {
+        let rmin = g.radius[i].min(g.radius[j]);
+        if depth > MAX_OVERLAP * rmin {
+            return Err(Error::Input(format!(
+                "{}: grains {i} (line {}) and {j} (line {}) overlap by {depth:.3e} m, {:.0}% of the smaller radius (at most {:.0}%): the file does not hold a physical packing",
+                path.display(),
+                line_of[i],
+                line_of[j],
+                100.0 * depth / rmin,
+                100.0 * MAX_OVERLAP
+            )));
+        }
+    }
+    Ok(g)
+}
+
+/// Read a state this program settled and stored (`.granflow-cache/prepared/`): the checks
+/// of [`read`] but the overlap limit, which is for packings from elsewhere. Soft contacts
+/// settle with deep overlaps (a column at k_n = 300 N/m: up to 14% of a radius); that is the
+/// physics of the configured stiffness, so it is reported with a warning, not refused.
+pub fn read_prepared(path: &Path, rho: f64) -> Result<Grains> {
+    let (g, _) = parse(path, ParticleFormat::Granflow, rho, [0.0; 3], 1.0)?;
+    if let Some((i, j, depth)) = deepest_overlap(&g) {
+        let rmin = g.radius[i].min(g.radius[j]);
+        if depth > MAX_OVERLAP * rmin {
+            eprintln!(
+                "warning: the settled packing has grains {i} and {j} overlapping by {:.0}% of the smaller radius (soft contacts under the column's weight; raise dem.linear_stiffness for less)",
+                100.0 * depth / rmin
+            );
+        }
+    }
+    Ok(g)
+}
+
+/// The grains of a particle file and the line of each (the checks of [`read`] but the
+/// overlap limit).
+fn parse(path: &Path, format: ParticleFormat, rho: f64, translate: [f64; 3], scale: f64) -> Result<(Grains, Vec<usize>)> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io(format!("particle file {}", path.display()), e))?;
     let format = match format {
         ParticleFormat::Auto => {
@@ -93,20 +131,7 @@ pub fn read(path: &Path, format: ParticleFormat, rho: f64, translate: [f64; 3], 
     if g.len() != n {
         return Err(Error::Input(format!("{}: header says {n} grains, found {}", path.display(), g.len())));
     }
-    if let Some((i, j, depth)) = deepest_overlap(&g) {
-        let rmin = g.radius[i].min(g.radius[j]);
-        if depth > MAX_OVERLAP * rmin {
-            return Err(Error::Input(format!(
-                "{}: grains {i} (line {}) and {j} (line {}) overlap by {depth:.3e} m, {:.0}% of the smaller radius (at most {:.0}%): the file does not hold a physical packing",
-                path.display(),
-                line_of[i],
-                line_of[j],
-                100.0 * depth / rmin,
-                100.0 * MAX_OVERLAP
-            )));
-        }
-    }
-    Ok(g)
+    Ok((g, line_of))
 }
 
 /// The pair of grains with the deepest overlap r_i + r_j - |x_i - x_j| > 0, if any (cells
