@@ -62,7 +62,7 @@ pub fn finish(path: &Path) -> Result<()> {
 /// `$root` bound to the plotters drawing area of the format's backend and returns a
 /// [`Result`]; errors name the file.
 ///
-/// ```ignore
+/// ```text
 /// figure!(&path, (900, 600), |root| draw_it(&root, &data));
 /// ```
 #[macro_export]
