@@ -44,9 +44,10 @@ fn number(v: &toml::Value) -> Option<f64> {
 
 /// The limits of every group, in the order the groups first appear in `rows`.
 pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
-    let mut groups: Vec<Setting> = Vec::new();
-    for r in rows {
-        let g: Setting = r.run.setting.iter().filter(|(k, _)| k != key).cloned().collect();
+    // each run's group: its values of the other keys
+    let group_of: Vec<Setting> = rows.iter().map(|r| r.run.setting.iter().filter(|(k, _)| k != key).cloned().collect()).collect();
+    let mut groups: Vec<&Setting> = Vec::new();
+    for g in &group_of {
         if !groups.contains(&g) {
             groups.push(g);
         }
@@ -54,7 +55,8 @@ pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
     groups
         .into_iter()
         .map(|group| {
-            let mine: Vec<&RunRow> = rows.iter().filter(|r| r.run.setting.iter().filter(|(k, _)| k != key).cloned().collect::<Setting>() == group).collect();
+            let mine: Vec<&RunRow> = rows.iter().zip(&group_of).filter(|(_, g)| *g == group).map(|(r, _)| r).collect();
+            let group = group.clone();
             let value_of = |r: &RunRow| r.run.setting.iter().find(|(k, _)| k == key).and_then(|(_, v)| number(v));
             let mut values: Vec<f64> = mine.iter().filter_map(|r| value_of(r)).collect();
             values.sort_by(f64::total_cmp);
