@@ -20,14 +20,49 @@ use super::spec::{setting_label, Setting, SweepRun};
 use crate::error::Result;
 use crate::output::figure::drawing_error;
 
+/// How one run of a sweep ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    /// It ran to its end.
+    Finished,
+    /// It stopped early (a divergence): the cause from its summary.
+    Stopped(String),
+    /// The config checks refused its setting (stability sweeps): not started.
+    Refused(String),
+    /// It ended before writing a summary: the error its log ends with.
+    Failed(String),
+    /// No summary and no error (not run yet, or killed).
+    Missing,
+}
+
+impl RunStatus {
+    /// Whether the run says its setting is not stable: stopped, refused or failed.
+    pub fn unstable(&self) -> bool {
+        matches!(self, RunStatus::Stopped(_) | RunStatus::Refused(_) | RunStatus::Failed(_))
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    /// As `sweep.csv` and `sweep.md` give it: `finished`, `stopped: WHY`, `refused: WHY`,
+    /// `failed: WHY`, `missing`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStatus::Finished => write!(f, "finished"),
+            RunStatus::Stopped(why) => write!(f, "stopped: {why}"),
+            RunStatus::Refused(why) => write!(f, "refused: {why}"),
+            RunStatus::Failed(why) => write!(f, "failed: {why}"),
+            RunStatus::Missing => write!(f, "missing"),
+        }
+    }
+}
+
 /// One run's numbers.
 #[derive(Debug, Clone)]
 pub struct RunRow {
     /// The run.
     pub run: SweepRun,
-    /// "finished", "stopped: ...", "refused: ..." (the config checks), "failed: ..." (it
-    /// ended before writing a summary: the error its log ends with), or "missing".
-    pub status: String,
+    /// How it ended.
+    pub status: RunStatus,
     /// Wall time [s].
     pub wall_s: f64,
     /// Steps per simulated second (the step's fineness).
@@ -62,15 +97,12 @@ pub fn rows(out: &Path, runs: &[SweepRun], outputs: &[String]) -> Vec<RunRow> {
             let text = std::fs::read_to_string(out.join("runs").join(&r.name).join("summary.json")).ok();
             let s: Option<Value> = text.and_then(|t| serde_json::from_str(&t).ok());
             let num = |key: &str| s.as_ref().and_then(|s| s.get(key)).and_then(Value::as_f64).unwrap_or(f64::NAN);
-            let status = match &s {
-                _ if r.refused.is_some() => format!("refused: {}", r.refused.as_deref().unwrap_or_default()),
-                None => match failure(out, &r.name) {
-                    Some(why) => format!("failed: {why}"),
-                    None => "missing".to_string(),
-                },
-                Some(v) => match v.get("stopped").and_then(Value::as_str) {
-                    Some(why) => format!("stopped: {why}"),
-                    None => "finished".into(),
+            let status = match (&s, &r.refused) {
+                (_, Some(why)) => RunStatus::Refused(why.clone()),
+                (None, None) => failure(out, &r.name).map(RunStatus::Failed).unwrap_or(RunStatus::Missing),
+                (Some(v), None) => match v.get("stopped").and_then(Value::as_str) {
+                    Some(why) => RunStatus::Stopped(why.to_string()),
+                    None => RunStatus::Finished,
                 },
             };
             let (steps, t_end) = (num("steps"), num("t_end"));
@@ -91,7 +123,7 @@ pub fn stats(settings: &[Setting], rows: &[RunRow], outputs: usize) -> Vec<Setti
     settings
         .iter()
         .map(|s| {
-            let mine: Vec<&RunRow> = rows.iter().filter(|r| &r.run.setting == s && r.status == "finished").collect();
+            let mine: Vec<&RunRow> = rows.iter().filter(|r| &r.run.setting == s && r.status == RunStatus::Finished).collect();
             let n = mine.len();
             let col = |f: &dyn Fn(&RunRow) -> f64| -> Vec<f64> { mine.iter().map(|r| f(r)).filter(|v| v.is_finite()).collect() };
             let mean_of = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
@@ -127,7 +159,7 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
     for r in rows {
         let vals: Vec<String> = r.run.setting.iter().map(|(_, v)| super::spec::value_text(v).trim_matches('"').to_string()).collect();
         let outs: Vec<String> = r.values.iter().map(|v| format!("{v:.6e}")).collect();
-        let status = r.status.replace(',', ";").replace('\n', " ");
+        let status = r.status.to_string().replace(',', ";").replace('\n', " ");
         let _ = writeln!(csv, "{},{},{},{},{:.3},{:.6e},{}", r.run.name, vals.join(","), r.run.seed.map(|s| s.to_string()).unwrap_or_default(), status, r.wall_s, r.steps_per_s, outs.join(","));
     }
     crate::output::atomic::write_bytes(&out.join("sweep.csv"), csv.as_bytes())?;
@@ -161,7 +193,7 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
         let _ = writeln!(md, "| `{}` | {} | {:.1} | {} |", setting_label(&s.setting), s.runs, s.wall_s, cells.join(" | "));
     }
     md.push_str(&richardson_section(stats, outputs));
-    let stopped: Vec<&RunRow> = rows.iter().filter(|r| r.status != "finished").collect();
+    let stopped: Vec<&RunRow> = rows.iter().filter(|r| r.status != RunStatus::Finished).collect();
     if !stopped.is_empty() {
         let _ = writeln!(md, "\nRuns that did not finish:\n");
         for r in stopped {

@@ -15,7 +15,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::report::RunRow;
+use super::report::{RunRow, RunStatus};
 use super::spec::{setting_label, value_text, Setting};
 use crate::error::Result;
 use crate::output::figure::drawing_error;
@@ -65,10 +65,9 @@ pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
             let (mut largest_stable, mut first_unstable, mut open, mut refused) = (None, None, true, false);
             for v in values {
                 let at: Vec<&&RunRow> = mine.iter().filter(|r| value_of(r) == Some(v)).collect();
-                let unstable = |r: &RunRow| r.status.starts_with("stopped") || r.status.starts_with("refused") || r.status.starts_with("failed");
-                let state = if at.iter().any(|r| unstable(r)) {
+                let state = if at.iter().any(|r| r.status.unstable()) {
                     Some(false)
-                } else if at.iter().all(|r| r.status == "finished") {
+                } else if at.iter().all(|r| r.status == RunStatus::Finished) {
                     Some(true)
                 } else {
                     None
@@ -80,16 +79,13 @@ pub fn limits(key: &str, rows: &[RunRow]) -> Vec<Limit> {
                 match state {
                     Some(true) => largest_stable = Some(v),
                     Some(false) => {
-                        let r = at.iter().find(|r| unstable(r)).unwrap();
-                        refused = r.status.starts_with("refused");
-                        first_unstable = Some((v, match r.status.strip_prefix("stopped: ") {
-                            Some(why) => format!("{why} (after {} steps)", r.steps),
-                            None if r.status.starts_with("failed") => format!("{} (before its first step)", r.status),
+                        let r = at.iter().find(|r| r.status.unstable()).expect("an unstable run at this value");
+                        refused = matches!(r.status, RunStatus::Refused(_));
+                        first_unstable = Some((v, match &r.status {
+                            RunStatus::Stopped(why) => format!("{why} (after {} steps)", r.steps),
                             // the check's message without its "config error: FILE: " prefix
-                            None => {
-                                let why = r.status.find("key `").map(|i| &r.status[i..]).unwrap_or(&r.status);
-                                format!("refused by the config checks: {why}")
-                            }
+                            RunStatus::Refused(why) => format!("refused by the config checks: {}", why.find("key `").map(|i| &why[i..]).unwrap_or(why)),
+                            other => format!("{other} (before its first step)"),
                         }));
                         open = false;
                     }
