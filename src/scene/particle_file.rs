@@ -36,20 +36,25 @@ pub const MAX_OVERLAP: f64 = 0.1;
 /// column.
 pub fn read(path: &Path, format: ParticleFormat, rho: f64, translate: [f64; 3], scale: f64) -> Result<Grains> {
     let (g, line_of) = parse(path, format, rho, translate, scale)?;
-    if let Some((i, j, depth)) = deepest_overlap(&g) {
-        let rmin = g.radius[i].min(g.radius[j]);
-        if depth > MAX_OVERLAP * rmin {
-            return Err(Error::Input(format!(
-                "{}: grains {i} (line {}) and {j} (line {}) overlap by {depth:.3e} m, {:.0}% of the smaller radius (at most {:.0}%): the file does not hold a physical packing",
-                path.display(),
-                line_of[i],
-                line_of[j],
-                100.0 * depth / rmin,
-                100.0 * MAX_OVERLAP
-            )));
-        }
+    if let Some((i, j, depth, share)) = too_deep(&g) {
+        return Err(Error::Input(format!(
+            "{}: grains {i} (line {}) and {j} (line {}) overlap by {depth:.3e} m, {:.0}% of the smaller radius (at most {:.0}%): the file does not hold a physical packing",
+            path.display(),
+            line_of[i],
+            line_of[j],
+            100.0 * share,
+            100.0 * MAX_OVERLAP
+        )));
     }
     Ok(g)
+}
+
+/// The deepest overlap (grains i, j, depth [m], depth / smaller radius) when it exceeds
+/// [`MAX_OVERLAP`] of the smaller radius.
+fn too_deep(g: &Grains) -> Option<(usize, usize, f64, f64)> {
+    let (i, j, depth) = deepest_overlap(g)?;
+    let share = depth / g.radius[i].min(g.radius[j]);
+    (share > MAX_OVERLAP).then_some((i, j, depth, share))
 }
 
 /// Read a state this program settled and stored (`.granflow-cache/prepared/`): the checks
@@ -58,14 +63,11 @@ pub fn read(path: &Path, format: ParticleFormat, rho: f64, translate: [f64; 3], 
 /// physics of the configured stiffness, so it is reported with a warning, not refused.
 pub fn read_prepared(path: &Path, rho: f64) -> Result<Grains> {
     let (g, _) = parse(path, ParticleFormat::Granflow, rho, [0.0; 3], 1.0)?;
-    if let Some((i, j, depth)) = deepest_overlap(&g) {
-        let rmin = g.radius[i].min(g.radius[j]);
-        if depth > MAX_OVERLAP * rmin {
-            eprintln!(
-                "warning: the settled packing has grains {i} and {j} overlapping by {:.0}% of the smaller radius (soft contacts under the column's weight; raise dem.linear_stiffness for less)",
-                100.0 * depth / rmin
-            );
-        }
+    if let Some((i, j, _, share)) = too_deep(&g) {
+        eprintln!(
+            "warning: the settled packing has grains {i} and {j} overlapping by {:.0}% of the smaller radius (soft contacts under the column's weight; raise dem.linear_stiffness for less)",
+            100.0 * share
+        );
     }
     Ok(g)
 }
