@@ -8,7 +8,7 @@ use glam::DVec3;
 use granflow::dem::cpu::bin::bin_particles;
 use granflow::dem::cpu::contacts::contacts;
 use granflow::dem::cpu::neighbours::PairList;
-use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, PairForce};
+use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce};
 use granflow::dem::geometry::Geometry;
 use granflow::dem::grid::{CellBins, Grid};
 use granflow::dem::state::{ContactTable, GrainForces, Grains};
@@ -46,7 +46,7 @@ fn pair_path_matches_the_gather_twin() {
         let mc = if static_friction { p.max_contacts } else { 0 };
         let n = g.len();
         let mut list = PairList::new(2e-4, SIZE, r_max, n);
-        list.build(&g);
+        list.build(&p, &g);
         let mut results: Vec<PairForce> = Vec::new();
         let (mut ta, mut tb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
         let (mut pa, mut pb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
@@ -55,7 +55,7 @@ fn pair_path_matches_the_gather_twin() {
             contacts(&p, &geom, &grid, &bins, &g, &ta, &mut tb, &mut gather);
             let mut pairs = GrainForces::new(n);
             pair_forces(&p, &g, &mut list, &mut results);
-            contacts_from_pairs(&p, &geom, &g, &list, &results, &pa, &mut pb, &mut pairs);
+            contacts_from_pairs(&p, &geom, &g, &list, &results, &pa, &mut pb, &mut pairs, &mut GatherScratch::default());
             assert_eq!(pairs.contacts, gather.contacts, "round {round}: contact counts");
             assert!(gather.contacts.iter().sum::<u32>() > 300, "the scene must have many contacts");
             close("force", &pairs.force, &gather.force);
@@ -76,10 +76,11 @@ fn pair_path_matches_the_gather_twin() {
 /// Every overlapping pair (brute force over all pairs) is in the list, once, as (i, j), i < j.
 #[test]
 fn pair_list_holds_every_contact_once() {
+    let p = params([0.0, 0.0, -9.81], 0.95e-3, |_| {});
     let (g, _) = scene();
     let (_, r_max) = g.radius_range();
     let mut list = PairList::new(2e-4, SIZE, r_max, g.len());
-    list.build(&g);
+    list.build(&p, &g);
     let mut listed: Vec<[u32; 2]> = list.pairs.clone();
     listed.sort();
     listed.dedup();
@@ -111,7 +112,7 @@ fn springs_survive_a_rebuild() {
     g.set_dt(p.dt);
     let (_, r_max) = g.radius_range();
     let mut list = PairList::new(2e-4, SIZE, r_max, g.len());
-    list.build(&g);
+    list.build(&p, &g);
     let mut results = Vec::new();
     pair_forces(&p, &g, &mut list, &mut results);
     list.springs.swap(0, 1);
@@ -122,7 +123,7 @@ fn springs_survive_a_rebuild() {
     assert!(!list.stale(&g), "0.4 skin is less than half the skin");
     g.x[0][0].x += 0.2 * 2e-4;
     assert!(list.stale(&g), "0.6 skin is more than half the skin");
-    assert!(list.update(&g));
+    assert!(list.update(&p, &g));
     for (pair, eps) in before {
         if let Some(k) = list.pairs.iter().position(|q| *q == pair) {
             assert_eq!(list.springs[0][k], eps, "spring of pair {pair:?}");
@@ -163,5 +164,70 @@ fn team_steps_equal_serial_steps() {
         }
         assert_eq!(team.forces.force, serial.forces.force);
         assert_eq!(team.forces.contacts, serial.forces.contacts);
+    }
+}
+
+/// The lanes kernels (`contact_lanes`) give the scalar functions' results to the bit: every
+/// listed pair of a pile that has been stepping (springs carried, contacts sticking and
+/// sliding, rolling on) through `lanes_apply` against `pair_force`, and every wall contact
+/// through `wall_forces` against `contact_force` and `rolling_moment`.
+#[test]
+fn contact_lanes_equal_the_scalar_functions() {
+    use granflow::dem::contact_law::rolling_moment;
+    use granflow::dem::cpu::contact_lanes::{lanes_apply, lanes_cover, wall_forces, WallTouch, LANES};
+    use granflow::dem::cpu::contacts::{contact_force, fixed_contact, wall_overlap};
+    use granflow::dem::cpu::pairs::pair_force;
+    use granflow::dem::geometry::WALL_ID;
+    use granflow::dem::step::CpuDem;
+    let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| c.critical_ratio = 0.02);
+    assert!(lanes_cover(&p) && p.rolling_on());
+    let (g, geom) = scene();
+    let (_, r_max) = g.radius_range();
+    let mut dem = CpuDem::new(p.clone(), geom.clone(), Grid::new(SIZE, r_max, g.len()), g);
+    for _ in 0..300 {
+        dem.step();
+    }
+    let (g, l) = (&dem.grains, &dem.pairs);
+    let n = l.pairs.len();
+    let (mut lanes, mut lanes_eps) = (vec![PairForce::default(); n], vec![DVec3::ZERO; n]);
+    lanes_apply(&p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut lanes_eps, &mut Vec::new());
+    let (mut touching, mut slides) = (0, 0);
+    for k in 0..n {
+        let (r, eps) = pair_force(&p, g, l.pairs[k], &l.constants[k], l.springs[0][k]);
+        let bits = |r: &PairForce| [r.force.to_array(), r.moment_arm.to_array(), r.rolling.to_array(), [r.c_v, r.c_t, r.c_r]].map(|a| a.map(f64::to_bits));
+        assert_eq!(bits(&lanes[k]), bits(&r), "pair {k}: {:?}", l.pairs[k]);
+        assert_eq!(lanes[k].touching, r.touching, "pair {k}");
+        assert_eq!(lanes_eps[k].to_array().map(f64::to_bits), eps.to_array().map(f64::to_bits), "spring of pair {k}");
+        touching += r.touching as usize;
+        slides += (r.touching && r.c_t < l.constants[k].coef.c_t) as usize;
+    }
+    assert!(touching >= 4 * LANES, "the pile must have many touching pairs ({touching})");
+    assert!(slides > 0, "some pairs must slide");
+    // walls: every grain's touching walls, springs from the solver's table
+    let table = &dem.tables[0];
+    let mut touches = Vec::new();
+    for i in 0..g.len() {
+        for (k, w) in geom.walls.iter().enumerate() {
+            if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
+                let partner = WALL_ID + k as u32;
+                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old: table.spring(i, partner) });
+            }
+        }
+    }
+    assert!(touches.len() >= 2 * LANES, "the pile must touch its walls ({} contacts)", touches.len());
+    let mut out = Vec::new();
+    wall_forces(&p, g, &touches, &mut out);
+    for (t, (cf, (m, c_r))) in touches.iter().zip(&out) {
+        let i = t.grain as usize;
+        let c = fixed_contact(&p, g, i, t.partner, t.n, t.xi, g.radius[i], t.mu, None);
+        let want = contact_force(&p, g, i, &c, t.eps_old);
+        let (wm, wc) = rolling_moment(&p, g.omega(i) - c.w_partner, want.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner);
+        let bits = |a: [f64; 3]| a.map(f64::to_bits);
+        assert_eq!(bits(cf.force.to_array()), bits(want.force.to_array()), "wall contact of grain {i}");
+        assert_eq!(bits(cf.moment.to_array()), bits(want.moment.to_array()), "wall contact of grain {i}");
+        assert_eq!(bits(cf.spring.to_array()), bits(want.spring.to_array()), "wall contact of grain {i}");
+        assert_eq!(bits([cf.f_n, cf.c_n, cf.c_t]), bits([want.f_n, want.c_n, want.c_t]), "wall contact of grain {i}");
+        assert_eq!(bits(m.to_array()), bits(wm.to_array()), "rolling at the wall, grain {i}");
+        assert_eq!(c_r.to_bits(), wc.to_bits(), "rolling at the wall, grain {i}");
     }
 }

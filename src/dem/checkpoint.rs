@@ -6,7 +6,9 @@
 
 use glam::DVec3;
 
+use super::cpu::contacts::PairConstants;
 use super::cpu::neighbours::PairList;
+use super::params::DemParams;
 use super::state::{ContactSlot, ContactTable, Grains};
 use crate::error::{Error, Result};
 use crate::run::checkpoint::Sections;
@@ -72,8 +74,9 @@ impl PairList {
         s.put("dem.pairs.builds", &[self.builds]);
     }
 
-    /// Take the list from a checkpoint (the grid and bins are rebuilt at the next build).
-    pub fn restore(&mut self, s: &Sections) -> Result<()> {
+    /// Take the list from a checkpoint (the grid and bins are rebuilt at the next build; the
+    /// pairs' constants are computed from `p` and the restored grains `g`).
+    pub fn restore(&mut self, s: &Sections, p: &DemParams, g: &Grains) -> Result<()> {
         self.pairs = s.get::<u32>("dem.pairs")?.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         self.row_start = s.get("dem.pairs.row_start")?;
         self.adj_start = s.get("dem.pairs.adj_start")?;
@@ -85,6 +88,10 @@ impl PairList {
         if self.springs[0].len() != self.pairs.len() || self.adj.len() != 2 * self.pairs.len() {
             return Err(Error::Input("checkpoint: the pair list's sections disagree in length".into()));
         }
+        if self.pairs.iter().flatten().any(|&i| i as usize >= g.len()) {
+            return Err(Error::Input(format!("checkpoint: the pair list names a grain past the {} restored", g.len())));
+        }
+        self.constants = self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)).collect();
         Ok(())
     }
 }

@@ -41,10 +41,44 @@ pub fn hertz_contact_time(young: f64, poisson: f64, m_eff: f64, r_eff: f64, v: f
 
 /// Normal stiffness at overlap xi: constant `k_n` (linear) or
 /// `(2/3) E / (1 - nu^2) sqrt(r~ xi)` (Hertz), physics.md 1.2.
+#[inline]
 pub fn normal_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
     match p.normal_law {
         NormalLaw::Linear { k_n } => k_n,
         NormalLaw::Hertz { young, poisson } => (2.0 / 3.0) * young / (1.0 - poisson * poisson) * (r_eff * xi).sqrt(),
+    }
+}
+
+/// The spring stiffnesses and dashpot coefficients of one contact at its overlap
+/// (physics.md 1.2, 1.3): `k_n`, `c_n = 2 alpha_n sqrt(k_n m~)`, `k_t`,
+/// `c_t = 2 alpha_t sqrt(k_t m~)`. With the linear law they depend on the pair only (its
+/// effective mass), so the pair list computes them once per pair ([`Coefficients::constant`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Coefficients {
+    /// Normal stiffness k_n [N/m].
+    pub k_n: f64,
+    /// Normal dashpot coefficient `2 alpha_n sqrt(k_n m~)` [kg/s].
+    pub c_n: f64,
+    /// Tangential stiffness k_t [N/m].
+    pub k_t: f64,
+    /// Tangential dashpot coefficient `2 alpha_t sqrt(k_t m~)` [kg/s].
+    pub c_t: f64,
+}
+
+impl Coefficients {
+    /// The coefficients at overlap xi [m] of a pair of effective mass [kg] and radius [m].
+    #[inline]
+    pub fn at(p: &DemParams, xi: f64, m_eff: f64, r_eff: f64) -> Self {
+        let k_n = normal_stiffness(p, xi, r_eff);
+        let k_t = tangential_stiffness(p, xi, r_eff);
+        Self { k_n, c_n: 2.0 * p.alpha_n * (k_n * m_eff).sqrt(), k_t, c_t: 2.0 * p.alpha_t * (k_t * m_eff).sqrt() }
+    }
+
+    /// Whether the coefficients do not depend on the overlap (the linear law): then
+    /// `at(p, xi, ..)` is the same for every xi, to the bit.
+    #[inline]
+    pub fn constant(p: &DemParams) -> bool {
+        matches!(p.normal_law, NormalLaw::Linear { .. })
     }
 }
 
@@ -55,12 +89,10 @@ pub fn normal_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
 /// grain's damping rate for the implicit update (`gear::implicit_factor`). WGSL twins:
 /// `normal_force` and `normal_damping`.
 #[inline]
-pub fn normal_force_and_damping(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64, r_eff: f64) -> (f64, f64) {
-    let k = normal_stiffness(p, xi, r_eff);
-    let c_n = 2.0 * p.alpha_n * (k * m_eff).sqrt();
-    let f_n = k * xi + c_n * xi_dot;
+pub fn normal_force_and_damping(xi: f64, xi_dot: f64, k: &Coefficients) -> (f64, f64) {
+    let f_n = k.k_n * xi + k.c_n * xi_dot;
     if f_n > 0.0 {
-        (f_n, c_n)
+        (f_n, k.c_n)
     } else {
         (0.0, 0.0)
     }
@@ -68,6 +100,7 @@ pub fn normal_force_and_damping(p: &DemParams, xi: f64, xi_dot: f64, m_eff: f64,
 
 /// Tangential stiffness: `k_t = ratio k_n` (linear) or Mindlin-Tsuji
 /// `k_t = 2 sqrt(2) E / ((2 - nu)(1 + nu)) sqrt(r~ xi)` (Hertz), physics.md 1.3.
+#[inline]
 pub fn tangential_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
     match p.normal_law {
         NormalLaw::Linear { k_n } => p.kt_ratio * k_n,
@@ -80,8 +113,9 @@ pub fn tangential_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
 /// Viscous (Haff & Werner) friction, static friction off, on grain 1:
 /// `F_t = min(2 alpha_t sqrt(k_t m~) |u_t|, mu F_n) u_t / |u_t|`. Returns the force and its
 /// secant dashpot coefficient `|F_t| / |u_t|` [kg/s] (`2 alpha_t sqrt(k_t m~)` below the cap).
-pub fn viscous_friction(p: &DemParams, u_t: DVec3, f_n: f64, mu: f64, k_t: f64, m_eff: f64) -> (DVec3, f64) {
-    let c_t = 2.0 * p.alpha_t * (k_t * m_eff).sqrt();
+#[inline]
+pub fn viscous_friction(u_t: DVec3, f_n: f64, mu: f64, k: &Coefficients) -> (DVec3, f64) {
+    let c_t = k.c_t;
     let s = u_t.length();
     if s <= 0.0 {
         return (DVec3::ZERO, c_t);
@@ -98,6 +132,7 @@ pub fn viscous_friction(p: &DemParams, u_t: DVec3, f_n: f64, mu: f64, k_t: f64, 
 /// `k_t eps = F_t - damping`. Returns (force on grain 1, new spring, dashpot coefficient):
 /// the last is the part of the force linear in the slip velocity, `2 alpha_t sqrt(k_t m~)`
 /// while it sticks and that times `mu_d F_n / |F*|` while it slides [kg/s].
+#[inline]
 pub fn cundall_strack(
     p: &DemParams,
     eps_old: DVec3,
@@ -105,9 +140,9 @@ pub fn cundall_strack(
     u_t: DVec3,
     f_n: f64,
     mu_s: f64,
-    k_t: f64,
-    m_eff: f64,
+    k: &Coefficients,
 ) -> (DVec3, DVec3, f64) {
+    let (k_t, c_t) = (k.k_t, k.c_t);
     let len2 = eps_old.length_squared();
     let mut eps = eps_old - n * eps_old.dot(n);
     let l2 = eps.length_squared();
@@ -115,7 +150,6 @@ pub fn cundall_strack(
         eps *= (len2 / l2).sqrt();
     }
     eps += u_t * p.dt;
-    let c_t = 2.0 * p.alpha_t * (k_t * m_eff).sqrt();
     let damp = u_t * c_t;
     let trial = eps * k_t + damp;
     let tmag = trial.length();
@@ -142,6 +176,7 @@ pub const ROLLING_CAP: f64 = 0.02;
 /// `|M_r| <= ROLLING_CAP |w_rel| / (dt (1/J1 + 1/J2))` (`inv_j2 = 0` for walls and obstacles).
 /// Returns the moment and its secant damping coefficient `|M_r| / |w_rel|` [N m s] (the
 /// grain's rotational damping rate gains that times 1/J1, `gear::implicit_factor`).
+#[inline]
 pub fn rolling_moment(p: &DemParams, w_rel: DVec3, f_n: f64, a_r: f64, inv_j1: f64, inv_j2: f64) -> (DVec3, f64) {
     let s = w_rel.length();
     if s <= 0.0 || f_n <= 0.0 {

@@ -10,7 +10,7 @@ use super::cpu::{
 use crate::config::Integrator;
 use super::geometry::Geometry;
 use super::cpu::neighbours::PairList;
-use super::cpu::pairs::{contacts_from_pairs, pair_forces, PairForce};
+use super::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce};
 use super::grid::{CellBins, Grid};
 use super::params::DemParams;
 use super::state::{ContactTable, GrainForces, Grains};
@@ -88,6 +88,8 @@ pub struct CpuDem {
     pub pairs: PairList,
     /// Results of the pair evaluations of the last `contacts` stage.
     pub pair_results: Vec<PairForce>,
+    /// Scratch of the serial gather.
+    pub gather: GatherScratch,
     times: [f64; 4],
 }
 
@@ -106,6 +108,7 @@ impl CpuDem {
             tables: [ContactTable::new(n, mc), ContactTable::new(n, mc)],
             pairs,
             pair_results: Vec::new(),
+            gather: GatherScratch::default(),
             params,
             geom,
             grid,
@@ -147,11 +150,11 @@ impl CpuDem {
     /// The force stages (bin, contacts) from the current state. `bin` rebuilds the pair
     /// list only when it is stale; `contacts` evaluates each pair once and gathers.
     fn evaluate(&mut self, lap: &mut impl FnMut(usize, &mut [f64; 4])) {
-        self.pairs.update(&self.grains);
+        self.pairs.update(&self.params, &self.grains);
         lap(1, &mut self.times);
         pair_forces(&self.params, &self.grains, &mut self.pairs, &mut self.pair_results);
         let [t_in, t_out] = &mut self.tables;
-        contacts_from_pairs(&self.params, &self.geom, &self.grains, &self.pairs, &self.pair_results, t_in, t_out, &mut self.forces);
+        contacts_from_pairs(&self.params, &self.geom, &self.grains, &self.pairs, &self.pair_results, t_in, t_out, &mut self.forces, &mut self.gather);
         lap(2, &mut self.times);
     }
 
@@ -226,6 +229,6 @@ impl DemBackend for CpuDem {
     fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()> {
         super::checkpoint::restore_grains(s, &mut self.grains)?;
         self.tables[0] = super::checkpoint::restore_table(s, self.tables[0].slots.len())?;
-        self.pairs.restore(s)
+        self.pairs.restore(s, &self.params, &self.grains)
     }
 }

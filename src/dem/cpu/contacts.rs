@@ -7,8 +7,8 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_moment, tangential_stiffness, viscous_friction};
-use crate::dem::geometry::{box_contact, Geometry, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
+use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_moment, viscous_friction, Coefficients};
+use crate::dem::geometry::{box_contact, Geometry, Wall, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
 use super::PARALLEL_MIN;
@@ -23,10 +23,8 @@ pub struct Contact {
     pub n: DVec3,
     /// Overlap xi [m].
     pub xi: f64,
-    /// Effective mass m~ [kg].
-    pub m_eff: f64,
-    /// Effective radius r~ [m].
-    pub r_eff: f64,
+    /// Spring and dashpot coefficients at this overlap.
+    pub coef: Coefficients,
     /// Rolling lever A_r [m].
     pub a_r: f64,
     /// Velocity of the partner's surface at the contact point [m/s].
@@ -41,37 +39,79 @@ pub struct Contact {
     pub obstacle: Option<usize>,
 }
 
+/// What a grain pair (i, j) keeps while it is listed: its reach and the terms of
+/// physics.md 1.2 that depend on the two grains only.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairConstants {
+    /// `r_i + r_j` [m].
+    pub reach: f64,
+    /// Effective mass `m~ = m_i m_j / (m_i + m_j)` [kg].
+    pub m_eff: f64,
+    /// Effective radius `r~ = r_i r_j / (r_i + r_j)` [m].
+    pub r_eff: f64,
+    /// `1 / J_i` [1/(kg m^2)].
+    pub inv_j_i: f64,
+    /// `1 / J_j` [1/(kg m^2)].
+    pub inv_j_j: f64,
+    /// The law's coefficients when they do not depend on the overlap
+    /// ([`Coefficients::constant`]; unused otherwise).
+    pub coef: Coefficients,
+}
+
+impl PairConstants {
+    /// The constants of the pair (i, j).
+    #[inline]
+    pub fn new(p: &DemParams, g: &Grains, i: usize, j: usize) -> Self {
+        let (ri, rj) = (g.radius[i], g.radius[j]);
+        let reach = ri + rj;
+        let (mi, mj) = (g.mass[i], g.mass[j]);
+        let m_eff = mi * mj / (mi + mj);
+        let r_eff = ri * rj / reach;
+        let coef = if Coefficients::constant(p) { Coefficients::at(p, 0.0, m_eff, r_eff) } else { Coefficients::default() };
+        Self { reach, m_eff, r_eff, inv_j_i: 1.0 / g.inertia[i], inv_j_j: 1.0 / g.inertia[j], coef }
+    }
+}
+
 /// The contact of grain i (grain 1) with grain j (grain 2), if they overlap.
 #[inline]
 pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Contact> {
-    let xi_pos = g.x[i][0];
-    let ri = g.radius[i];
-    let d = g.x[j][0] - xi_pos;
-    let dist2 = d.length_squared();
-    let rj = g.radius[j];
-    let reach = ri + rj;
+    let reach = g.radius[i] + g.radius[j];
+    let (d, dist2) = separation(g, i, j);
     if dist2 >= reach * reach || dist2 <= 0.0 {
         return None;
     }
+    Some(pair_contact(p, g, j, d, dist2, &PairConstants::new(p, g, i, j)))
+}
+
+/// `x_j - x_i` [m] and its square length [m^2].
+#[inline]
+pub fn separation(g: &Grains, i: usize, j: usize) -> (DVec3, f64) {
+    let d = g.x[j][0] - g.x[i][0];
+    (d, d.length_squared())
+}
+
+/// The contact of grain i with the overlapping grain j, `d = x_j - x_i` with `|d|^2 = dist2`, from
+/// the pair's constants.
+#[inline]
+pub fn pair_contact(p: &DemParams, g: &Grains, j: usize, d: DVec3, dist2: f64, k: &PairConstants) -> Contact {
     let dist = dist2.sqrt();
-    let xi = reach - dist;
+    let xi = k.reach - dist;
     let n = d * (1.0 / dist);
-    let (mi, mj) = (g.mass[i], g.mass[j]);
+    let rj = g.radius[j];
     let w_j = g.w[j][0];
-    let r_eff = ri * rj / reach;
-    Some(Contact {
+    let coef = if Coefficients::constant(p) { k.coef } else { Coefficients::at(p, xi, k.m_eff, k.r_eff) };
+    Contact {
         partner: j as u32,
         n,
         xi,
-        m_eff: mi * mj / (mi + mj),
-        r_eff,
-        a_r: r_eff,
+        coef,
+        a_r: k.r_eff,
         u_partner: g.x[j][1] * p.inv_dt + w_j.cross(-rj * n),
         w_partner: w_j,
-        inv_j_partner: 1.0 / g.inertia[j],
+        inv_j_partner: k.inv_j_j,
         mu: p.mu_p,
         obstacle: None,
-    })
+    }
 }
 
 /// Enumerate the contacts of grain i: grains in the 27 cells around it, then walls, obstacle
@@ -79,7 +119,7 @@ pub fn grain_contact(p: &DemParams, g: &Grains, i: usize, j: usize) -> Option<Co
 #[inline]
 pub fn for_each_contact(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
     for_each_grain_contact(p, grid, bins, g, i, &mut f);
-    for_each_fixed_contact(geom, g, i, f);
+    for_each_fixed_contact(p, geom, g, i, f);
 }
 
 /// The contacts of grain i with the grains in the 27 cells around it.
@@ -96,46 +136,61 @@ pub fn for_each_grain_contact(p: &DemParams, grid: &Grid, bins: &CellBins, g: &G
 
 /// The contacts of grain i with walls, obstacle spheres and boxes, in that order.
 #[inline]
-pub fn for_each_fixed_contact(geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
-    let xi_pos = g.x[i][0];
-    let ri = g.radius[i];
-    let mi = g.mass[i];
-    let fixed = |partner, n, xi, r_eff, mu, obstacle| Contact {
-        partner,
-        n,
-        xi,
-        m_eff: mi,
-        r_eff,
-        a_r: ri,
-        u_partner: DVec3::ZERO,
-        w_partner: DVec3::ZERO,
-        inv_j_partner: 0.0,
-        mu,
-        obstacle,
-    };
+pub fn for_each_fixed_contact(p: &DemParams, geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
     for (k, w) in geom.walls.iter().enumerate() {
-        if !w.active {
-            continue;
-        }
-        let dist = w.normal.dot(xi_pos) - w.offset;
-        let xi = ri - dist;
-        if xi > 0.0 {
-            f(&fixed(WALL_ID + k as u32, -w.normal, xi, ri, w.friction, None));
+        if let Some(xi) = wall_overlap(w, g.x[i][0], g.radius[i]) {
+            f(&fixed_contact(p, g, i, WALL_ID + k as u32, -w.normal, xi, g.radius[i], w.friction, None));
         }
     }
+    for_each_obstacle_contact(p, geom, g, i, f);
+}
+
+/// The contacts of grain i with obstacle spheres and boxes, in that order.
+#[inline]
+pub fn for_each_obstacle_contact(p: &DemParams, geom: &Geometry, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    let xi_pos = g.x[i][0];
+    let ri = g.radius[i];
     for (k, s) in geom.spheres.iter().enumerate() {
         let d = s.centre - xi_pos;
         let dist = d.length();
         let xi = ri + s.radius - dist;
         if xi > 0.0 && dist > 0.0 {
             let r_eff = ri * s.radius / (ri + s.radius);
-            f(&fixed(SPHERE_ID + k as u32, d / dist, xi, r_eff, s.friction, Some(s.obstacle)));
+            f(&fixed_contact(p, g, i, SPHERE_ID + k as u32, d / dist, xi, r_eff, s.friction, Some(s.obstacle)));
         }
     }
     for (k, b) in geom.boxes.iter().enumerate() {
         if let Some((xi, n)) = box_contact(b.min, b.max, xi_pos, ri) {
-            f(&fixed(BOX_ID + k as u32, n, xi, ri, b.friction, Some(b.obstacle)));
+            f(&fixed_contact(p, g, i, BOX_ID + k as u32, n, xi, ri, b.friction, Some(b.obstacle)));
         }
+    }
+}
+
+/// The overlap xi [m] of a grain at `pos` [m] of radius `r` [m] with an active wall, if
+/// they touch: `xi = r - (n . x - offset)`.
+#[inline]
+pub fn wall_overlap(w: &Wall, pos: DVec3, r: f64) -> Option<f64> {
+    let xi = r - (w.normal.dot(pos) - w.offset);
+    (w.active && xi > 0.0).then_some(xi)
+}
+
+/// The contact of grain i with fixed geometry (a wall or an obstacle): normal `n` towards
+/// it, overlap xi [m], effective radius [m] (the grain's for walls and boxes), friction
+/// coefficient and obstacle body. The effective mass is the grain's.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn fixed_contact(p: &DemParams, g: &Grains, i: usize, partner: u32, n: DVec3, xi: f64, r_eff: f64, mu: f64, obstacle: Option<usize>) -> Contact {
+    Contact {
+        partner,
+        n,
+        xi,
+        coef: Coefficients::at(p, xi, g.mass[i], r_eff),
+        a_r: g.radius[i],
+        u_partner: DVec3::ZERO,
+        w_partner: DVec3::ZERO,
+        inv_j_partner: 0.0,
+        mu,
+        obstacle,
     }
 }
 
@@ -157,18 +212,18 @@ pub struct ContactForce {
 }
 
 /// Force on grain i from one contact, with the spring read for it (`eps_old`).
+#[inline(always)]
 pub fn contact_force(p: &DemParams, g: &Grains, i: usize, c: &Contact, eps_old: DVec3) -> ContactForce {
     let ri = g.radius[i];
     let u_i = g.x[i][1] * p.inv_dt + g.w[i][0].cross(ri * c.n);
     let u_rel = c.u_partner - u_i;
     let un = u_rel.dot(c.n);
-    let (f_n, c_n) = normal_force_and_damping(p, c.xi, -un, c.m_eff, c.r_eff);
+    let (f_n, c_n) = normal_force_and_damping(c.xi, -un, &c.coef);
     let u_t = u_rel - c.n * un;
-    let k_t = tangential_stiffness(p, c.xi, c.r_eff);
     let (f_t, spring, c_t) = if p.static_friction {
-        cundall_strack(p, eps_old, c.n, u_t, f_n, c.mu, k_t, c.m_eff)
+        cundall_strack(p, eps_old, c.n, u_t, f_n, c.mu, &c.coef)
     } else {
-        let (f, c_t) = viscous_friction(p, u_t, f_n, c.mu * p.dynamic_ratio, k_t, c.m_eff);
+        let (f, c_t) = viscous_friction(u_t, f_n, c.mu * p.dynamic_ratio, &c.coef);
         (f, DVec3::ZERO, c_t)
     };
     ContactForce {
@@ -189,7 +244,73 @@ pub(crate) struct GrainSum {
     pub(crate) damping: [f64; 2],
     pub(crate) count: u32,
     pub(crate) overflow: u32,
-    pub(crate) obstacle: [DVec3; MAX_OBSTACLES],
+}
+
+/// What the sums of grain i divide by: `1/m`, `1/J`, `r^2/J`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GrainTerms {
+    pub(crate) inv_m: f64,
+    pub(crate) inv_j: f64,
+    pub(crate) r2_over_j: f64,
+}
+
+impl GrainTerms {
+    #[inline]
+    pub(crate) fn new(g: &Grains, i: usize) -> Self {
+        let inv_j = 1.0 / g.inertia[i];
+        Self { inv_m: 1.0 / g.mass[i], inv_j, r2_over_j: g.radius[i] * g.radius[i] * inv_j }
+    }
+}
+
+impl GrainSum {
+    /// Add one contact of the grain: its force and moment, its damping rates
+    /// (`max(c_n, c_t) / m`, `c_t r^2 / J`) and, with rolling on, the rolling moment and
+    /// `c_r / J`.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, cf: &ContactForce, rolling: Option<(DVec3, f64)>, t: &GrainTerms) {
+        self.force += cf.force;
+        self.torque += cf.moment;
+        self.damping[0] += cf.c_n.max(cf.c_t) * t.inv_m;
+        self.damping[1] += cf.c_t * t.r2_over_j;
+        if let Some((m, c_r)) = rolling {
+            self.torque += m;
+            self.damping[1] += c_r * t.inv_j;
+        }
+        self.count += 1;
+    }
+}
+
+/// Writes a grain's springs into its slots of the output contact table, in contact order;
+/// contacts past the last slot are counted as overflow.
+pub(crate) struct SlotWriter<'a> {
+    slots: &'a mut [ContactSlot],
+    stored: usize,
+}
+
+impl<'a> SlotWriter<'a> {
+    #[inline]
+    pub(crate) fn new(slots: &'a mut [ContactSlot]) -> Self {
+        Self { slots, stored: 0 }
+    }
+
+    /// Store the spring of the contact with `partner`, or count it in `overflow`.
+    #[inline]
+    pub(crate) fn push(&mut self, partner: u32, spring: DVec3, overflow: &mut u32) {
+        if let Some(slot) = self.slots.get_mut(self.stored) {
+            *slot = ContactSlot { partner, spring };
+            self.stored += 1;
+        } else {
+            *overflow += 1;
+        }
+    }
+
+    /// End the list with an empty slot where there is room (`ContactTable::active`).
+    #[inline]
+    pub(crate) fn finish(self) {
+        if let Some(slot) = self.slots.get_mut(self.stored) {
+            *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };
+        }
+    }
 }
 
 /// `contacts`: for every grain, gather the forces and moments of all its contacts (and their
@@ -211,7 +332,9 @@ pub fn contacts(
 /// The sum of grain i's contacts: `pre(i, sum)` first (precomputed pair results), then the
 /// grain contacts `partners` enumerates, then walls and obstacles; with static friction on
 /// their springs are read from `table_in` and written to `slots` (grain i's slots of the
-/// output table), which end with an empty slot where there is room.
+/// output table), which end with an empty slot where there is room. The forces of grain i
+/// on the obstacles go to `obstacle` (its `MAX_OBSTACLES` entries of
+/// `GrainForces::obstacle_force`, or empty in a scene without obstacles).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gather_grain(
@@ -221,50 +344,38 @@ pub(crate) fn gather_grain(
     table_in: &ContactTable,
     i: usize,
     slots: &mut [ContactSlot],
+    obstacle: &mut [DVec3],
     pre: &impl Fn(usize, &mut GrainSum),
     partners: &impl Fn(usize, &mut dyn FnMut(&Contact)),
 ) -> GrainSum {
-    let rolling_on = p.rolling_on();
     let mut s = GrainSum::default();
+    obstacle.fill(DVec3::ZERO);
     pre(i, &mut s);
-    let inv_m = 1.0 / g.mass[i];
-    let inv_j = 1.0 / g.inertia[i];
-    let r2_over_j = g.radius[i] * g.radius[i] * inv_j;
-    let w_i = g.w[i][0];
-    let mut stored = 0usize;
-    let mut apply = |c: &Contact| {
-        let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
-        let cf = contact_force(p, g, i, c, eps_old);
-        let (f, eps) = (cf.force, cf.spring);
-        s.force += f;
-        s.torque += cf.moment;
-        s.damping[0] += cf.c_n.max(cf.c_t) * inv_m;
-        s.damping[1] += cf.c_t * r2_over_j;
-        if rolling_on {
-            let (m, c_r) = rolling_moment(p, w_i - c.w_partner, cf.f_n, c.a_r, inv_j, c.inv_j_partner);
-            s.torque += m;
-            s.damping[1] += c_r * inv_j;
-        }
-        s.count += 1;
-        if let Some(k) = c.obstacle {
-            s.obstacle[k] -= f;
-        }
-        if p.static_friction {
-            if stored < slots.len() {
-                slots[stored] = ContactSlot { partner: c.partner, spring: eps };
-                stored += 1;
-            } else {
-                s.overflow += 1;
-            }
-        }
-    };
+    let terms = GrainTerms::new(g, i);
+    let mut writer = SlotWriter::new(slots);
+    let mut apply = |c: &Contact| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer);
     partners(i, &mut apply);
-    for_each_fixed_contact(geom, g, i, &mut apply);
-    // the list ends at the first empty slot (`ContactTable::active`)
-    if let Some(slot) = slots.get_mut(stored) {
-        *slot = ContactSlot { partner: EMPTY, spring: DVec3::ZERO };
-    }
+    for_each_fixed_contact(p, geom, g, i, &mut apply);
+    writer.finish();
     s
+}
+
+/// Add contact `c` of grain i to its sum `s`: its spring read from `table_in` and written
+/// by `writer` (static friction on), its force on the obstacle body (`obstacle`, empty
+/// without obstacles) and its rolling moment (rolling on).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn add_contact(p: &DemParams, g: &Grains, table_in: &ContactTable, i: usize, c: &Contact, terms: &GrainTerms, s: &mut GrainSum, obstacle: &mut [DVec3], writer: &mut SlotWriter) {
+    let eps_old = if p.static_friction { table_in.spring(i, c.partner) } else { DVec3::ZERO };
+    let cf = contact_force(p, g, i, c, eps_old);
+    let rolling = p.rolling_on().then(|| rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, terms.inv_j, c.inv_j_partner));
+    s.add(&cf, rolling, terms);
+    if let Some(o) = c.obstacle.and_then(|k| obstacle.get_mut(k)) {
+        *o -= cf.force;
+    }
+    if p.static_friction {
+        writer.push(c.partner, cf.spring, &mut s.overflow);
+    }
 }
 
 /// The per-grain gather of `contacts` ([`gather_grain`] for every grain): `pre(i, sum)`
@@ -284,15 +395,12 @@ pub(crate) fn gather_with(
     // without obstacles their forces stay zero and are not written
     let obstacles = geom.n_obstacles() > 0;
     let write = |(i, ((((force, torque), damping), (count, overflow)), obstacle)): (usize, ((((&mut DVec3, &mut DVec3), &mut [f64; 2]), (&mut u32, &mut u32)), &mut [DVec3])), slots: &mut [ContactSlot]| {
-        let s = gather_grain(p, geom, g, table_in, i, slots, &pre, &partners);
+        let s = gather_grain(p, geom, g, table_in, i, slots, if obstacles { obstacle } else { &mut [] }, &pre, &partners);
         *force = s.force;
         *torque = s.torque;
         *damping = s.damping;
         *count = s.count;
         *overflow = s.overflow;
-        if obstacles {
-            obstacle.copy_from_slice(&s.obstacle);
-        }
     };
     let parallel = g.len() >= PARALLEL_MIN;
     let GrainForces { force, torque, damping, contacts: count, overflow, obstacle_force } = out;

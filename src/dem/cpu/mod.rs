@@ -6,6 +6,7 @@ pub mod contacts;
 pub mod gear_correct;
 pub mod gear_predict;
 pub mod neighbours;
+pub mod contact_lanes;
 pub mod pairs;
 pub mod team;
 pub mod verlet_drift;

@@ -8,6 +8,8 @@
 use glam::DVec3;
 
 use super::bin::bin_particles;
+use super::contacts::PairConstants;
+use crate::dem::params::DemParams;
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::state::Grains;
 
@@ -29,6 +31,8 @@ pub struct PairList {
     pub bins: CellBins,
     /// The pairs (i, j), i < j, sorted by i.
     pub pairs: Vec<[u32; 2]>,
+    /// What each pair's contact law needs of its two grains, computed at the build.
+    pub constants: Vec<PairConstants>,
     /// First pair of each i, n + 1 entries.
     pub row_start: Vec<u32>,
     /// Start of each grain's adjacency, n + 1 entries.
@@ -38,6 +42,9 @@ pub struct PairList {
     /// Springs eps [m] of each pair, seen from its first grain: `[0]` of the step's start
     /// (read), `[1]` written by the contacts stage; they swap at the end of a step.
     pub springs: [Vec<DVec3>; 2],
+    /// Scratch of the pair evaluation: the indices of the touching pairs
+    /// (`contact_lanes::lanes_apply`).
+    pub touching: Vec<u32>,
     /// Positions at the last build [m].
     pub built_at: Vec<DVec3>,
     /// Number of builds so far.
@@ -57,10 +64,12 @@ impl PairList {
             grid: Grid::new(size, r_max + 0.5 * skin, n),
             bins: CellBins::default(),
             pairs: Vec::new(),
+            constants: Vec::new(),
             row_start: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
             springs: [Vec::new(), Vec::new()],
+            touching: Vec::new(),
             built_at: Vec::new(),
             builds: 0,
             old_pairs: Vec::new(),
@@ -90,17 +99,17 @@ impl PairList {
     }
 
     /// Rebuild when stale; returns whether it rebuilt.
-    pub fn update(&mut self, g: &Grains) -> bool {
+    pub fn update(&mut self, p: &DemParams, g: &Grains) -> bool {
         if !self.stale(g) {
             return false;
         }
-        self.build(g);
+        self.build(p, g);
         true
     }
 
     /// Build the list from the current positions, carrying the springs of the step's start
     /// (`springs[0]`) of pairs that stay listed (no allocation once the vectors have grown).
-    pub fn build(&mut self, g: &Grains) {
+    pub fn build(&mut self, p: &DemParams, g: &Grains) {
         std::mem::swap(&mut self.pairs, &mut self.old_pairs);
         std::mem::swap(&mut self.row_start, &mut self.old_row_start);
         std::mem::swap(&mut self.springs[0], &mut self.old_springs);
@@ -126,6 +135,8 @@ impl PairList {
             self.built_at.push(xi);
         }
         self.row_start.push(self.pairs.len() as u32);
+        self.constants.clear();
+        self.constants.extend(self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
         // springs of pairs that were listed before
         self.springs[0].clear();
         let has_old = self.old_row_start.len() == n + 1;

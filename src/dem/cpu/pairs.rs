@@ -8,13 +8,15 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::contacts::{contact_force, gather_with, grain_contact, GrainSum};
+use super::contact_lanes::{wall_forces, WallTouch};
+use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, ContactForce, GrainSum, GrainTerms, PairConstants, SlotWriter};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
+use super::contact_lanes::{lanes_apply, LANES};
 use super::PARALLEL_MIN;
 use crate::dem::contact_law::rolling_moment;
-use crate::dem::geometry::Geometry;
+use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
 use crate::dem::params::DemParams;
-use crate::dem::state::{ContactTable, GrainForces, Grains};
+use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains};
 
 /// What one pair (i, j) does, seen from its first grain i (physics.md 1.4, 1.5).
 #[derive(Debug, Clone, Copy, Default)]
@@ -36,37 +38,42 @@ pub struct PairForce {
 }
 
 /// Evaluate every listed pair once into `results`, reading the springs `list.springs[0]`
-/// and writing `list.springs[1]`.
+/// and writing `list.springs[1]` ([`pair_force`] of each, `LANES` at a time by
+/// [`lanes_apply`]).
 pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut Vec<PairForce>) {
     results.resize(list.pairs.len(), PairForce::default());
-    let [old, new] = &mut list.springs;
-    let pairs = &list.pairs;
-    let one = |(k, (r, eps_new)): (usize, (&mut PairForce, &mut DVec3))| (*r, *eps_new) = pair_force(p, g, pairs[k], old[k]);
+    let PairList { springs: [old, new], pairs, constants, touching, .. } = list;
     if g.len() >= PARALLEL_MIN {
-        results.par_iter_mut().zip(new.par_iter_mut()).enumerate().with_min_len(64).for_each(one);
+        const CHUNK: usize = 64 * LANES;
+        results.par_chunks_mut(CHUNK).zip(new.par_chunks_mut(CHUNK)).enumerate().for_each_init(Vec::new, |touching, (c, (r, e))| {
+            let k = c * CHUNK..c * CHUNK + r.len();
+            lanes_apply(p, g, &pairs[k.clone()], &constants[k.clone()], &old[k], r, e, touching)
+        });
     } else {
-        results.iter_mut().zip(new.iter_mut()).enumerate().for_each(one);
+        lanes_apply(p, g, pairs, constants, old, results, new, touching);
     }
 }
 
-/// The result and the new spring of one pair (i, j), i < j, with its spring `eps_old`.
+/// The result and the new spring of one pair (i, j), i < j, with its constants and its
+/// spring `eps_old`.
 #[inline]
-pub fn pair_force(p: &DemParams, g: &Grains, pair: [u32; 2], eps_old: DVec3) -> (PairForce, DVec3) {
+pub fn pair_force(p: &DemParams, g: &Grains, pair: [u32; 2], k: &PairConstants, eps_old: DVec3) -> (PairForce, DVec3) {
     let (i, j) = (pair[0] as usize, pair[1] as usize);
-    match grain_contact(p, g, i, j) {
-        None => (PairForce::default(), DVec3::ZERO),
-        Some(c) => {
-            let cf = contact_force(p, g, i, &c, eps_old);
-            let f_t = cf.force + c.n * cf.f_n;
-            let (rolling, c_r) =
-                if p.rolling_on() { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
-            (PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r, touching: true }, cf.spring)
-        }
+    let (d, dist2) = separation(g, i, j);
+    if dist2 >= k.reach * k.reach || dist2 <= 0.0 {
+        return (PairForce::default(), DVec3::ZERO);
     }
+    let c = pair_contact(p, g, j, d, dist2, k);
+    let cf = contact_force(p, g, i, &c, eps_old);
+    let f_t = cf.force + c.n * cf.f_n;
+    let (rolling, c_r) = if p.rolling_on() { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, k.inv_j_i, c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
+    (PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r, touching: true }, cf.spring)
 }
 
 /// Gather per grain the pair results and the contacts with walls and obstacles (whose
-/// springs are read from `table_in` and written to `table_out`) into `out`.
+/// springs are read from `table_in` and written to `table_out`) into `out`
+/// ([`gather_range`] over all grains, with `scratch` kept between steps).
+#[allow(clippy::too_many_arguments)]
 pub fn contacts_from_pairs(
     p: &DemParams,
     geom: &Geometry,
@@ -76,8 +83,127 @@ pub fn contacts_from_pairs(
     table_in: &ContactTable,
     table_out: &mut ContactTable,
     out: &mut GrainForces,
+    scratch: &mut GatherScratch,
 ) {
-    gather_with(p, geom, g, table_in, table_out, out, |i, s| add_pairs(g, list, results, i, s), |_, _| {});
+    let mc = if p.static_friction { table_out.max_contacts } else { 0 };
+    let obstacles = geom.n_obstacles() > 0;
+    let GrainForces { force, torque, damping, contacts: count, overflow, obstacle_force } = out;
+    let obstacle: &mut [DVec3] = if obstacles { obstacle_force } else { &mut [] };
+    let slots: &mut [ContactSlot] = if mc > 0 { &mut table_out.slots } else { &mut [] };
+    let all = GatherOut { force, torque, damping, count, overflow, obstacle, slots };
+    if g.len() >= PARALLEL_MIN {
+        // ranges of 64 grains on the pool (each with its own scratch)
+        let mut parts = Vec::new();
+        let (mut rest, mut first) = (all, 0);
+        while !rest.force.is_empty() {
+            let k = 64.min(rest.force.len());
+            let (part, tail) = rest.split(k);
+            parts.push((first, part));
+            first += 64;
+            rest = tail;
+        }
+        parts.into_par_iter().for_each_init(GatherScratch::default, |scratch, (first, out)| gather_range(p, geom, g, list, results, table_in, first, out, scratch));
+    } else {
+        gather_range(p, geom, g, list, results, table_in, 0, all, scratch);
+    }
+}
+
+/// What the gather writes for the grains `first..first + force.len()`: their entries of the
+/// `GrainForces` vectors, their `MAX_OBSTACLES` obstacle forces each (empty in a scene
+/// without obstacles) and their slots of the output contact table (empty with static
+/// friction off).
+pub struct GatherOut<'a> {
+    /// Contact forces [N].
+    pub force: &'a mut [DVec3],
+    /// Contact and rolling moments [N m].
+    pub torque: &'a mut [DVec3],
+    /// Damping rates [1/s].
+    pub damping: &'a mut [[f64; 2]],
+    /// Contact counts.
+    pub count: &'a mut [u32],
+    /// Contacts past the table's slots.
+    pub overflow: &'a mut [u32],
+    /// Forces on the obstacles [N].
+    pub obstacle: &'a mut [DVec3],
+    /// Contact-table slots.
+    pub slots: &'a mut [ContactSlot],
+}
+
+impl<'a> GatherOut<'a> {
+    /// The first `k` grains' outputs and the rest's.
+    pub fn split(self, k: usize) -> (Self, Self) {
+        let n = self.force.len();
+        let (om, sm) = (self.obstacle.len() / n.max(1), self.slots.len() / n.max(1));
+        let (f0, f1) = self.force.split_at_mut(k);
+        let (t0, t1) = self.torque.split_at_mut(k);
+        let (d0, d1) = self.damping.split_at_mut(k);
+        let (c0, c1) = self.count.split_at_mut(k);
+        let (v0, v1) = self.overflow.split_at_mut(k);
+        let (o0, o1) = self.obstacle.split_at_mut(k * om);
+        let (s0, s1) = self.slots.split_at_mut(k * sm);
+        (
+            Self { force: f0, torque: t0, damping: d0, count: c0, overflow: v0, obstacle: o0, slots: s0 },
+            Self { force: f1, torque: t1, damping: d1, count: c1, overflow: v1, obstacle: o1, slots: s1 },
+        )
+    }
+}
+
+/// Scratch of [`gather_range`], kept between steps so that a step allocates nothing.
+#[derive(Debug, Default)]
+pub struct GatherScratch {
+    sums: Vec<GrainSum>,
+    touches: Vec<WallTouch>,
+    forces: Vec<(ContactForce, (DVec3, f64))>,
+}
+
+/// The gather of a range of grains: for each, its listed pairs ([`add_pairs`]), then its
+/// walls, then its obstacle spheres and boxes, summed in that order (the order of
+/// `contacts::gather_grain`, so the sums are the same to the bit). The wall contacts of the
+/// whole range are evaluated together ([`wall_forces`], four at a time).
+#[allow(clippy::too_many_arguments)]
+pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], table_in: &ContactTable, first: usize, out: GatherOut, scratch: &mut GatherScratch) {
+    let n = out.force.len();
+    let GatherScratch { sums, touches, forces } = scratch;
+    sums.clear();
+    touches.clear();
+    for i in first..first + n {
+        let mut s = GrainSum::default();
+        add_pairs(g, list, results, i, &mut s);
+        sums.push(s);
+        for (k, w) in geom.walls.iter().enumerate() {
+            if let Some(xi) = wall_overlap(w, g.x[i][0], g.radius[i]) {
+                let partner = WALL_ID + k as u32;
+                let eps_old = if p.static_friction { table_in.spring(i, partner) } else { DVec3::ZERO };
+                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old });
+            }
+        }
+    }
+    wall_forces(p, g, touches, forces);
+    let rolling_on = p.rolling_on();
+    let mc = out.slots.len() / n.max(1);
+    let mut t = 0;
+    for (o, mut s) in sums.iter().copied().enumerate() {
+        let i = first + o;
+        let terms = GrainTerms::new(g, i);
+        let obstacle: &mut [DVec3] = if out.obstacle.is_empty() { &mut [] } else { &mut out.obstacle[o * MAX_OBSTACLES..(o + 1) * MAX_OBSTACLES] };
+        obstacle.fill(DVec3::ZERO);
+        let mut writer = SlotWriter::new(&mut out.slots[o * mc..(o + 1) * mc]);
+        while t < touches.len() && touches[t].grain as usize == i {
+            let (cf, rolling) = &forces[t];
+            s.add(cf, rolling_on.then_some(*rolling), &terms);
+            if p.static_friction {
+                writer.push(touches[t].partner, cf.spring, &mut s.overflow);
+            }
+            t += 1;
+        }
+        for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
+        writer.finish();
+        out.force[o] = s.force;
+        out.torque[o] = s.torque;
+        out.damping[o] = s.damping;
+        out.count[o] = s.count;
+        out.overflow[o] = s.overflow;
+    }
 }
 
 /// Add to grain i's sum what its listed pairs do to it (the first grain of a pair gets the

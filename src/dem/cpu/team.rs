@@ -15,9 +15,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::contacts::{gather_grain, Contact, GrainSum};
 use super::gear_correct::gear_correct_grain;
-use super::pairs::{add_pairs, pair_force, PairForce};
+use super::contact_lanes::lanes_apply;
+use super::pairs::{gather_range, GatherOut, GatherScratch, PairForce};
 use super::verlet_kick::verlet_kick_grain;
 use crate::config::Integrator;
 use crate::dem::geometry::MAX_OBSTACLES;
@@ -142,6 +142,9 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
     };
     let mine = own(n, t, threads);
     let mut parity = 0usize;
+    // this thread's scratch of `lanes_apply` and `gather_range`
+    let mut touching = Vec::new();
+    let mut scratch = GatherScratch::default();
     let mut lap = Instant::now();
     let mut times = [0.0f64; 4];
     let mut mark = |stage: usize, times: &mut [f64; 4]| {
@@ -176,7 +179,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
             if stale.load(Ordering::Relaxed) == tag {
                 if t == 0 {
                     unsafe {
-                        (*d).pairs.build(&(*d).grains);
+                        (*d).pairs.build(&(*d).params, &(*d).grains);
                         (*d).pair_results.resize((*d).pairs.pairs.len(), PairForce::default());
                         sh.publish_pairs();
                     }
@@ -189,11 +192,11 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                 let (p, g, l) = (&(*d).params, &(*d).grains, &(*d).pairs);
                 let (res, new) = (sh.results.load(Ordering::Acquire), sh.springs[1].load(Ordering::Acquire));
                 let old = sh.springs[0].load(Ordering::Acquire);
-                for kp in l.row_start[mine.start] as usize..l.row_start[mine.end] as usize {
-                    let (r, eps) = pair_force(p, g, l.pairs[kp], *old.add(kp));
-                    *res.add(kp) = r;
-                    *new.add(kp) = eps;
-                }
+                let (a, b) = (l.row_start[mine.start] as usize, l.row_start[mine.end] as usize);
+                let old = std::slice::from_raw_parts(old.add(a), b - a);
+                let res = std::slice::from_raw_parts_mut(res.add(a), b - a);
+                let new = std::slice::from_raw_parts_mut(new.add(a), b - a);
+                lanes_apply(p, g, &l.pairs[a..b], &l.constants[a..b], old, res, new, &mut touching);
             }
             barrier.wait();
             // gather own grains: pairs, walls, obstacles
@@ -201,20 +204,17 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                 let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[0]);
                 let res = sh.results.load(Ordering::Acquire);
                 let results = std::slice::from_raw_parts(res, l.pairs.len());
-                let pre = |i: usize, s: &mut GrainSum| add_pairs(g, l, results, i, s);
-                let none = |_: usize, _: &mut dyn FnMut(&Contact)| {};
-                for i in mine.clone() {
-                    let slots = std::slice::from_raw_parts_mut(sh.slots[1 - parity].add(i * mc), mc);
-                    let s = gather_grain(p, geom, g, t_in, i, slots, &pre, &none);
-                    *sh.force.add(i) = s.force;
-                    *sh.torque.add(i) = s.torque;
-                    *sh.damping.add(i) = s.damping;
-                    *sh.count.add(i) = s.count;
-                    *sh.overflow.add(i) = s.overflow;
-                    if obstacles {
-                        std::slice::from_raw_parts_mut(sh.obstacle.add(i * MAX_OBSTACLES), MAX_OBSTACLES).copy_from_slice(&s.obstacle);
-                    }
-                }
+                let (a, m) = (mine.start, mine.len());
+                let out = GatherOut {
+                    force: std::slice::from_raw_parts_mut(sh.force.add(a), m),
+                    torque: std::slice::from_raw_parts_mut(sh.torque.add(a), m),
+                    damping: std::slice::from_raw_parts_mut(sh.damping.add(a), m),
+                    count: std::slice::from_raw_parts_mut(sh.count.add(a), m),
+                    overflow: std::slice::from_raw_parts_mut(sh.overflow.add(a), m),
+                    obstacle: if obstacles { std::slice::from_raw_parts_mut(sh.obstacle.add(a * MAX_OBSTACLES), m * MAX_OBSTACLES) } else { &mut [] },
+                    slots: std::slice::from_raw_parts_mut(sh.slots[1 - parity].add(a * mc), m * mc),
+                };
+                gather_range(p, geom, g, l, results, t_in, a, out, &mut scratch);
             }
             mark(2, &mut times);
             barrier.wait();

@@ -1,0 +1,304 @@
+//! The pair evaluations of `pair_forces` for [`LANES`] touching pairs at a time: the
+//! arithmetic of [`super::pairs::pair_force`] (physics.md 1.2-1.5, linear law,
+//! Cundall-Strack friction), operation for operation, with each branch replaced by a
+//! choice between both results, so that a lane gives the same bits as the scalar function
+//! (`tests/neighbours.rs`, `pair_lanes_equal_pair_force`). A pair's chain of divisions and
+//! square roots (normal, spring rotation, trial force, slip) is long and serial; in
+//! `f64x4` lanes four chains run side by side.
+//!
+//! First the listed pairs that do not touch are written as such and the touching ones
+//! collected (in a settled column about a third of the listed pairs touch); then the
+//! touching ones go through the lanes, the last few through `pair_force`. Specialised for
+//! the linear law with static friction; other laws and the viscous friction take the
+//! scalar function for every pair.
+
+use glam::DVec3;
+use wide::f64x4;
+
+use super::contacts::{contact_force, fixed_contact, separation, ContactForce, PairConstants};
+use super::pairs::{pair_force, PairForce};
+use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
+use crate::dem::params::DemParams;
+use crate::dem::state::Grains;
+
+/// Pairs evaluated side by side.
+pub const LANES: usize = 4;
+
+type L = f64x4;
+
+/// A vector per lane, by component.
+#[derive(Clone, Copy)]
+struct V3 {
+    x: L,
+    y: L,
+    z: L,
+}
+
+impl V3 {
+    const ZERO: Self = Self { x: L::ZERO, y: L::ZERO, z: L::ZERO };
+
+    #[inline(always)]
+    fn new(v: [DVec3; LANES]) -> Self {
+        Self { x: L::from_array(v.map(|a| a.x)), y: L::from_array(v.map(|a| a.y)), z: L::from_array(v.map(|a| a.z)) }
+    }
+    #[inline(always)]
+    fn get(&self) -> [DVec3; LANES] {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        std::array::from_fn(|l| DVec3::new(x[l], y[l], z[l]))
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Self { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Self { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+    }
+    /// `self * s` per lane (glam's `DVec3 * f64`).
+    #[inline(always)]
+    fn scale(self, s: L) -> Self {
+        Self { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self { x: -self.x, y: -self.y, z: -self.z }
+    }
+    /// glam's `dot`: `(x x' + y y') + z z'`.
+    #[inline(always)]
+    fn dot(self, o: Self) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// glam's `cross`.
+    #[inline(always)]
+    fn cross(self, o: Self) -> Self {
+        Self { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    /// `if c { a } else { b }` per lane.
+    #[inline(always)]
+    fn pick(c: L, a: Self, b: Self) -> Self {
+        Self { x: c.select(a.x, b.x), y: c.select(a.y, b.y), z: c.select(a.z, b.z) }
+    }
+}
+
+/// Whether the lanes kernel covers these parameters (linear law, static friction);
+/// otherwise `lanes_apply` takes the scalar `pair_force`.
+pub fn lanes_cover(p: &DemParams) -> bool {
+    Coefficients::constant(p) && p.static_friction
+}
+
+/// `pair_forces` of the listed pairs `pairs` with their constants and springs `old`: the
+/// results and the new springs. Where [`lanes_cover`] holds, the touching pairs are
+/// collected in `touching` (scratch, kept between calls so that a step allocates nothing)
+/// and evaluated `LANES` at a time; otherwise every pair by the scalar [`pair_force`]. All
+/// slices are as long.
+#[allow(clippy::too_many_arguments)]
+pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    if !lanes_cover(p) {
+        for k in 0..pairs.len() {
+            (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]);
+        }
+        return;
+    }
+    touching.clear();
+    for (k, &[i, j]) in pairs.iter().enumerate() {
+        let (_, dist2) = separation(g, i as usize, j as usize);
+        let reach = constants[k].reach;
+        if dist2 >= reach * reach || dist2 <= 0.0 {
+            results[k] = PairForce::default();
+            new[k] = DVec3::ZERO;
+        } else {
+            touching.push(k as u32);
+        }
+    }
+    let whole = touching.len() - touching.len() % LANES;
+    let rolling = p.rolling_on();
+    for ks in touching[..whole].chunks_exact(LANES) {
+        let ks: [usize; LANES] = std::array::from_fn(|l| ks[l] as usize);
+        let (r, e) = if rolling { block::<true>(p, g, pairs, constants, old, ks) } else { block::<false>(p, g, pairs, constants, old, ks) };
+        for l in 0..LANES {
+            (results[ks[l]], new[ks[l]]) = (r[l], e[l]);
+        }
+    }
+    for &k in &touching[whole..] {
+        let k = k as usize;
+        (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]);
+    }
+}
+
+/// `pair_force` of the touching pairs `ks`, as its scalar code does it.
+#[inline(always)]
+fn block<const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES]) -> ([PairForce; LANES], [DVec3; LANES]) {
+    let i = ks.map(|k| pairs[k][0] as usize);
+    let j = ks.map(|k| pairs[k][1] as usize);
+    let k = ks.map(|k| &constants[k]);
+    let lanes = |f: &dyn Fn(usize) -> f64| L::from_array(std::array::from_fn(f));
+    let xi0 = V3::new(i.map(|i| g.x[i][0]));
+    let xj0 = V3::new(j.map(|j| g.x[j][0]));
+    let xj1 = V3::new(j.map(|j| g.x[j][1]));
+    let wi = V3::new(i.map(|i| g.w[i][0]));
+    let wj = V3::new(j.map(|j| g.w[j][0]));
+    let rj = L::from_array(j.map(|j| g.radius[j]));
+    let reach = lanes(&|l| k[l].reach);
+    let coef = LaneCoefficients::new(k.map(|k| k.coef));
+
+    // `separation`, `pair_contact`
+    let d = xj0.sub(xi0);
+    let dist = d.dot(d).sqrt();
+    let xi = reach - dist;
+    let n = d.scale(L::ONE / dist);
+    let u_partner = xj1.scale(L::splat(p.inv_dt)).add(wj.cross(n.scale(-rj)));
+    let c = contact_lanes(p, g, i, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::new(ks.map(|k| old[k])));
+
+    // `pair_force`
+    let arm = n.cross(c.force.add(n.scale(c.f_n)));
+    let (rolling, c_r) = if ROLLING { rolling_lanes(p, wi.sub(wj), c.f_n, lanes(&|l| k[l].r_eff), lanes(&|l| k[l].inv_j_i + k[l].inv_j_j)) } else { (V3::ZERO, L::ZERO) };
+    let (force, arm, rolling, spring) = (c.force.get(), arm.get(), rolling.get(), c.spring.get());
+    let (c_n, c_t, c_r) = (c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
+    let r = std::array::from_fn(|l| PairForce {
+        force: force[l],
+        moment_arm: arm[l],
+        rolling: rolling[l],
+        c_v: c_n[l].max(c_t[l]),
+        c_t: c_t[l],
+        c_r: c_r[l],
+        touching: true,
+    });
+    (r, spring)
+}
+
+/// The coefficients of four contacts, by lane.
+struct LaneCoefficients {
+    k_n: L,
+    c_n: L,
+    k_t: L,
+    c_t: L,
+}
+
+impl LaneCoefficients {
+    #[inline(always)]
+    fn new(c: [Coefficients; LANES]) -> Self {
+        Self { k_n: L::from_array(c.map(|c| c.k_n)), c_n: L::from_array(c.map(|c| c.c_n)), k_t: L::from_array(c.map(|c| c.k_t)), c_t: L::from_array(c.map(|c| c.c_t)) }
+    }
+}
+
+/// What `contact_force` returns, by lane.
+struct LaneForce {
+    force: V3,
+    moment: V3,
+    f_n: L,
+    spring: V3,
+    c_n: L,
+    c_t: L,
+}
+
+/// `contact_force` of grains `i` (grain 1 of each lane) with unit normals `n`, overlaps
+/// `xi`, the partners' surface velocities `u_partner`, friction coefficients `mu` and
+/// springs `eps0`: `normal_force_and_damping` and `cundall_strack`, as their scalar code
+/// does them.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn contact_lanes(p: &DemParams, g: &Grains, i: [usize; LANES], n: V3, xi: L, k: &LaneCoefficients, u_partner: V3, mu: L, eps0: V3) -> LaneForce {
+    let zero = L::ZERO;
+    let ri = L::from_array(i.map(|i| g.radius[i]));
+    let xi1 = V3::new(i.map(|i| g.x[i][1]));
+    let wi = V3::new(i.map(|i| g.w[i][0]));
+    let u_i = xi1.scale(L::splat(p.inv_dt)).add(wi.cross(n.scale(ri)));
+    let u_rel = u_partner.sub(u_i);
+    let un = u_rel.dot(n);
+    // `normal_force_and_damping`
+    let f_trial = k.k_n * xi + k.c_n * -un;
+    let pushes = f_trial.simd_gt(zero);
+    let f_n = pushes.select(f_trial, zero);
+    let c_n = pushes.select(k.c_n, zero);
+    let u_t = u_rel.sub(n.scale(un));
+    // `cundall_strack`
+    let len2 = eps0.dot(eps0);
+    let eps = eps0.sub(n.scale(eps0.dot(n)));
+    let l2 = eps.dot(eps);
+    let eps = V3::pick(l2.simd_gt(zero), eps.scale((len2 / l2).sqrt()), eps);
+    let eps = eps.add(u_t.scale(L::splat(p.dt)));
+    let damp = u_t.scale(k.c_t);
+    let trial = eps.scale(k.k_t).add(damp);
+    let tmag = trial.dot(trial).sqrt();
+    let limit = mu * f_n;
+    let sticks = tmag.simd_le(limit);
+    let slip = L::splat(p.dynamic_ratio) * limit / tmag;
+    let f_slide = trial.scale(slip);
+    let slid = f_slide.sub(damp);
+    let spring_slide = V3 { x: slid.x / k.k_t, y: slid.y / k.k_t, z: slid.z / k.k_t };
+    let f_t = V3::pick(sticks, trial, f_slide);
+    LaneForce {
+        force: n.neg().scale(f_n).add(f_t),
+        moment: n.scale(ri).cross(f_t),
+        f_n,
+        spring: V3::pick(sticks, eps, spring_slide),
+        c_n,
+        c_t: sticks.select(k.c_t, k.c_t * slip),
+    }
+}
+
+/// `rolling_moment` by lane: relative angular velocities `w_rel`, normal forces, levers
+/// `a_r` and `1/J_1 + 1/J_2`.
+#[inline(always)]
+fn rolling_lanes(p: &DemParams, w_rel: V3, f_n: L, a_r: L, inv_j: L) -> (V3, L) {
+    let zero = L::ZERO;
+    let s = w_rel.dot(w_rel).sqrt();
+    let rolls = !(s.simd_le(zero) | f_n.simd_le(zero));
+    let cap = L::splat(ROLLING_CAP) * s / (L::splat(p.dt) * inv_j);
+    let mag = (L::splat(p.rolling_coefficient) * f_n * a_r).min(cap);
+    let per_s = mag / s;
+    (V3::pick(rolls, w_rel.neg().scale(per_s), V3::ZERO), rolls.select(per_s, zero))
+}
+
+/// A touching contact of grain `grain` with a wall, collected by the gather
+/// (`pairs::gather_range`) for [`wall_forces`].
+#[derive(Debug, Clone, Copy)]
+pub struct WallTouch {
+    /// The grain.
+    pub grain: u32,
+    /// The wall's partner id (`WALL_ID + k`).
+    pub partner: u32,
+    /// Unit normal from the grain towards the wall.
+    pub n: DVec3,
+    /// Overlap xi [m].
+    pub xi: f64,
+    /// Grain-wall friction coefficient.
+    pub mu: f64,
+    /// The contact's spring at the step's start [m].
+    pub eps_old: DVec3,
+}
+
+/// The force of each wall contact of `touches` on its grain, and its rolling moment and
+/// coefficient with rolling on, as `contact_force` and `rolling_moment` give them for
+/// `fixed_contact`: `LANES` contacts at a time with static friction on, the rest by the
+/// scalar functions. `out` is cleared first.
+pub fn wall_forces(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    out.clear();
+    let rolling = p.rolling_on();
+    let whole = if p.static_friction { touches.len() - touches.len() % LANES } else { 0 };
+    for t in touches[..whole].chunks_exact(LANES) {
+        let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
+        let i = t.map(|t| t.grain as usize);
+        let coef = LaneCoefficients::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])));
+        let n = V3::new(t.map(|t| t.n));
+        let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::ZERO, L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
+        let (m, c_r) = if rolling {
+            let wi = V3::new(i.map(|i| g.w[i][0]));
+            let ri = L::from_array(i.map(|i| g.radius[i]));
+            let inv_j = L::from_array(i.map(|i| 1.0 / g.inertia[i]));
+            rolling_lanes(p, wi.sub(V3::ZERO), c.f_n, ri, inv_j)
+        } else {
+            (V3::ZERO, L::ZERO)
+        };
+        let (force, moment, spring, m) = (c.force.get(), c.moment.get(), c.spring.get(), m.get());
+        let (f_n, c_n, c_t, c_r) = (c.f_n.to_array(), c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
+        out.extend((0..LANES).map(|l| (ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l]))));
+    }
+    for t in &touches[whole..] {
+        let i = t.grain as usize;
+        let c = fixed_contact(p, g, i, t.partner, t.n, t.xi, g.radius[i], t.mu, None);
+        let cf = contact_force(p, g, i, &c, t.eps_old);
+        let r = if rolling { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
+        out.push((cf, r));
+    }
+}
