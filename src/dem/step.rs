@@ -10,7 +10,7 @@ use super::cpu::{
 use crate::config::Integrator;
 use super::geometry::Geometry;
 use super::cpu::neighbours::PairList;
-use super::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce};
+use super::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairResults};
 use super::grid::{CellBins, Grid};
 use super::params::DemParams;
 use super::state::{ContactTable, GrainForces, Grains};
@@ -87,7 +87,7 @@ pub struct CpuDem {
     /// obstacles only.
     pub pairs: PairList,
     /// Results of the pair evaluations of the last `contacts` stage.
-    pub pair_results: Vec<PairForce>,
+    pub pair_results: PairResults,
     /// Scratch of the serial gather.
     pub gather: GatherScratch,
     times: [f64; 4],
@@ -107,7 +107,7 @@ impl CpuDem {
             bins: CellBins::default(),
             tables: [ContactTable::new(n, mc), ContactTable::new(n, mc)],
             pairs,
-            pair_results: Vec::new(),
+            pair_results: PairResults::default(),
             gather: GatherScratch::default(),
             params,
             geom,

@@ -86,16 +86,28 @@ pub fn lanes_cover(p: &DemParams) -> bool {
     Coefficients::constant(p) && p.static_friction
 }
 
-/// `pair_forces` of the listed pairs `pairs` with their constants and springs `old`: the
-/// results and the new springs. Where [`lanes_cover`] holds, the touching pairs are
-/// collected in `touching` (scratch, kept between calls so that a step allocates nothing)
-/// and evaluated `LANES` at a time; otherwise every pair by the scalar [`pair_force`]. All
-/// slices are as long.
+/// `pair_forces` of the listed pairs `pairs` with their constants and springs `old`:
+/// whether each touches (`flags`), the results of those that do, and the new springs (zero
+/// where a pair does not touch; its result is then left as it was). Where [`lanes_cover`]
+/// holds, the touching pairs are collected in `touching` (scratch, kept between calls so
+/// that a step allocates nothing) and evaluated `LANES` at a time; otherwise every pair by
+/// the scalar [`pair_force`]. All slices are as long.
 #[allow(clippy::too_many_arguments)]
-pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], new: &mut [DVec3], touching: &mut Vec<u32>) {
+pub fn lanes_apply(
+    p: &DemParams,
+    g: &Grains,
+    pairs: &[[u32; 2]],
+    constants: &[PairConstants],
+    old: &[DVec3],
+    results: &mut [PairForce],
+    flags: &mut [bool],
+    new: &mut [DVec3],
+    touching: &mut Vec<u32>,
+) {
     if !lanes_cover(p) {
         for k in 0..pairs.len() {
             (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]);
+            flags[k] = results[k].touching;
         }
         return;
     }
@@ -103,11 +115,12 @@ pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[P
     for (k, &[i, j]) in pairs.iter().enumerate() {
         let (_, dist2) = separation(g, i as usize, j as usize);
         let reach = constants[k].reach;
-        if dist2 >= reach * reach || dist2 <= 0.0 {
-            results[k] = PairForce::default();
-            new[k] = DVec3::ZERO;
-        } else {
+        let touches = !(dist2 >= reach * reach || dist2 <= 0.0);
+        flags[k] = touches;
+        if touches {
             touching.push(k as u32);
+        } else {
+            new[k] = DVec3::ZERO;
         }
     }
     let whole = touching.len() - touching.len() % LANES;

@@ -40,17 +40,37 @@ pub struct PairForce {
 /// Evaluate every listed pair once into `results`, reading the springs `list.springs[0]`
 /// and writing `list.springs[1]` ([`pair_force`] of each, `LANES` at a time by
 /// [`lanes_apply`]).
-pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut Vec<PairForce>) {
-    results.resize(list.pairs.len(), PairForce::default());
+pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut PairResults) {
+    results.resize(list.pairs.len());
     let PairList { springs: [old, new], pairs, constants, touching, .. } = list;
+    let PairResults { force, touching: flags } = results;
     if g.len() >= PARALLEL_MIN {
         const CHUNK: usize = 64 * LANES;
-        results.par_chunks_mut(CHUNK).zip(new.par_chunks_mut(CHUNK)).enumerate().for_each_init(Vec::new, |touching, (c, (r, e))| {
+        force.par_chunks_mut(CHUNK).zip(flags.par_chunks_mut(CHUNK)).zip(new.par_chunks_mut(CHUNK)).enumerate().for_each_init(Vec::new, |touching, (c, ((r, f), e))| {
             let k = c * CHUNK..c * CHUNK + r.len();
-            lanes_apply(p, g, &pairs[k.clone()], &constants[k.clone()], &old[k], r, e, touching)
+            lanes_apply(p, g, &pairs[k.clone()], &constants[k.clone()], &old[k], r, f, e, touching)
         });
     } else {
-        lanes_apply(p, g, pairs, constants, old, results, new, touching);
+        lanes_apply(p, g, pairs, constants, old, force, flags, new, touching);
+    }
+}
+
+/// The results of the pair evaluations of one `contacts` stage: whether each listed pair
+/// touches, and what it does where it does (`force[k]` of a pair that does not touch is
+/// stale).
+#[derive(Debug, Clone, Default)]
+pub struct PairResults {
+    /// What each touching pair does.
+    pub force: Vec<PairForce>,
+    /// Whether each pair touches.
+    pub touching: Vec<bool>,
+}
+
+impl PairResults {
+    /// Room for `n` pairs.
+    pub fn resize(&mut self, n: usize) {
+        self.force.resize(n, PairForce::default());
+        self.touching.resize(n, false);
     }
 }
 
@@ -79,12 +99,13 @@ pub fn contacts_from_pairs(
     geom: &Geometry,
     g: &Grains,
     list: &PairList,
-    results: &[PairForce],
+    results: &PairResults,
     table_in: &ContactTable,
     table_out: &mut ContactTable,
     out: &mut GrainForces,
     scratch: &mut GatherScratch,
 ) {
+    let (results, touching) = (&results.force[..], &results.touching[..]);
     let mc = if p.static_friction { table_out.max_contacts } else { 0 };
     let obstacles = geom.n_obstacles() > 0;
     let GrainForces { force, torque, damping, contacts: count, overflow, obstacle_force } = out;
@@ -102,9 +123,9 @@ pub fn contacts_from_pairs(
             first += 64;
             rest = tail;
         }
-        parts.into_par_iter().for_each_init(GatherScratch::default, |scratch, (first, out)| gather_range(p, geom, g, list, results, table_in, first, out, scratch));
+        parts.into_par_iter().for_each_init(GatherScratch::default, |scratch, (first, out)| gather_range(p, geom, g, list, results, touching, table_in, first, out, scratch));
     } else {
-        gather_range(p, geom, g, list, results, table_in, 0, all, scratch);
+        gather_range(p, geom, g, list, results, touching, table_in, 0, all, scratch);
     }
 }
 
@@ -161,14 +182,14 @@ pub struct GatherScratch {
 /// `contacts::gather_grain`, so the sums are the same to the bit). The wall contacts of the
 /// whole range are evaluated together ([`wall_forces`], four at a time).
 #[allow(clippy::too_many_arguments)]
-pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], table_in: &ContactTable, first: usize, out: GatherOut, scratch: &mut GatherScratch) {
+pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], table_in: &ContactTable, first: usize, out: GatherOut, scratch: &mut GatherScratch) {
     let n = out.force.len();
     let GatherScratch { sums, touches, forces } = scratch;
     sums.clear();
     touches.clear();
     for i in first..first + n {
         let mut s = GrainSum::default();
-        add_pairs(g, list, results, i, &mut s);
+        add_pairs(g, list, results, touching, i, &mut s);
         sums.push(s);
         for (k, w) in geom.walls.iter().enumerate() {
             if let Some(xi) = wall_overlap(w, g.x[i][0], g.radius[i]) {
@@ -180,6 +201,7 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
     }
     wall_forces(p, g, touches, forces);
     let rolling_on = p.rolling_on();
+    let obstacles = !geom.spheres.is_empty() || !geom.boxes.is_empty();
     let mc = out.slots.len() / n.max(1);
     let mut t = 0;
     for (o, mut s) in sums.iter().copied().enumerate() {
@@ -196,7 +218,13 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
             }
             t += 1;
         }
-        for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
+        if obstacles {
+            // (a copy of the sum: a sum borrowed by the closure would live in memory
+            // through the whole loop)
+            let mut so = s;
+            for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut so, obstacle, &mut writer));
+            s = so;
+        }
         writer.finish();
         out.force[o] = s.force;
         out.torque[o] = s.torque;
@@ -209,20 +237,24 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
 /// Add to grain i's sum what its listed pairs do to it (the first grain of a pair gets the
 /// pair's force and rolling moment, the second their negatives; both `r n x F_t`).
 #[inline]
-pub(crate) fn add_pairs(g: &Grains, list: &PairList, results: &[PairForce], i: usize, s: &mut GrainSum) {
+pub(crate) fn add_pairs(g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], i: usize, s: &mut GrainSum) {
     let ri = g.radius[i];
     let inv_m = 1.0 / g.mass[i];
     let inv_j = 1.0 / g.inertia[i];
+    // the sums in locals, so that they stay in registers through the loop
+    let (mut force, mut torque, mut damping, mut count) = (s.force, s.torque, s.damping, s.count);
     for &a in list.adjacent(i) {
-        let r = &results[(a & PAIR_INDEX) as usize];
-        if !r.touching {
+        let k = (a & PAIR_INDEX) as usize;
+        if !touching[k] {
             continue;
         }
+        let r = &results[k];
         let sign = if a & SECOND != 0 { -1.0 } else { 1.0 };
-        s.force += r.force * sign;
-        s.torque += r.moment_arm * ri + r.rolling * sign;
-        s.damping[0] += r.c_v * inv_m;
-        s.damping[1] += (r.c_t * ri * ri + r.c_r) * inv_j;
-        s.count += 1;
+        force += r.force * sign;
+        torque += r.moment_arm * ri + r.rolling * sign;
+        damping[0] += r.c_v * inv_m;
+        damping[1] += (r.c_t * ri * ri + r.c_r) * inv_j;
+        count += 1;
     }
+    (s.force, s.torque, s.damping, s.count) = (force, torque, damping, count);
 }

@@ -75,8 +75,10 @@ struct Shared {
     obstacle: *mut DVec3,
     /// Slots of the two contact tables as they were at the start (tables swap every step).
     slots: [*mut ContactSlot; 2],
-    /// Pair results and the two spring buffers, republished after each rebuild.
+    /// Pair results, their touching flags and the two spring buffers, republished after
+    /// each rebuild.
     results: AtomicPtr<PairForce>,
+    flags: AtomicPtr<bool>,
     springs: [AtomicPtr<DVec3>; 2],
 }
 
@@ -88,7 +90,8 @@ impl Shared {
     /// Publish the pair-sized buffers (thread 0, while no other thread touches them).
     unsafe fn publish_pairs(&self) {
         let d = self.dem;
-        self.results.store((*d).pair_results.as_mut_ptr(), Ordering::Release);
+        self.results.store((*d).pair_results.force.as_mut_ptr(), Ordering::Release);
+        self.flags.store((*d).pair_results.touching.as_mut_ptr(), Ordering::Release);
         for k in 0..2 {
             self.springs[k].store((*d).pairs.springs[k].as_mut_ptr(), Ordering::Release);
         }
@@ -102,7 +105,7 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
     let stale = AtomicU64::new(0);
     // the list is rebuilt where the serial step rebuilds it (after the predictor or drift),
     // so that both paths build it at the same steps
-    dem.pair_results.resize(dem.pairs.pairs.len(), PairForce::default());
+    dem.pair_results.resize(dem.pairs.pairs.len());
     let f = &mut dem.forces;
     let shared = Shared {
         x: dem.grains.x.as_mut_ptr(),
@@ -115,6 +118,7 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
         obstacle: f.obstacle_force.as_mut_ptr(),
         slots: [dem.tables[0].slots.as_mut_ptr(), dem.tables[1].slots.as_mut_ptr()],
         results: AtomicPtr::new(std::ptr::null_mut()),
+        flags: AtomicPtr::new(std::ptr::null_mut()),
         springs: [AtomicPtr::new(std::ptr::null_mut()), AtomicPtr::new(std::ptr::null_mut())],
         dem: dem as *mut CpuDem,
     };
@@ -180,7 +184,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                 if t == 0 {
                     unsafe {
                         (*d).pairs.build(&(*d).params, &(*d).grains);
-                        (*d).pair_results.resize((*d).pairs.pairs.len(), PairForce::default());
+                        (*d).pair_results.resize((*d).pairs.pairs.len());
                         sh.publish_pairs();
                     }
                 }
@@ -195,8 +199,9 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                 let (a, b) = (l.row_start[mine.start] as usize, l.row_start[mine.end] as usize);
                 let old = std::slice::from_raw_parts(old.add(a), b - a);
                 let res = std::slice::from_raw_parts_mut(res.add(a), b - a);
+                let flags = std::slice::from_raw_parts_mut(sh.flags.load(Ordering::Acquire).add(a), b - a);
                 let new = std::slice::from_raw_parts_mut(new.add(a), b - a);
-                lanes_apply(p, g, &l.pairs[a..b], &l.constants[a..b], old, res, new, &mut touching);
+                lanes_apply(p, g, &l.pairs[a..b], &l.constants[a..b], old, res, flags, new, &mut touching);
             }
             barrier.wait();
             // gather own grains: pairs, walls, obstacles
@@ -204,6 +209,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                 let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[0]);
                 let res = sh.results.load(Ordering::Acquire);
                 let results = std::slice::from_raw_parts(res, l.pairs.len());
+                let touching = std::slice::from_raw_parts(sh.flags.load(Ordering::Acquire), l.pairs.len());
                 let (a, m) = (mine.start, mine.len());
                 let out = GatherOut {
                     force: std::slice::from_raw_parts_mut(sh.force.add(a), m),
@@ -214,7 +220,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                     obstacle: if obstacles { std::slice::from_raw_parts_mut(sh.obstacle.add(a * MAX_OBSTACLES), m * MAX_OBSTACLES) } else { &mut [] },
                     slots: std::slice::from_raw_parts_mut(sh.slots[1 - parity].add(a * mc), m * mc),
                 };
-                gather_range(p, geom, g, l, results, t_in, a, out, &mut scratch);
+                gather_range(p, geom, g, l, results, touching, t_in, a, out, &mut scratch);
             }
             mark(2, &mut times);
             barrier.wait();
