@@ -8,7 +8,7 @@ use glam::DVec3;
 use granflow::dem::cpu::bin::bin_particles;
 use granflow::dem::cpu::contacts::contacts;
 use granflow::dem::cpu::neighbours::PairList;
-use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce};
+use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce, PairResults};
 use granflow::dem::geometry::Geometry;
 use granflow::dem::grid::{CellBins, Grid};
 use granflow::dem::state::{ContactTable, GrainForces, Grains};
@@ -47,7 +47,7 @@ fn pair_path_matches_the_gather_twin() {
         let n = g.len();
         let mut list = PairList::new(2e-4, SIZE, r_max, n);
         list.build(&p, &g);
-        let mut results: Vec<PairForce> = Vec::new();
+        let mut results = PairResults::default();
         let (mut ta, mut tb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
         let (mut pa, mut pb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
         for round in 0..2 {
@@ -113,7 +113,7 @@ fn springs_survive_a_rebuild() {
     let (_, r_max) = g.radius_range();
     let mut list = PairList::new(2e-4, SIZE, r_max, g.len());
     list.build(&p, &g);
-    let mut results = Vec::new();
+    let mut results = PairResults::default();
     pair_forces(&p, &g, &mut list, &mut results);
     list.springs.swap(0, 1);
     let before: Vec<([u32; 2], DVec3)> = list.pairs.iter().copied().zip(list.springs[0].iter().copied()).collect();
@@ -153,9 +153,10 @@ fn team_steps_equal_serial_steps() {
         for _ in 0..400 {
             serial.step();
         }
-        // from a never-built list, then in two calls with another team size
-        granflow::dem::cpu::team::advance(&mut team, 150, 2);
-        granflow::dem::cpu::team::advance(&mut team, 250, 3);
+        // from a never-built list, then in two calls with another team size (an odd count
+        // first: the buffers that trade roles every step are handed back in order)
+        granflow::dem::cpu::team::advance(&mut team, 151, 2);
+        granflow::dem::cpu::team::advance(&mut team, 249, 3);
         assert!(serial.pairs.builds > 2, "the steps must rebuild the pair list ({} builds)", serial.pairs.builds);
         assert_eq!(team.pairs.builds, serial.pairs.builds, "{integrator:?}: builds");
         for i in 0..serial.grains.len() {
@@ -164,6 +165,8 @@ fn team_steps_equal_serial_steps() {
         }
         assert_eq!(team.forces.force, serial.forces.force);
         assert_eq!(team.forces.contacts, serial.forces.contacts);
+        assert_eq!(team.pairs.springs[0], serial.pairs.springs[0], "{integrator:?}: springs of the next step");
+        assert_eq!(team.tables[0].slots, serial.tables[0].slots, "{integrator:?}: contact table of the next step");
     }
 }
 
@@ -189,14 +192,16 @@ fn contact_lanes_equal_the_scalar_functions() {
     }
     let (g, l) = (&dem.grains, &dem.pairs);
     let n = l.pairs.len();
-    let (mut lanes, mut lanes_eps) = (vec![PairForce::default(); n], vec![DVec3::ZERO; n]);
-    lanes_apply(&p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut lanes_eps, &mut Vec::new());
+    let (mut lanes, mut flags, mut lanes_eps) = (vec![PairForce::default(); n], vec![false; n], vec![DVec3::ZERO; n]);
+    lanes_apply(&p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut flags, &mut lanes_eps, &mut Vec::new());
     let (mut touching, mut slides) = (0, 0);
     for k in 0..n {
         let (r, eps) = pair_force(&p, g, l.pairs[k], &l.constants[k], l.springs[0][k]);
         let bits = |r: &PairForce| [r.force.to_array(), r.moment_arm.to_array(), r.rolling.to_array(), [r.c_v, r.c_t, r.c_r]].map(|a| a.map(f64::to_bits));
-        assert_eq!(bits(&lanes[k]), bits(&r), "pair {k}: {:?}", l.pairs[k]);
-        assert_eq!(lanes[k].touching, r.touching, "pair {k}");
+        assert_eq!(flags[k], r.touching, "pair {k}");
+        if r.touching {
+            assert_eq!(bits(&lanes[k]), bits(&r), "pair {k}: {:?}", l.pairs[k]);
+        }
         assert_eq!(lanes_eps[k].to_array().map(f64::to_bits), eps.to_array().map(f64::to_bits), "spring of pair {k}");
         touching += r.touching as usize;
         slides += (r.touching && r.c_t < l.constants[k].coef.c_t) as usize;

@@ -1,6 +1,7 @@
 //! A team of threads stepping the CPU solver in lockstep: each thread owns a range of grains
 //! (predict or drift, gather, correct or kick) and the pairs of those grains' rows (pair
-//! forces); spin barriers separate the phases, and one thread rebuilds the pair list while
+//! forces); the ranges are drawn at each rebuild of the pair list so that each holds about
+//! the same number of pairs (`balanced_bounds`); spin barriers separate the phases, and one thread rebuilds the pair list while
 //! the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
 //! for every parallel stage was slower than one thread for the 1275-grain column
 //! (`PARALLEL_MIN`); the team's threads never sleep between phases.
@@ -21,6 +22,7 @@ use super::pairs::{gather_range, GatherOut, GatherScratch, PairForce};
 use super::verlet_kick::verlet_kick_grain;
 use crate::config::Integrator;
 use crate::dem::geometry::MAX_OBSTACLES;
+use super::neighbours::PairList;
 use crate::dem::state::ContactSlot;
 use crate::dem::step::CpuDem;
 use crate::dem::{gear, verlet};
@@ -80,6 +82,9 @@ struct Shared {
     results: AtomicPtr<PairForce>,
     flags: AtomicPtr<bool>,
     springs: [AtomicPtr<DVec3>; 2],
+    /// The threads' ranges of grains, `bounds[t]..bounds[t + 1]` (set at each rebuild by
+    /// thread 0, [`balanced_bounds`]).
+    bounds: Vec<AtomicUsize>,
 }
 
 // SAFETY: see the phase discipline above; the buffers outlive the scoped threads.
@@ -87,6 +92,15 @@ unsafe impl Send for Shared {}
 unsafe impl Sync for Shared {}
 
 impl Shared {
+    /// Set the threads' ranges for the current pair list (thread 0, while no other thread
+    /// reads them).
+    unsafe fn balance(&self) {
+        let d = self.dem;
+        for (b, v) in self.bounds.iter().zip(balanced_bounds(&(*d).pairs, (*d).grains.len(), self.bounds.len() - 1)) {
+            b.store(v, Ordering::Release);
+        }
+    }
+
     /// Publish the pair-sized buffers (thread 0, while no other thread touches them).
     unsafe fn publish_pairs(&self) {
         let d = self.dem;
@@ -120,23 +134,56 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
         results: AtomicPtr::new(std::ptr::null_mut()),
         flags: AtomicPtr::new(std::ptr::null_mut()),
         springs: [AtomicPtr::new(std::ptr::null_mut()), AtomicPtr::new(std::ptr::null_mut())],
+        bounds: (0..=threads).map(|_| AtomicUsize::new(0)).collect(),
         dem: dem as *mut CpuDem,
     };
-    unsafe { shared.publish_pairs() };
-    std::thread::scope(|scope| {
+    unsafe {
+        shared.publish_pairs();
+        shared.balance();
+    }
+    let [sp, tp] = std::thread::scope(|scope| {
         for t in 1..threads {
             let (b, s, sh) = (&barrier, &stale, &shared);
-            scope.spawn(move || worker(sh, t, threads, steps, b, s));
+            scope.spawn(move || worker(sh, t, steps, b, s));
         }
-        worker(&shared, 0, threads, steps, &barrier, &stale);
+        worker(&shared, 0, steps, &barrier, &stale)
     });
+    // every thread traded the buffers alike: leave the step's start in [0], as `CpuDem::step`
+    if sp == 1 {
+        dem.pairs.springs.swap(0, 1);
+    }
+    if tp == 1 {
+        dem.tables.swap(0, 1);
+    }
 }
 
-fn own(n: usize, t: usize, threads: usize) -> Range<usize> {
-    n * t / threads..n * (t + 1) / threads
+/// Bounds of `threads` ranges of grains with about equal work: a grain costs 2 plus its
+/// rows in the pair list (pairs it evaluates) plus its adjacency (pairs it gathers); equal
+/// counts of grains before the list is built.
+fn balanced_bounds(list: &PairList, n: usize, threads: usize) -> Vec<usize> {
+    if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 {
+        return (0..=threads).map(|t| n * t / threads).collect();
+    }
+    let cost = |i: usize| 2 + (list.row_start[i] + list.adj_start[i]) as usize + 2 * i;
+    let total = cost(n);
+    let mut bounds = vec![0; threads + 1];
+    let mut i = 0;
+    for (t, b) in bounds.iter_mut().enumerate().skip(1) {
+        while i < n && cost(i) * threads < total * t {
+            i += 1;
+        }
+        *b = if t == threads { n } else { i };
+    }
+    bounds
 }
 
-fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64) {
+/// Thread t's range of grains.
+fn own(sh: &Shared, t: usize) -> Range<usize> {
+    sh.bounds[t].load(Ordering::Acquire)..sh.bounds[t + 1].load(Ordering::Acquire)
+}
+
+/// Thread t's steps; returns which buffers hold the next step's start (springs, tables).
+fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64) -> [usize; 2] {
     let d = sh.dem;
     // SAFETY (every block below): the phase discipline of `Shared`.
     let (n, k, verlet_on, mc, obstacles) = unsafe {
@@ -144,8 +191,10 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
         let v = dem.params.integrator == Integrator::Verlet;
         (dem.grains.len(), if v { 1 } else { dem.params.corrector_iterations.max(1) as u64 }, v, dem.tables[0].max_contacts, dem.geom.n_obstacles() > 0)
     };
-    let mine = own(n, t, threads);
-    let mut parity = 0usize;
+    let mut mine = own(sh, t);
+    // which of the two spring buffers and of the two contact tables hold the step's start
+    // (they trade roles at the end of each step; a rebuild brings the springs back to 0)
+    let (mut sp, mut tp) = (0usize, 0usize);
     // this thread's scratch of `lanes_apply` and `gather_range`
     let mut touching = Vec::new();
     let mut scratch = GatherScratch::default();
@@ -183,19 +232,26 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
             if stale.load(Ordering::Relaxed) == tag {
                 if t == 0 {
                     unsafe {
+                        // the list carries the springs of springs[0]
+                        if sp == 1 {
+                            (*d).pairs.springs.swap(0, 1);
+                        }
                         (*d).pairs.build(&(*d).params, &(*d).grains);
                         (*d).pair_results.resize((*d).pairs.pairs.len());
                         sh.publish_pairs();
+                        sh.balance();
                     }
                 }
                 barrier.wait();
+                mine = own(sh, t);
+                sp = 0;
             }
             mark(1, &mut times);
             // pair forces of the rows of own grains
             unsafe {
                 let (p, g, l) = (&(*d).params, &(*d).grains, &(*d).pairs);
-                let (res, new) = (sh.results.load(Ordering::Acquire), sh.springs[1].load(Ordering::Acquire));
-                let old = sh.springs[0].load(Ordering::Acquire);
+                let (res, new) = (sh.results.load(Ordering::Acquire), sh.springs[1 - sp].load(Ordering::Acquire));
+                let old = sh.springs[sp].load(Ordering::Acquire);
                 let (a, b) = (l.row_start[mine.start] as usize, l.row_start[mine.end] as usize);
                 let old = std::slice::from_raw_parts(old.add(a), b - a);
                 let res = std::slice::from_raw_parts_mut(res.add(a), b - a);
@@ -206,7 +262,7 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
             barrier.wait();
             // gather own grains: pairs, walls, obstacles
             unsafe {
-                let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[0]);
+                let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[tp]);
                 let res = sh.results.load(Ordering::Acquire);
                 let results = std::slice::from_raw_parts(res, l.pairs.len());
                 let touching = std::slice::from_raw_parts(sh.flags.load(Ordering::Acquire), l.pairs.len());
@@ -218,23 +274,17 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
                     count: std::slice::from_raw_parts_mut(sh.count.add(a), m),
                     overflow: std::slice::from_raw_parts_mut(sh.overflow.add(a), m),
                     obstacle: if obstacles { std::slice::from_raw_parts_mut(sh.obstacle.add(a * MAX_OBSTACLES), m * MAX_OBSTACLES) } else { &mut [] },
-                    slots: std::slice::from_raw_parts_mut(sh.slots[1 - parity].add(a * mc), m * mc),
+                    slots: std::slice::from_raw_parts_mut(sh.slots[1 - tp].add(a * mc), m * mc),
                 };
                 gather_range(p, geom, g, l, results, touching, t_in, a, out, &mut scratch);
             }
             mark(2, &mut times);
-            barrier.wait();
             if it + 1 == k {
-                // the step's springs become the next step's (thread 0; the others only
-                // touch grains now)
-                if t == 0 {
-                    unsafe {
-                        (*d).tables.swap(0, 1);
-                        (*d).pairs.springs.swap(0, 1);
-                        sh.publish_pairs();
-                    }
-                }
-                parity = 1 - parity;
+                // the step's springs become the next step's: the buffers trade roles (no
+                // barrier: a thread's gather reads only its own grains and the pair results,
+                // so each may go on to kick its grains while the others gather)
+                sp = 1 - sp;
+                tp = 1 - tp;
             }
             // correct or kick own grains
             unsafe {
@@ -254,4 +304,5 @@ fn worker(sh: &Shared, t: usize, threads: usize, steps: u64, barrier: &SpinBarri
     if t == 0 {
         unsafe { (*d).add_stage_seconds(&times) };
     }
+    [sp, tp]
 }
