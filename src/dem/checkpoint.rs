@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use super::cpu::contacts::PairConstants;
+use super::cpu::contacts::{GrainTerms, PairConstants};
 use super::cpu::neighbours::PairList;
 use super::params::DemParams;
 use super::state::{ContactSlot, ContactTable, Grains};
@@ -92,6 +92,7 @@ impl PairList {
             return Err(Error::Input(format!("checkpoint: the pair list names a grain past the {} restored", g.len())));
         }
         self.constants = self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)).collect();
+        self.grain_terms = (0..g.len()).map(|i| GrainTerms::new(g, i)).collect();
         Ok(())
     }
 }

@@ -246,17 +246,22 @@ pub(crate) struct GrainSum {
     pub(crate) overflow: u32,
 }
 
-/// What the sums of grain i divide by: `1/m`, `1/J`, `r^2/J`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct GrainTerms {
-    pub(crate) inv_m: f64,
-    pub(crate) inv_j: f64,
-    pub(crate) r2_over_j: f64,
+/// What the sums of grain i divide by (its damping rates, physics.md 1.6): `1/m`, `1/J`,
+/// `r^2/J`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GrainTerms {
+    /// `1 / m` [1/kg].
+    pub inv_m: f64,
+    /// `1 / J` [1/(kg m^2)].
+    pub inv_j: f64,
+    /// `r^2 / J` [1/kg].
+    pub r2_over_j: f64,
 }
 
 impl GrainTerms {
+    /// The terms of grain i.
     #[inline]
-    pub(crate) fn new(g: &Grains, i: usize) -> Self {
+    pub fn new(g: &Grains, i: usize) -> Self {
         let inv_j = 1.0 / g.inertia[i];
         Self { inv_m: 1.0 / g.mass[i], inv_j, r2_over_j: g.radius[i] * g.radius[i] * inv_j }
     }

@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 use super::bin::bin_particles;
-use super::contacts::PairConstants;
+use super::contacts::{GrainTerms, PairConstants};
 use crate::dem::params::DemParams;
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::state::Grains;
@@ -33,6 +33,8 @@ pub struct PairList {
     pub pairs: Vec<[u32; 2]>,
     /// What each pair's contact law needs of its two grains, computed at the build.
     pub constants: Vec<PairConstants>,
+    /// What each grain's contact sums divide by, computed at the build.
+    pub grain_terms: Vec<GrainTerms>,
     /// First pair of each i, n + 1 entries.
     pub row_start: Vec<u32>,
     /// Start of each grain's adjacency, n + 1 entries.
@@ -65,6 +67,7 @@ impl PairList {
             bins: CellBins::default(),
             pairs: Vec::new(),
             constants: Vec::new(),
+            grain_terms: Vec::new(),
             row_start: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
@@ -137,6 +140,8 @@ impl PairList {
         self.row_start.push(self.pairs.len() as u32);
         self.constants.clear();
         self.constants.extend(self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
+        self.grain_terms.clear();
+        self.grain_terms.extend((0..n).map(|i| GrainTerms::new(g, i)));
         // springs of pairs that were listed before
         self.springs[0].clear();
         let has_old = self.old_row_start.len() == n + 1;

@@ -206,7 +206,7 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
     let mut t = 0;
     for (o, mut s) in sums.iter().copied().enumerate() {
         let i = first + o;
-        let terms = GrainTerms::new(g, i);
+        let terms = list.grain_terms[i];
         let obstacle: &mut [DVec3] = if out.obstacle.is_empty() { &mut [] } else { &mut out.obstacle[o * MAX_OBSTACLES..(o + 1) * MAX_OBSTACLES] };
         obstacle.fill(DVec3::ZERO);
         let mut writer = SlotWriter::new(&mut out.slots[o * mc..(o + 1) * mc]);
@@ -239,8 +239,7 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
 #[inline]
 pub(crate) fn add_pairs(g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], i: usize, s: &mut GrainSum) {
     let ri = g.radius[i];
-    let inv_m = 1.0 / g.mass[i];
-    let inv_j = 1.0 / g.inertia[i];
+    let GrainTerms { inv_m, inv_j, .. } = list.grain_terms[i];
     // the sums in locals, so that they stay in registers through the loop
     let (mut force, mut torque, mut damping, mut count) = (s.force, s.torque, s.damping, s.count);
     for &a in list.adjacent(i) {
