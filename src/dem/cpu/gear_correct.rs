@@ -22,5 +22,5 @@ pub fn gear_correct_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f
     let a = super::acceleration(p, radius, mass, f.force[i], x[1]);
     let (fv, fw) = super::damping_factors(p, [gear::IMPLICIT_WEIGHT_VELOCITY, gear::IMPLICIT_WEIGHT_ANGULAR], f.damping[i]);
     gear::correct_second_damped(x, a, p.dt, p.gear_c0, fv);
-    gear::correct_first_damped(w, f.torque[i] * (1.0 / inertia), p.dt, fw);
+    gear::correct_first_damped(w, f.torque[i] / inertia, p.dt, fw);
 }

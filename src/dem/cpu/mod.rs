@@ -32,8 +32,7 @@ pub const TEAM_MIN: usize = 512;
 #[inline]
 pub fn acceleration(p: &crate::dem::params::DemParams, radius: f64, mass: f64, force: glam::DVec3, x1: glam::DVec3) -> glam::DVec3 {
     let drag = x1 * (p.inv_dt * p.drag * 2.0 * radius);
-    // one division per grain, not one per component
-    (force - drag) * (1.0 / mass) + p.gravity
+    (force - drag) / mass + p.gravity
 }
 
 /// The implicit factors `1 / (1 + c dt Lambda)` of translation and rotation for the

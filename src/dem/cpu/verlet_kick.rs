@@ -19,5 +19,5 @@ pub fn verlet_kick(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
 pub fn verlet_kick_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f: &GrainForces, i: usize, x: &mut [DVec3; 6], w: &mut [DVec3; 6]) {
     let a = super::acceleration(p, radius, mass, f.force[i], x[1]);
     let (fv, fw) = super::damping_factors(p, [IMPLICIT_WEIGHT; 2], f.damping[i]);
-    verlet::kick(x, w, a, f.torque[i] * (1.0 / inertia), p.dt, fv, fw);
+    verlet::kick(x, w, a, f.torque[i] / inertia, p.dt, fv, fw);
 }
