@@ -4,6 +4,10 @@
 //! [`super::contacts::contacts`], the twin of `contacts.wgsl`, at half the pair
 //! evaluations, and deterministic (each pair writes its own record; each grain sums its
 //! pairs in a fixed order). Both agree to round-off (`tests/neighbours.rs`).
+//!
+//! The touching pairs and the wall contacts go through `contact_lanes` four at a time (the
+//! same bits as `pair_force` and `contact_force`); `gather_range` sums a range of grains,
+//! the whole column on one thread or each team thread's own grains.
 
 use glam::DVec3;
 use rayon::prelude::*;

@@ -1,7 +1,7 @@
 //! A team of threads stepping the CPU solver in lockstep: each thread owns a range of grains
 //! (predict or drift, gather, correct or kick) and the pairs of those grains' rows (pair
-//! forces); the ranges are drawn at each rebuild of the pair list so that each holds about
-//! the same number of pairs (`balanced_bounds`); spin barriers separate the phases, and one thread rebuilds the pair list while
+//! forces); the ranges are drawn at the start and at each rebuild of the pair list so that
+//! each holds about the same work (`balanced_bounds`); spin barriers separate the phases, and one thread rebuilds the pair list while
 //! the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
 //! for every parallel stage was slower than one thread for the 1275-grain column
 //! (`PARALLEL_MIN`); the team's threads never sleep between phases.
@@ -92,11 +92,11 @@ unsafe impl Send for Shared {}
 unsafe impl Sync for Shared {}
 
 impl Shared {
-    /// Set the threads' ranges for the current pair list (thread 0, while no other thread
-    /// reads them).
+    /// Set the threads' ranges for the current pair list and the last contact counts
+    /// (thread 0, while no other thread reads them or writes the counts).
     unsafe fn balance(&self) {
         let d = self.dem;
-        for (b, v) in self.bounds.iter().zip(balanced_bounds(&(*d).pairs, (*d).grains.len(), self.bounds.len() - 1)) {
+        for (b, v) in self.bounds.iter().zip(balanced_bounds(&(*d).pairs, &(*d).forces.contacts, (*d).grains.len(), self.bounds.len() - 1)) {
             b.store(v, Ordering::Release);
         }
     }
@@ -157,22 +157,27 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
     }
 }
 
-/// Bounds of `threads` ranges of grains with about equal work: a grain costs 2 plus its
-/// rows in the pair list (pairs it evaluates) plus its adjacency (pairs it gathers); equal
-/// counts of grains before the list is built.
-fn balanced_bounds(list: &PairList, n: usize, threads: usize) -> Vec<usize> {
-    if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 {
+/// Bounds of `threads` ranges of grains with about equal work, in units of about 2.5 ns
+/// (measured shares of the step on the column): a grain costs 8 (drift, kick, skin check,
+/// its walls), 2 per pair of its rows (the touching test), 1 per pair of its adjacency (the
+/// gather's test) and 8 per contact it had at the last evaluation (`contacts`: a touching
+/// pair costs both its grains, a wall its grain); equal counts of grains before the list is
+/// built.
+fn balanced_bounds(list: &PairList, contacts: &[u32], n: usize, threads: usize) -> Vec<usize> {
+    if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 || contacts.len() != n {
         return (0..=threads).map(|t| n * t / threads).collect();
     }
-    let cost = |i: usize| 2 + (list.row_start[i] + list.adj_start[i]) as usize + 2 * i;
-    let total = cost(n);
-    let mut bounds = vec![0; threads + 1];
-    let mut i = 0;
-    for (t, b) in bounds.iter_mut().enumerate().skip(1) {
-        while i < n && cost(i) * threads < total * t {
-            i += 1;
+    let cost = |i: usize| 8 + 2 * (list.row_start[i + 1] - list.row_start[i]) as u64 + (list.adj_start[i + 1] - list.adj_start[i]) as u64 + 8 * contacts[i] as u64;
+    let total: u64 = (0..n).map(cost).sum();
+    let mut bounds = vec![n; threads + 1];
+    bounds[0] = 0;
+    let (mut t, mut sum) = (1, 0u64);
+    for i in 0..n {
+        while t < threads && sum * threads as u64 >= total * t as u64 {
+            bounds[t] = i;
+            t += 1;
         }
-        *b = if t == threads { n } else { i };
+        sum += cost(i);
     }
     bounds
 }
