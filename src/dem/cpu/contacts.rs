@@ -331,11 +331,11 @@ pub fn contacts(
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    gather_with(p, geom, g, table_in, table_out, out, |_, _| {}, |i, each| for_each_grain_contact(p, grid, bins, g, i, each))
+    gather_with(p, geom, grid, bins, g, table_in, table_out, out)
 }
 
-/// The sum of grain i's contacts: `pre(i, sum)` first (precomputed pair results), then the
-/// grain contacts `partners` enumerates, then walls and obstacles; with static friction on
+/// The sum of grain i's contacts: the grains in the 27 cells around it, then walls and
+/// obstacles ([`for_each_contact`]); with static friction on
 /// their springs are read from `table_in` and written to `slots` (grain i's slots of the
 /// output table), which end with an empty slot where there is room. The forces of grain i
 /// on the obstacles go to `obstacle` (its `MAX_OBSTACLES` entries of
@@ -345,22 +345,19 @@ pub fn contacts(
 pub(crate) fn gather_grain(
     p: &DemParams,
     geom: &Geometry,
+    grid: &Grid,
+    bins: &CellBins,
     g: &Grains,
     table_in: &ContactTable,
     i: usize,
     slots: &mut [ContactSlot],
     obstacle: &mut [DVec3],
-    pre: &impl Fn(usize, &mut GrainSum),
-    partners: &impl Fn(usize, &mut dyn FnMut(&Contact)),
 ) -> GrainSum {
     let mut s = GrainSum::default();
     obstacle.fill(DVec3::ZERO);
-    pre(i, &mut s);
     let terms = GrainTerms::new(g, i);
     let mut writer = SlotWriter::new(slots);
-    let mut apply = |c: &Contact| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer);
-    partners(i, &mut apply);
-    for_each_fixed_contact(p, geom, g, i, &mut apply);
+    for_each_contact(p, geom, grid, bins, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
     writer.finish();
     s
 }
@@ -383,24 +380,14 @@ pub(crate) fn add_contact(p: &DemParams, g: &Grains, table_in: &ContactTable, i:
     }
 }
 
-/// The per-grain gather of `contacts` ([`gather_grain`] for every grain): `pre(i, sum)`
-/// adds precomputed pair results, `partners(i, each)` calls `each` for the grain contacts
-/// to evaluate here; walls and obstacles follow. Writes `out` and, with static friction
-/// on, `table_out`, without allocating.
-pub(crate) fn gather_with(
-    p: &DemParams,
-    geom: &Geometry,
-    g: &Grains,
-    table_in: &ContactTable,
-    table_out: &mut ContactTable,
-    out: &mut GrainForces,
-    pre: impl Fn(usize, &mut GrainSum) + Sync,
-    partners: impl Fn(usize, &mut dyn FnMut(&Contact)) + Sync,
-) {
+/// The per-grain gather of `contacts` ([`gather_grain`] for every grain). Writes `out`
+/// and, with static friction on, `table_out`, without allocating.
+#[allow(clippy::too_many_arguments)]
+fn gather_with(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, table_in: &ContactTable, table_out: &mut ContactTable, out: &mut GrainForces) {
     // without obstacles their forces stay zero and are not written
     let obstacles = geom.n_obstacles() > 0;
     let write = |(i, ((((force, torque), damping), (count, overflow)), obstacle)): (usize, ((((&mut DVec3, &mut DVec3), &mut [f64; 2]), (&mut u32, &mut u32)), &mut [DVec3])), slots: &mut [ContactSlot]| {
-        let s = gather_grain(p, geom, g, table_in, i, slots, if obstacles { obstacle } else { &mut [] }, &pre, &partners);
+        let s = gather_grain(p, geom, grid, bins, g, table_in, i, slots, if obstacles { obstacle } else { &mut [] });
         *force = s.force;
         *torque = s.torque;
         *damping = s.damping;
