@@ -196,15 +196,16 @@ fn contact_lanes_equal_the_scalar_functions() {
     lanes_apply(&p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut flags, &mut lanes_eps, &mut Vec::new());
     let (mut touching, mut slides) = (0, 0);
     for k in 0..n {
-        let (r, eps) = pair_force(&p, g, l.pairs[k], &l.constants[k], l.springs[0][k]);
+        let scalar = pair_force(&p, g, l.pairs[k], &l.constants[k], l.springs[0][k]);
         let bits = |r: &PairForce| [r.force.to_array(), r.moment_arm.to_array(), r.rolling.to_array(), [r.c_v, r.c_t, r.c_r]].map(|a| a.map(f64::to_bits));
-        assert_eq!(flags[k], r.touching, "pair {k}");
-        if r.touching {
+        assert_eq!(flags[k], scalar.is_some(), "pair {k}");
+        let eps = scalar.map_or(DVec3::ZERO, |(_, eps)| eps);
+        if let Some((r, _)) = scalar {
             assert_eq!(bits(&lanes[k]), bits(&r), "pair {k}: {:?}", l.pairs[k]);
+            touching += 1;
+            slides += (r.c_t < l.constants[k].coef.c_t) as usize;
         }
         assert_eq!(lanes_eps[k].to_array().map(f64::to_bits), eps.to_array().map(f64::to_bits), "spring of pair {k}");
-        touching += r.touching as usize;
-        slides += (r.touching && r.c_t < l.constants[k].coef.c_t) as usize;
     }
     assert!(touching >= 4 * LANES, "the pile must have many touching pairs ({touching})");
     assert!(slides > 0, "some pairs must slide");

@@ -106,8 +106,12 @@ pub fn lanes_apply(
 ) {
     if !lanes_cover(p) {
         for k in 0..pairs.len() {
-            (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]);
-            flags[k] = results[k].touching;
+            let r = pair_force(p, g, pairs[k], &constants[k], old[k]);
+            flags[k] = r.is_some();
+            match r {
+                Some((r, eps)) => (results[k], new[k]) = (r, eps),
+                None => new[k] = DVec3::ZERO,
+            }
         }
         return;
     }
@@ -134,7 +138,7 @@ pub fn lanes_apply(
     }
     for &k in &touching[whole..] {
         let k = k as usize;
-        (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]);
+        (results[k], new[k]) = pair_force(p, g, pairs[k], &constants[k], old[k]).expect("a pair the first pass found touching");
     }
 }
 
@@ -174,7 +178,6 @@ fn block<const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], con
         c_v: c_n[l].max(c_t[l]),
         c_t: c_t[l],
         c_r: c_r[l],
-        touching: true,
     });
     (r, spring)
 }

@@ -44,9 +44,6 @@ pub struct PairList {
     /// Springs eps [m] of each pair, seen from its first grain: `[0]` of the step's start
     /// (read), `[1]` written by the contacts stage; they swap at the end of a step.
     pub springs: [Vec<DVec3>; 2],
-    /// Scratch of the pair evaluation: the indices of the touching pairs
-    /// (`contact_lanes::lanes_apply`).
-    pub touching: Vec<u32>,
     /// Positions at the last build [m].
     pub built_at: Vec<DVec3>,
     /// Number of builds so far.
@@ -72,7 +69,6 @@ impl PairList {
             adj_start: Vec::new(),
             adj: Vec::new(),
             springs: [Vec::new(), Vec::new()],
-            touching: Vec::new(),
             built_at: Vec::new(),
             builds: 0,
             old_pairs: Vec::new(),

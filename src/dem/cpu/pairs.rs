@@ -12,10 +12,9 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::contact_lanes::{wall_forces, WallTouch};
+use super::contact_lanes::{lanes_apply, wall_forces, WallTouch, LANES};
 use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, ContactForce, GrainSum, GrainTerms, PairConstants, SlotWriter};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
-use super::contact_lanes::{lanes_apply, LANES};
 use super::PARALLEL_MIN;
 use crate::dem::contact_law::rolling_moment;
 use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
@@ -37,8 +36,6 @@ pub struct PairForce {
     pub c_t: f64,
     /// Secant coefficient of the rolling moment [N m s].
     pub c_r: f64,
-    /// Whether the grains overlap.
-    pub touching: bool,
 }
 
 /// Evaluate every listed pair once into `results`, reading the springs `list.springs[0]`
@@ -46,8 +43,8 @@ pub struct PairForce {
 /// [`lanes_apply`]).
 pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut PairResults) {
     results.resize(list.pairs.len());
-    let PairList { springs: [old, new], pairs, constants, touching, .. } = list;
-    let PairResults { force, touching: flags } = results;
+    let PairList { springs: [old, new], pairs, constants, .. } = list;
+    let PairResults { force, touching: flags, touching_pairs } = results;
     if g.len() >= PARALLEL_MIN {
         const CHUNK: usize = 64 * LANES;
         force.par_chunks_mut(CHUNK).zip(flags.par_chunks_mut(CHUNK)).zip(new.par_chunks_mut(CHUNK)).enumerate().for_each_init(Vec::new, |touching, (c, ((r, f), e))| {
@@ -55,7 +52,7 @@ pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut
             lanes_apply(p, g, &pairs[k.clone()], &constants[k.clone()], &old[k], r, f, e, touching)
         });
     } else {
-        lanes_apply(p, g, pairs, constants, old, force, flags, new, touching);
+        lanes_apply(p, g, pairs, constants, old, force, flags, new, touching_pairs);
     }
 }
 
@@ -68,6 +65,9 @@ pub struct PairResults {
     pub force: Vec<PairForce>,
     /// Whether each pair touches.
     pub touching: Vec<bool>,
+    /// Scratch of the serial evaluation: the indices of the touching pairs
+    /// (`contact_lanes::lanes_apply`), kept so that a step allocates nothing.
+    touching_pairs: Vec<u32>,
 }
 
 impl PairResults {
@@ -79,19 +79,19 @@ impl PairResults {
 }
 
 /// The result and the new spring of one pair (i, j), i < j, with its constants and its
-/// spring `eps_old`.
+/// spring `eps_old`, if the grains overlap.
 #[inline]
-pub fn pair_force(p: &DemParams, g: &Grains, pair: [u32; 2], k: &PairConstants, eps_old: DVec3) -> (PairForce, DVec3) {
+pub fn pair_force(p: &DemParams, g: &Grains, pair: [u32; 2], k: &PairConstants, eps_old: DVec3) -> Option<(PairForce, DVec3)> {
     let (i, j) = (pair[0] as usize, pair[1] as usize);
     let (d, dist2) = separation(g, i, j);
     if dist2 >= k.reach * k.reach || dist2 <= 0.0 {
-        return (PairForce::default(), DVec3::ZERO);
+        return None;
     }
     let c = pair_contact(p, g, j, d, dist2, k);
     let cf = contact_force(p, g, i, &c, eps_old);
     let f_t = cf.force + c.n * cf.f_n;
     let (rolling, c_r) = if p.rolling_on() { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, k.inv_j_i, c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
-    (PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r, touching: true }, cf.spring)
+    Some((PairForce { force: cf.force, moment_arm: c.n.cross(f_t), rolling, c_v: cf.c_n.max(cf.c_t), c_t: cf.c_t, c_r }, cf.spring))
 }
 
 /// Gather per grain the pair results and the contacts with walls and obstacles (whose

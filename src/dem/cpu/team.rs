@@ -1,7 +1,8 @@
 //! A team of threads stepping the CPU solver in lockstep: each thread owns a range of grains
 //! (predict or drift, gather, correct or kick) and the pairs of those grains' rows (pair
 //! forces); the ranges are drawn at the start and at each rebuild of the pair list so that
-//! each holds about the same work (`balanced_bounds`); spin barriers separate the phases, and one thread rebuilds the pair list while
+//! each holds about the same work (`balanced_bounds`); spin barriers separate the phases,
+//! and one thread rebuilds the pair list while
 //! the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
 //! for every parallel stage was slower than one thread for the 1275-grain column
 //! (`PARALLEL_MIN`); the team's threads never sleep between phases.
@@ -82,8 +83,8 @@ struct Shared {
     results: AtomicPtr<PairForce>,
     flags: AtomicPtr<bool>,
     springs: [AtomicPtr<DVec3>; 2],
-    /// The threads' ranges of grains, `bounds[t]..bounds[t + 1]` (set at each rebuild by
-    /// thread 0, [`balanced_bounds`]).
+    /// The threads' ranges of grains, `bounds[t]..bounds[t + 1]` (set at the start and at
+    /// each rebuild by thread 0, [`balanced_bounds`]).
     bounds: Vec<AtomicUsize>,
 }
 
