@@ -4,7 +4,7 @@
 
 mod common;
 mod lbm_common;
-use granflow::lbm::cpu::stream_collide_plain::PlainLattice;
+use granflow::lbm::cpu::stream_collide_plain::{stream_collide_plain, stream_collide_plain_twice, PlainLattice, PlainParams, Sweep};
 use granflow::lbm::features::{Features, Kernel};
 use granflow::lbm::gpu::plain::{GpuPlainLbm, PlainLayout};
 use granflow::lbm::lattice::Q;
@@ -127,6 +127,46 @@ fn plain_cpu_is_the_general_pass_to_round_off() {
                 let m1 = b.f.iter().map(|f| f.iter().sum::<f64>()).sum::<f64>();
                 assert!((m1 - m0).abs() < 1e-12, "mass {m0} -> {m1}");
             }
+        }
+    }
+}
+
+#[test]
+fn two_steps_in_one_sweep_are_two_single_steps_to_the_bit() {
+    // slabs x strip rows over the 14 x 9 x 8 box: one slab of 8 planes or two of 4; strips
+    // of one row, of two (the last one shorter), of four, one strip for the whole plane;
+    // (3, 2) has slabs under 3 planes and falls back to single steps
+    let sweeps = [(1, 1), (1, 100), (2, 1), (2, 2), (2, 4), (2, 9), (3, 2)];
+    for faces in FACES {
+        for gravity in [false, true] {
+            let l = plain_box(faces, gravity);
+            let (p, lat) = disturbed(&l);
+            let pp = PlainParams { tau: p.rheology.newtonian_tau(), gravity: p.gravity };
+            let start = PlainLattice::from_post_collision(lat.topo, &lat.f);
+            let mut single = start.clone();
+            for _ in 0..12 {
+                stream_collide_plain(&pp, &mut single);
+            }
+            for (slabs, strip_rows) in sweeps {
+                let sweep = Sweep { slabs, strip_rows };
+                let mut fused = start.clone();
+                for _ in 0..6 {
+                    stream_collide_plain_twice(&pp, &mut fused, sweep);
+                }
+                assert_eq!(fused.steps, 12);
+                let differ = fused.f.iter().zip(&single.f).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+                assert_eq!(differ, 0, "{faces} gravity {gravity}, {sweep:?}: {differ} of {} slots differ", single.f.len());
+            }
+            // after an odd step the fused call falls back to two single steps
+            let mut odd = start.clone();
+            stream_collide_plain(&pp, &mut odd);
+            stream_collide_plain_twice(&pp, &mut odd, Sweep { slabs: 2, strip_rows: 2 });
+            let mut three = start.clone();
+            for _ in 0..3 {
+                stream_collide_plain(&pp, &mut three);
+            }
+            assert_eq!(odd.steps, 3);
+            assert!(odd.f.iter().zip(&three.f).all(|(a, b)| a.to_bits() == b.to_bits()));
         }
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 use super::cpu::macroscopic::{macroscopic, NodeFields};
 use super::cpu::overburden::{self, overburden};
 use super::cpu::stream_collide::{stream_collide, StreamInput};
-use super::cpu::stream_collide_plain::{stream_collide_plain, PlainLattice, PlainParams};
+use super::cpu::stream_collide_plain::{stream_collide_plain, stream_collide_plain_twice, PlainLattice, PlainParams, Sweep};
 use super::cpu::surface_convert::surface_convert;
 use super::cpu::surface_finalize::surface_finalize;
 use super::cpu::surface_mark::surface_mark;
@@ -272,7 +272,18 @@ impl PlainCpuLbm {
 
 impl LbmBackend for PlainCpuLbm {
     fn advance(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
+        let mut left = steps;
+        if left > 0 && !self.state.steps.is_multiple_of(2) {
+            self.step();
+            left -= 1;
+        }
+        let t = Instant::now();
+        let sweep = Sweep::for_lattice(&self.state.topo);
+        for _ in 0..left / 2 {
+            stream_collide_plain_twice(&self.plain, &mut self.state, sweep);
+        }
+        self.seconds += t.elapsed().as_secs_f64();
+        if left % 2 == 1 {
             self.step();
         }
         Ok(())

@@ -154,6 +154,97 @@ pub fn stream_collide_plain(p: &PlainParams, lat: &mut PlainLattice) {
     lat.steps += 1;
 }
 
+/// Bytes of populations a sweep of [`stream_collide_plain_twice`] keeps in flight per
+/// thread: about three planes of a strip of rows, sized for a 2 MiB level-2 cache.
+pub const SWEEP_BYTES: usize = 1 << 20;
+
+/// How [`stream_collide_plain_twice`] cuts the lattice: slabs of planes along z (one per
+/// thread) and strips of rows along y within a slab.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sweep {
+    /// Slabs of planes along z, swept in parallel.
+    pub slabs: usize,
+    /// Rows along y per strip.
+    pub strip_rows: usize,
+}
+
+impl Sweep {
+    /// One slab per thread of the pool; strips of about [`SWEEP_BYTES`] over three planes.
+    pub fn for_lattice(topo: &Topology) -> Self {
+        let row_bytes = topo.dims[0] * Q * std::mem::size_of::<f64>();
+        Self { slabs: rayon::current_num_threads().max(1), strip_rows: (SWEEP_BYTES / (3 * row_bytes)).max(2) }
+    }
+}
+
+/// Two plain steps, an even one and the odd one after it, in one sweep over the lattice
+/// (temporal blocking): the odd step of a row runs as soon as the even step has been done
+/// on the rows around it (its 27-node neighbourhood), while they are still in the cache, so
+/// that the populations cross the memory bus once for two steps instead of twice. The
+/// result is that of two calls of [`stream_collide_plain`] to the bit: every node runs the
+/// same arithmetic on the same inputs; only the order of the nodes changes, which the AA
+/// pattern leaves free within a step.
+///
+/// Order: the planes along z are split into one slab per thread. Before the sweeps, the
+/// first and last plane of each slab (which the neighbour slabs' odd steps read) and, where
+/// y is periodic, the last row of every plane take their even step. Each slab is then swept
+/// in strips of rows along y ([`SWEEP_BYTES`]); in a strip, plane by plane, the even step of
+/// the strip's rows at z and then the odd step at z - 1 of the rows shifted one back (the
+/// last row of a strip waits for the next strip's first). Falls back to two single steps
+/// after an odd step or when a slab would be under 3 planes.
+pub fn stream_collide_plain_twice(p: &PlainParams, lat: &mut PlainLattice, sweep: Sweep) {
+    let topo = lat.topo;
+    let [_, ny, nz] = topo.dims;
+    let slabs = sweep.slabs.max(1);
+    if !lat.steps.is_multiple_of(2) || nz < 3 * slabs || ny < 2 {
+        stream_collide_plain(p, lat);
+        stream_collide_plain(p, lat);
+        return;
+    }
+    type RowFn = fn(&PlainParams, &Topology, Store, usize);
+    let (even, odd): (RowFn, RowFn) = if p.forced() {
+        (rows::<true, true>, rows::<false, true>)
+    } else {
+        (rows::<true, false>, rows::<false, false>)
+    };
+    let store = Store(lat.f.as_mut_ptr(), topo.len());
+    // rows y0..y1 of plane z
+    let run = |k: RowFn, z: usize, y0: usize, y1: usize| {
+        for y in y0..y1 {
+            k(p, &topo, store, y + ny * z);
+        }
+    };
+    let pf = periodic_faces(&topo);
+    let wrap = pf[1][0] || pf[1][1];
+    // rows whose even step the sweep makes (the last one is done before it where y wraps)
+    let even_end = if wrap { ny - 1 } else { ny };
+    let strip = sweep.strip_rows.clamp(1, ny);
+    let bounds: Vec<(usize, usize)> = (0..slabs).map(|s| (s * nz / slabs, (s + 1) * nz / slabs)).collect();
+    bounds.par_iter().for_each(|&(a, b)| {
+        run(even, a, 0, ny);
+        run(even, b - 1, 0, ny);
+        if wrap {
+            for z in a + 1..b - 1 {
+                run(even, z, ny - 1, ny);
+            }
+        }
+    });
+    bounds.par_iter().for_each(|&(a, b)| {
+        let mut y0 = 0;
+        while y0 < ny {
+            let y1 = (y0 + strip).min(ny);
+            let (o0, o1) = (y0.saturating_sub(1), if y1 == ny { ny } else { y1 - 1 });
+            for z in a + 1..b - 1 {
+                run(even, z, y0, y1.min(even_end));
+                run(odd, z - 1, o0, o1);
+            }
+            run(odd, b - 2, o0, o1);
+            run(odd, b - 1, o0, o1);
+            y0 = y1;
+        }
+    });
+    lat.steps += 2;
+}
+
 /// The population store shared by the threads of a step: its pointer and the node count.
 /// SAFETY of the shared writes: in either step of the AA pattern each slot is read and then
 /// written by exactly one node, and every node belongs to exactly one row.
