@@ -48,8 +48,17 @@ pub struct PlainLattice {
     /// Population deviations f_i - w_i, `f[i * nodes + n]`, in the order of the AA pattern
     /// after [`PlainLattice::steps`] steps ([`PlainLattice::post_collision_slot`]).
     pub f: Vec<f64>,
+    /// Slots from one direction's array to the next (at least the node count).
+    pub stride: usize,
     /// Steps done; its parity says where each population lies.
     pub steps: u64,
+}
+
+/// The distance between the arrays of two directions for a lattice of `nodes` nodes.
+pub fn padded_stride(nodes: usize) -> usize {
+    let page = 4096 / std::mem::size_of::<f64>();
+    let line = 64 / std::mem::size_of::<f64>();
+    nodes.div_ceil(page) * page + line
 }
 
 /// An index shifted by `d` along an axis of `n` nodes whose faces are periodic or not
@@ -75,8 +84,8 @@ impl PlainLattice {
     /// Load the post-collision populations of a general lattice (`Lattice::f`) as the state
     /// before an even step.
     pub fn from_post_collision(topo: Topology, post: &[[f64; Q]]) -> Self {
-        let nodes = topo.len();
-        let mut s = Self { topo, f: vec![0.0; Q * nodes], steps: 0 };
+        let stride = padded_stride(topo.len());
+        let mut s = Self { topo, f: vec![0.0; Q * stride], stride, steps: 0 };
         for (n, fp) in post.iter().enumerate() {
             for (i, &v) in fp.iter().enumerate() {
                 let k = s.post_collision_slot(n, i);
@@ -91,7 +100,7 @@ impl PlainLattice {
     /// first step) slot i of `n + c_i`, or its own slot opp(i) where `n + c_i` lies across
     /// a wall.
     pub fn post_collision_slot(&self, n: usize, i: usize) -> usize {
-        let nodes = self.topo.len();
+        let nodes = self.stride;
         let o = opp(i);
         if i == 0 {
             return n;
@@ -103,6 +112,11 @@ impl PlainLattice {
             Some(m) => i * nodes + m,
             None => o * nodes + n,
         }
+    }
+
+    /// The slots of direction `i`, one per node.
+    pub fn direction(&self, i: usize) -> &[f64] {
+        &self.f[i * self.stride..i * self.stride + self.topo.len()]
     }
 
     /// The post-collision populations of every node (the layout of `Lattice::f`).
@@ -140,17 +154,17 @@ impl PlainLattice {
 pub fn stream_collide_plain(p: &PlainParams, lat: &mut PlainLattice) {
     let even = lat.steps.is_multiple_of(2);
     let forced = p.forced();
-    let kernel: fn(&PlainParams, &Topology, Store, usize) = match (even, forced) {
+    let kernel: RowFn = match (even, forced) {
         (true, false) => rows::<true, false>,
         (true, true) => rows::<true, true>,
         (false, false) => rows::<false, false>,
         (false, true) => rows::<false, true>,
     };
     let topo = lat.topo;
-    let store = Store(lat.f.as_mut_ptr(), topo.len());
+    let store = Store(lat.f.as_mut_ptr(), lat.stride);
     let rows_total = topo.dims[1] * topo.dims[2];
-    let min_rows = (4096 / topo.dims[0]).max(1);
-    (0..rows_total).into_par_iter().with_min_len(min_rows).for_each(|r| kernel(p, &topo, store, r));
+    let chunk = (4096 / topo.dims[0]).max(1);
+    (0..rows_total.div_ceil(chunk)).into_par_iter().for_each(|c| kernel(p, &topo, store, c * chunk..((c + 1) * chunk).min(rows_total)));
     lat.steps += 1;
 }
 
@@ -200,19 +214,14 @@ pub fn stream_collide_plain_twice(p: &PlainParams, lat: &mut PlainLattice, sweep
         stream_collide_plain(p, lat);
         return;
     }
-    type RowFn = fn(&PlainParams, &Topology, Store, usize);
     let (even, odd): (RowFn, RowFn) = if p.forced() {
         (rows::<true, true>, rows::<false, true>)
     } else {
         (rows::<true, false>, rows::<false, false>)
     };
-    let store = Store(lat.f.as_mut_ptr(), topo.len());
+    let store = Store(lat.f.as_mut_ptr(), lat.stride);
     // rows y0..y1 of plane z
-    let run = |k: RowFn, z: usize, y0: usize, y1: usize| {
-        for y in y0..y1 {
-            k(p, &topo, store, y + ny * z);
-        }
-    };
+    let run = |k: RowFn, z: usize, y0: usize, y1: usize| k(p, &topo, store, y0 + ny * z..y1 + ny * z);
     let pf = periodic_faces(&topo);
     let wrap = pf[1][0] || pf[1][1];
     // rows whose even step the sweep makes (the last one is done before it where y wraps)
@@ -253,33 +262,46 @@ struct Store(*mut f64, usize);
 unsafe impl Send for Store {}
 unsafe impl Sync for Store {}
 
-/// One row, dispatched to the widest vector unit the processor has (the arithmetic is the
-/// same; only the vector width changes).
-fn rows<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+/// A kernel over a range of rows (index y + ny z).
+type RowFn = fn(&PlainParams, &Topology, Store, std::ops::Range<usize>);
+
+/// A range of rows, dispatched to the widest vector unit the processor has (the arithmetic
+/// is the same; only the vector width changes).
+fn rows<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: std::ops::Range<usize>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the feature was detected at run time.
-            return unsafe { row_avx512::<EVEN, FORCED>(p, topo, s, r) };
+            return unsafe { rows_avx512::<EVEN, FORCED>(p, topo, s, r) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the feature was detected at run time.
-            return unsafe { row_avx2::<EVEN, FORCED>(p, topo, s, r) };
+            return unsafe { rows_avx2::<EVEN, FORCED>(p, topo, s, r) };
         }
     }
-    row::<EVEN, FORCED>(p, topo, s, r)
+    rows_of::<EVEN, FORCED>(p, topo, s, r)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn row_avx512<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
-    row::<EVEN, FORCED>(p, topo, s, r)
+unsafe fn rows_avx512<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: std::ops::Range<usize>) {
+    rows_of::<EVEN, FORCED>(p, topo, s, r)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn row_avx2<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
-    row::<EVEN, FORCED>(p, topo, s, r)
+unsafe fn rows_avx2<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: std::ops::Range<usize>) {
+    rows_of::<EVEN, FORCED>(p, topo, s, r)
+}
+
+/// The rows of a range, with one pair of block buffers.
+#[inline(always)]
+fn rows_of<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: std::ops::Range<usize>) {
+    let mut fin = [[0.0f64; LANES]; Q];
+    let mut fout = [[0.0f64; LANES]; Q];
+    for row_index in r {
+        row::<EVEN, FORCED>(p, topo, s, row_index, &mut fin, &mut fout);
+    }
 }
 
 /// Where a link of a row goes: the row it reaches and its x shift, or a wall (the node's
@@ -302,7 +324,7 @@ fn link(topo: &Topology, pf: &[[bool; 2]; 3], y: usize, z: usize, d: [i32; 3]) -
 }
 
 #[inline(always)]
-fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize) {
+fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s: Store, r: usize, fin: &mut [[f64; LANES]; Q], fout: &mut [[f64; LANES]; Q]) {
     let nx = topo.dims[0];
     let ny = topo.dims[1];
     let (y, z) = (r % ny, r / ny);
@@ -312,13 +334,13 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
     let base = r * nx;
     // the links of the row: upstream (read) and downstream (write) of every direction (the
     // even step stays on the node)
-    let (up, down): ([Link; Q], [Link; Q]) = if EVEN {
-        ([Link::Wall; Q], [Link::Wall; Q])
-    } else {
-        (std::array::from_fn(|i| link(topo, &pf, y, z, [-C[i][0], -C[i][1], -C[i][2]])), std::array::from_fn(|i| link(topo, &pf, y, z, C[i])))
-    };
-    let mut fin = [[0.0f64; LANES]; Q];
-    let mut fout = [[0.0f64; LANES]; Q];
+    let (mut up, mut down) = ([Link::Wall; Q], [Link::Wall; Q]);
+    if !EVEN {
+        for i in 1..Q {
+            up[i] = link(topo, &pf, y, z, [-C[i][0], -C[i][1], -C[i][2]]);
+            down[i] = link(topo, &pf, y, z, C[i]);
+        }
+    }
     let f = s.0;
     let mut x0 = 0;
     while x0 < nx {
@@ -329,6 +351,9 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
             if EVEN || i == 0 {
                 // SAFETY: slot i of this row's nodes x0..x0+len (one node's slots, see Store)
                 unsafe { read(f, i * nodes + base + x0, dst, len) };
+                if EVEN {
+                    prefetch(f, i * nodes + base + x0 + PREFETCH_AHEAD, i * nodes + topo.len());
+                }
                 continue;
             }
             match up[i] {
@@ -339,18 +364,26 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
                     if start >= 0 && start + len as i64 <= nx as i64 {
                         unsafe { read(f, o * nodes + sr * nx + start as usize, dst, len) };
                     } else {
-                        for (l, v) in dst.iter_mut().enumerate().take(len) {
+                        // a block at the end of the row: the lanes whose source lies in the
+                        // row read it as one run, the one that crosses the face wraps or
+                        // bounces back
+                        let (lo, hi) = in_row(start, len, nx);
+                        let src = o * nodes + sr * nx;
+                        for l in lo..hi {
+                            dst[l] = unsafe { *f.add(src + (start + l as i64) as usize) };
+                        }
+                        for l in (0..lo).chain(hi..len) {
                             let k = match shifted(x0 + l, dx, nx, x_periodic) {
-                                Some(xs) => o * nodes + sr * nx + xs,
+                                Some(xs) => src + xs,
                                 None => i * nodes + base + x0 + l,
                             };
-                            *v = unsafe { *f.add(k) };
+                            dst[l] = unsafe { *f.add(k) };
                         }
                     }
                 }
             }
         }
-        collide::<FORCED>(p, &fin, &mut fout);
+        collide::<FORCED>(p, fin, fout);
         // scatter
         for i in 0..Q {
             let src = &fout[i];
@@ -366,12 +399,17 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
                     if start >= 0 && start + len as i64 <= nx as i64 {
                         unsafe { write(f, i * nodes + dr * nx + start as usize, src, len) };
                     } else {
-                        for (l, v) in src.iter().enumerate().take(len) {
+                        let (lo, hi) = in_row(start, len, nx);
+                        let dst = i * nodes + dr * nx;
+                        for l in lo..hi {
+                            unsafe { *f.add(dst + (start + l as i64) as usize) = src[l] };
+                        }
+                        for l in (0..lo).chain(hi..len) {
                             let k = match shifted(x0 + l, dx, nx, x_periodic) {
-                                Some(xd) => i * nodes + dr * nx + xd,
+                                Some(xd) => dst + xd,
                                 None => o * nodes + base + x0 + l,
                             };
-                            unsafe { *f.add(k) = *v };
+                            unsafe { *f.add(k) = src[l] };
                         }
                     }
                 }
@@ -379,6 +417,36 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
         }
         x0 += len;
     }
+}
+
+/// Slots ahead of the block being read that the even step asks the cache for (its reads are
+/// the sweep's only ones from memory: 19 streams that cross a 4 KiB page every few rows,
+/// where the hardware prefetcher starts again).
+const PREFETCH_AHEAD: usize = 4 * LANES;
+
+/// Prefetch the two cache lines of the block at slot `k` into level 1, if below `end`.
+#[inline(always)]
+fn prefetch(f: *const f64, k: usize, end: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if k + LANES <= end {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: a prefetch does not access memory; both addresses lie in the store
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(f.add(k) as *const i8);
+            _mm_prefetch::<_MM_HINT_T0>(f.add(k + LANES - 1) as *const i8);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (f, k, end);
+}
+
+/// The lanes `lo..hi` of a block of `len` nodes shifted to `start` that stay inside a row of
+/// `nx` nodes.
+#[inline(always)]
+fn in_row(start: i64, len: usize, nx: usize) -> (usize, usize) {
+    let lo = (-start).clamp(0, len as i64) as usize;
+    let hi = (nx as i64 - start).clamp(lo as i64, len as i64) as usize;
+    (lo, hi)
 }
 
 /// Load the `len` values of a block from slot offset `k`: a whole block as one fixed-size

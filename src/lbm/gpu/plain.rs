@@ -269,11 +269,10 @@ impl GpuPlainLbm {
         let topo = lattice.topo;
         let plain = PlainParams { tau: params.rheology.newtonian_tau(), gravity: params.gravity };
         let state = PlainLattice::from_post_collision(topo, &lattice.f);
-        let nodes = topo.len();
         let buffers: Vec<wgpu::Buffer> = (0..layout.buffers())
             .map(|b| {
                 let r = layout.dirs_in(b);
-                let v: Vec<f32> = state.f[r.start * nodes..r.end * nodes].iter().map(|&x| x as f32).collect();
+                let v: Vec<f32> = r.clone().flat_map(|i| state.direction(i).iter().map(|&x| x as f32)).collect();
                 crate::gpu::pipeline::storage(d, &format!("populations {b}"), bytemuck::cast_slice(&v))
             })
             .collect();
@@ -315,7 +314,7 @@ impl GpuPlainLbm {
                 f[r.start * nodes + k] = *x as f64;
             }
         }
-        Ok(PlainLattice { topo: self.topo, f, steps: self.steps })
+        Ok(PlainLattice { topo: self.topo, f, stride: nodes, steps: self.steps })
     }
 
     fn wait(&self) -> Result<()> {
