@@ -6,6 +6,7 @@
 //! twin, GPU driver), [`lbm`] (lattice, rheologies, kernels chosen by the scene's parts,
 //! CPU twins, GPU driver), [`gpu`] (device, shaders, readback), [`scene`] (scene builders and
 //! particle files), [`output`] (VTK, CSV, summary, safe writes),
+//! [`parallel`] (spinning helper threads for short loops, the spin barrier),
 //! [`run`] (the run driver both solvers plug into: checkpoints, stop reasons), [`compare`] (speed against accuracy over run folders), [`sweep`] (runs over a grid of
 //! settings and seeds, and their error against cost).
 
@@ -16,6 +17,7 @@ pub mod error;
 pub mod gpu;
 pub mod lbm;
 pub mod output;
+pub mod parallel;
 pub mod run;
 pub mod scene;
 pub mod sweep;

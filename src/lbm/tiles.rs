@@ -8,16 +8,14 @@
 
 use std::marker::PhantomData;
 
-use rayon::prelude::*;
 
 use super::state::{Topology, INTERFACE, LIQUID, TYPE_MASK};
 
 /// Edge of a tile [nodes].
 pub const TILE: usize = 4;
 
-/// Below this many nodes a pass runs on the calling thread: waking a pool costs more than
-/// it saves on small lists (measured on the column: a few thousand nodes per step).
-pub const PARALLEL_NODES: usize = 16384;
+/// Nodes per chunk of [`for_each_node`]'s loop.
+pub const NODE_CHUNK: usize = 256;
 
 /// The active part of a lattice.
 #[derive(Debug, Clone)]
@@ -146,14 +144,11 @@ impl Tiles {
     }
 }
 
-/// Run `f(n)` for every node of `nodes`: on the calling thread below [`PARALLEL_NODES`],
-/// else on rayon's pool.
+/// Run `f(n)` for every node of `nodes`, in chunks of [`NODE_CHUNK`] on the calling thread
+/// and the spinning helpers ([`crate::parallel::for_each_chunk`]: a step's passes follow
+/// one another without waking a pool).
 pub fn for_each_node(nodes: &[u32], f: impl Fn(usize) + Sync + Send) {
-    if nodes.len() < PARALLEL_NODES {
-        nodes.iter().for_each(|&n| f(n as usize));
-    } else {
-        nodes.par_iter().with_min_len(1024).for_each(|&n| f(n as usize));
-    }
+    crate::parallel::for_each_chunk(nodes.len(), NODE_CHUNK, &|r| nodes[r].iter().for_each(|&n| f(n as usize)));
 }
 
 /// A slice that a pass writes at the nodes of a list, from several threads: each node is

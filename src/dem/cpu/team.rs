@@ -10,7 +10,6 @@
 //! The same stages and arithmetic as `CpuDem::step`, in the same order per grain and per
 //! pair, so both give identical results (`tests/neighbours.rs`, `team_steps_equal_serial_steps`).
 
-use std::hint::spin_loop;
 use std::ops::Range;
 use std::sync::atomic::{AtomicPtr, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -27,38 +26,7 @@ use super::neighbours::PairList;
 use crate::dem::state::ContactSlot;
 use crate::dem::step::CpuDem;
 use crate::dem::{gear, verlet};
-
-/// A barrier for a fixed number of threads that spins (with `spin_loop`) instead of sleeping.
-pub struct SpinBarrier {
-    threads: usize,
-    arrived: AtomicUsize,
-    generation: AtomicUsize,
-}
-
-impl SpinBarrier {
-    /// A barrier for `threads` threads.
-    pub fn new(threads: usize) -> Self {
-        Self { threads, arrived: AtomicUsize::new(0), generation: AtomicUsize::new(0) }
-    }
-
-    /// Wait until all threads have arrived.
-    pub fn wait(&self) {
-        let generation = self.generation.load(Ordering::Acquire);
-        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
-            self.arrived.store(0, Ordering::Relaxed);
-            self.generation.fetch_add(1, Ordering::Release);
-        } else {
-            let mut spins = 0u32;
-            while self.generation.load(Ordering::Acquire) == generation {
-                spin_loop();
-                spins += 1;
-                if spins > 1 << 12 {
-                    std::thread::yield_now();
-                }
-            }
-        }
-    }
-}
+use crate::parallel::SpinBarrier;
 
 /// Raw pointers to the solver's buffers, shared by the team. In every phase below each
 /// buffer is either only read (through shared references) or only written (through these

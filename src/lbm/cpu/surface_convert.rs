@@ -3,9 +3,8 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use rayon::prelude::*;
 
-use crate::lbm::tiles::{for_each_node, NodeSlice, PARALLEL_NODES};
+use crate::lbm::tiles::{for_each_node, NodeSlice, NODE_CHUNK};
 
 use crate::lbm::lattice::{feq_dev, C, Q};
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, MARK_MASK, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
@@ -73,11 +72,16 @@ pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], nodes
             }
             (n, CellState { mass: cell[n].mass, tau: tau / k, rho: rho / k, u: u.map(|v| v / k) })
     };
-    let new: Vec<(usize, CellState)> = if nodes.len() < PARALLEL_NODES {
-        nodes.iter().map(|&n| n as usize).filter(|&n| born(n)).map(fresh).collect()
-    } else {
-        nodes.par_iter().map(|&n| n as usize).filter(|&n| born(n)).map(fresh).collect()
-    };
+    // the new interface cells and their state, found in chunks on the spinning helpers
+    // (each from the neighbours' state before any is written)
+    let new = std::sync::Mutex::new(Vec::new());
+    crate::parallel::for_each_chunk(nodes.len(), NODE_CHUNK, &|r| {
+        let found: Vec<(usize, CellState)> = nodes[r].iter().map(|&n| n as usize).filter(|&n| born(n)).map(fresh).collect();
+        if !found.is_empty() {
+            new.lock().expect("no panic while held").extend(found);
+        }
+    });
+    let new = new.into_inner().expect("no panic while held");
     for (n, c) in new {
         for i in 0..Q {
             f[n][i] = feq_dev(i, c.rho, c.u);
