@@ -87,6 +87,9 @@ pub struct CpuLbm {
     pressure: Vec<f64>,
     /// The nodes a step visits.
     tiles: Tiles,
+    /// Whether the last `surface_convert` changed a node's type (else the active tiles and
+    /// the type array stay as they are).
+    types_changed: bool,
     seconds: [f64; 5],
 }
 
@@ -109,7 +112,7 @@ impl CpuLbm {
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, tiles, seconds: [0.0; 5] }
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, seconds: [0.0; 5] }
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
@@ -146,7 +149,9 @@ impl CpuLbm {
             marks = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
         }
         if k >= 3 {
-            timed(2, &mut || surface_convert(&topo, &s.flags, &self.mark, nodes, &mut self.flags_next, &mut self.f_next, &mut s.cell));
+            let mut changed = true;
+            timed(2, &mut || changed = surface_convert(&topo, &s.flags, &self.mark, nodes, &mut self.flags_next, &mut self.f_next, &mut s.cell));
+            self.types_changed = changed;
         }
         if k >= 4 {
             timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, nodes, &mut s.cell, &mut s.surface));
@@ -176,10 +181,12 @@ impl CpuLbm {
     /// One step: the passes of [`STAGES`] in order, then the new state becomes current.
     ///
     /// The new types are copied over the active nodes (not swapped), so that both type
-    /// arrays agree everywhere else; the active tiles then follow the material.
+    /// arrays agree everywhere else; the active tiles then follow the material. In a step
+    /// where no node changed its type both are left as they are: the copy would change
+    /// nothing, and the tiles are rebuilt from the types alone.
     pub fn step(&mut self) {
         self.run_stages(STAGES.len(), false);
-        if self.params.free_surface {
+        if self.params.free_surface && self.types_changed {
             for &n in self.tiles.nodes() {
                 self.state.flags[n as usize] = self.flags_next[n as usize];
             }

@@ -1,11 +1,9 @@
 //! CPU twin of `surface_convert` in `shaders/lbm/surface.wgsl`: the new cell types after
 //! the marks, and the populations of gas cells that become interface (physics.md 2.4).
 
-use std::sync::atomic::{AtomicU32, Ordering};
-
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use crate::lbm::tiles::{for_each_node, NodeSlice, NODE_CHUNK};
-
 use crate::lbm::lattice::{feq_dev, C, Q};
 use crate::lbm::state::{CellState, Source, Topology, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, MARK_MASK, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
@@ -44,12 +42,23 @@ pub fn converted_type(topo: &Topology, flag: u32, n: usize, mark: &[AtomicU32]) 
 /// (as post-collision populations), their mean tau, and the mass the gas cell holds
 /// (0, or what a lone droplet left there).
 /// Visits the active nodes `nodes` only; elsewhere `flags_next` keeps the types of
-/// `flags` (nothing converts far from the material).
-pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], nodes: &[u32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) {
+/// `flags` (nothing converts far from the material). Returns whether any node's word
+/// changed (when none did, the step keeps its active tiles as they are).
+pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], nodes: &[u32], flags_next: &mut [u32], f: &mut [[f64; Q]], cell: &mut [CellState]) -> bool {
+    let changed = AtomicBool::new(false);
     {
         let next = NodeSlice::new(flags_next);
-        // SAFETY: each node of the list is visited once (NodeSlice)
-        for_each_node(nodes, |n| unsafe { *next.at(n) = converted_type(topo, flags[n], n, mark) });
+        for_each_node(nodes, |n| {
+            let t = converted_type(topo, flags[n], n, mark);
+            if t != flags[n] {
+                changed.store(true, Ordering::Relaxed);
+            }
+            // SAFETY: each node of the list is visited once (NodeSlice)
+            unsafe { *next.at(n) = t };
+        });
+    }
+    if !changed.into_inner() {
+        return false;
     }
     let flags_next = &*flags_next;
     let born = |n: usize| flags[n] & TYPE_MASK == GAS && flags_next[n] == INTERFACE;
@@ -88,4 +97,5 @@ pub fn surface_convert(topo: &Topology, flags: &[u32], mark: &[AtomicU32], nodes
         }
         cell[n] = c;
     }
+    true
 }
