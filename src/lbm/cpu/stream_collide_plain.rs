@@ -3,7 +3,8 @@
 //! parts of the model (physics.md 2.2: BGK, Guo's forcing when a body force is on; faces
 //! periodic or walls with half-way bounce-back).
 //!
-//! One copy of the populations, structure of arrays (`f[i * nodes + n]`), streamed in place
+//! One copy of the populations, structure of arrays (`f[i * stride + n]`, the arrays of the
+//! directions padded apart, [`padded_stride`]), streamed in place
 //! by the AA pattern (Bailey et al. 2009):
 //! - even step: node n reads `f_i` from its own slot i and writes the collided `f_i*` to its
 //!   own slot opp(i);
@@ -45,7 +46,7 @@ impl PlainParams {
 pub struct PlainLattice {
     /// Nodes and faces (no slip faces: those take the general kernel).
     pub topo: Topology,
-    /// Population deviations f_i - w_i, `f[i * nodes + n]`, in the order of the AA pattern
+    /// Population deviations f_i - w_i, `f[i * stride + n]`, in the order of the AA pattern
     /// after [`PlainLattice::steps`] steps ([`PlainLattice::post_collision_slot`]).
     pub f: Vec<f64>,
     /// Slots from one direction's array to the next (at least the node count).
@@ -54,7 +55,11 @@ pub struct PlainLattice {
     pub steps: u64,
 }
 
-/// The distance between the arrays of two directions for a lattice of `nodes` nodes.
+/// The distance between the arrays of two directions for a lattice of `nodes` nodes: the
+/// node count rounded up to 4 KiB and one cache line more. With exactly `nodes` (a power of
+/// two in the usual boxes) all 19 arrays begin at the same offset within a page: a block
+/// of a row maps its directions onto the same sets of the level-1 and level-2 caches, and
+/// its loads wait on stores to other directions with the same low 12 address bits.
 pub fn padded_stride(nodes: usize) -> usize {
     let page = 4096 / std::mem::size_of::<f64>();
     let line = 64 / std::mem::size_of::<f64>();
@@ -100,17 +105,17 @@ impl PlainLattice {
     /// first step) slot i of `n + c_i`, or its own slot opp(i) where `n + c_i` lies across
     /// a wall.
     pub fn post_collision_slot(&self, n: usize, i: usize) -> usize {
-        let nodes = self.stride;
+        let stride = self.stride;
         let o = opp(i);
         if i == 0 {
             return n;
         }
         if self.steps % 2 == 1 {
-            return o * nodes + n;
+            return o * stride + n;
         }
         match self.topo.downstream(self.topo.coords(n), i) {
-            Some(m) => i * nodes + m,
-            None => o * nodes + n,
+            Some(m) => i * stride + m,
+            None => o * stride + n,
         }
     }
 
@@ -254,7 +259,8 @@ pub fn stream_collide_plain_twice(p: &PlainParams, lat: &mut PlainLattice, sweep
     lat.steps += 2;
 }
 
-/// The population store shared by the threads of a step: its pointer and the node count.
+/// The population store shared by the threads of a step: its pointer and the stride of the
+/// directions.
 /// SAFETY of the shared writes: in either step of the AA pattern each slot is read and then
 /// written by exactly one node, and every node belongs to exactly one row.
 #[derive(Clone, Copy)]
@@ -330,7 +336,7 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
     let (y, z) = (r % ny, r / ny);
     let pf = periodic_faces(topo);
     let x_periodic = pf[0];
-    let nodes = s.1;
+    let stride = s.1;
     let base = r * nx;
     // the links of the row: upstream (read) and downstream (write) of every direction (the
     // even step stays on the node)
@@ -350,32 +356,32 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
             let dst = &mut fin[i];
             if EVEN || i == 0 {
                 // SAFETY: slot i of this row's nodes x0..x0+len (one node's slots, see Store)
-                unsafe { read(f, i * nodes + base + x0, dst, len) };
+                unsafe { read(f, i * stride + base + x0, dst, len) };
                 if EVEN {
-                    prefetch(f, i * nodes + base + x0 + PREFETCH_AHEAD, i * nodes + topo.len());
+                    prefetch(f, i * stride + base + x0 + PREFETCH_AHEAD, i * stride + topo.len());
                 }
                 continue;
             }
             match up[i] {
-                Link::Wall => unsafe { read(f, i * nodes + base + x0, dst, len) },
+                Link::Wall => unsafe { read(f, i * stride + base + x0, dst, len) },
                 Link::Row(sr, dx) => {
                     let o = opp(i);
                     let start = x0 as i64 + dx as i64;
                     if start >= 0 && start + len as i64 <= nx as i64 {
-                        unsafe { read(f, o * nodes + sr * nx + start as usize, dst, len) };
+                        unsafe { read(f, o * stride + sr * nx + start as usize, dst, len) };
                     } else {
                         // a block at the end of the row: the lanes whose source lies in the
                         // row read it as one run, the one that crosses the face wraps or
                         // bounces back
                         let (lo, hi) = in_row(start, len, nx);
-                        let src = o * nodes + sr * nx;
+                        let src = o * stride + sr * nx;
                         for l in lo..hi {
                             dst[l] = unsafe { *f.add(src + (start + l as i64) as usize) };
                         }
                         for l in (0..lo).chain(hi..len) {
                             let k = match shifted(x0 + l, dx, nx, x_periodic) {
                                 Some(xs) => src + xs,
-                                None => i * nodes + base + x0 + l,
+                                None => i * stride + base + x0 + l,
                             };
                             dst[l] = unsafe { *f.add(k) };
                         }
@@ -389,25 +395,25 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
             let src = &fout[i];
             let o = opp(i);
             if EVEN || i == 0 {
-                unsafe { write(f, o * nodes + base + x0, src, len) };
+                unsafe { write(f, o * stride + base + x0, src, len) };
                 continue;
             }
             match down[i] {
-                Link::Wall => unsafe { write(f, o * nodes + base + x0, src, len) },
+                Link::Wall => unsafe { write(f, o * stride + base + x0, src, len) },
                 Link::Row(dr, dx) => {
                     let start = x0 as i64 + dx as i64;
                     if start >= 0 && start + len as i64 <= nx as i64 {
-                        unsafe { write(f, i * nodes + dr * nx + start as usize, src, len) };
+                        unsafe { write(f, i * stride + dr * nx + start as usize, src, len) };
                     } else {
                         let (lo, hi) = in_row(start, len, nx);
-                        let dst = i * nodes + dr * nx;
+                        let dst = i * stride + dr * nx;
                         for l in lo..hi {
                             unsafe { *f.add(dst + (start + l as i64) as usize) = src[l] };
                         }
                         for l in (0..lo).chain(hi..len) {
                             let k = match shifted(x0 + l, dx, nx, x_periodic) {
                                 Some(xd) => dst + xd,
-                                None => o * nodes + base + x0 + l,
+                                None => o * stride + base + x0 + l,
                             };
                             unsafe { *f.add(k) = src[l] };
                         }
