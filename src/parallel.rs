@@ -112,10 +112,9 @@ fn pool() -> &'static Pool {
             panicked: AtomicBool::new(false),
             parked: AtomicUsize::new(0),
         }));
-        // as many helpers as the machine has further cores (rayon's pool size decides per
-        // loop how many take part)
-        let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-        let helpers = (0..cores.saturating_sub(1))
+        // one helper per further thread of rayon's global pool (`RAYON_NUM_THREADS`, else the
+        // cores); a smaller pool around a later loop lets fewer of them take part
+        let helpers = (0..rayon::current_num_threads().saturating_sub(1))
             .map(|i| std::thread::Builder::new().name(format!("granflow-spin-{i}")).spawn(move || helper(job, i)).expect("spawn a helper thread").thread().clone())
             .collect();
         Pool { job, helpers, dispatch: Mutex::new(()) }
