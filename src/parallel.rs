@@ -181,10 +181,11 @@ fn helper(job: &'static Job, index: usize) {
 
 /// Run `body` over `0..len` in chunks of `chunk` items, on the calling thread and on the
 /// spinning helpers, when rayon's pool (`RAYON_NUM_THREADS`) has more than one thread;
-/// serially otherwise, or when another loop holds the helpers. Chunks are taken in order
-/// from a shared counter, so a helper that arrives late (or a core that another program
-/// holds) takes fewer of them; which thread runs which chunk varies from call to call, so
-/// `body` must give the same result in any order (each item written by its own chunk).
+/// serially otherwise, or when another loop holds the helpers. The caller takes chunks
+/// from the front, the helpers from the back (`Job::next`), so a helper that arrives late
+/// (or a core that another program holds) takes fewer of them; where the two meet varies
+/// from call to call, so `body` must give the same result in any order (each item written
+/// by its own chunk).
 pub fn for_each_chunk(len: usize, chunk: usize, body: &(dyn Fn(Range<usize>) + Sync)) {
     let chunk = chunk.max(1);
     if len <= chunk || rayon::current_num_threads() < 2 {

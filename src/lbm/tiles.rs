@@ -8,7 +8,6 @@
 
 use std::marker::PhantomData;
 
-
 use super::state::{Topology, INTERFACE, LIQUID, TYPE_MASK};
 
 /// Edge of a tile [nodes].
