@@ -113,3 +113,46 @@ fn three_hundred_steps_of_a_collapse_agree() {
     let mg = gl.total_mass();
     assert!(((mg - m0) / m0).abs() < 1e-5, "GPU mass changed by {}", (mg - m0) / m0);
 }
+
+/// The GPU's active tiles (`tiles_rebuild`, `tiles_args` in `shaders/lbm/tiles.wgsl`)
+/// against their CPU twin `Tiles::rebuild` on the same types, and the GPU step over the
+/// active tiles against the GPU step over every node, bit for bit: a collapse with walls,
+/// and one with a periodic pair along x, where the material crosses the seam.
+#[test]
+fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
+    use granflow::lbm::state::{GAS, TYPE_MASK};
+    use granflow::lbm::tiles::Tiles;
+    let Some(ctx) = common::gpu() else { return };
+    let cases = [
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
+    ];
+    for text in cases {
+        let (p, lat) = scene(&config(&text));
+        let start = Tiles::new(lat.topo, &lat.flags, false).active().to_vec();
+        let mut tiled = GpuLbm::new(ctx.clone(), p.clone(), lat.clone(), 100).unwrap();
+        let mut dense = GpuLbm::dense(ctx.clone(), p, lat, 100).unwrap();
+        assert_eq!(tiled.active_tiles().unwrap(), start, "the uploaded list");
+        let mut changed = false;
+        for round in 1..=6 {
+            tiled.advance(250).unwrap();
+            dense.advance(250).unwrap();
+            let (a, b) = (tiled.lattice().unwrap(), dense.lattice().unwrap());
+            let step = 250 * round;
+            if let Some(n) = (0..a.flags.len()).find(|&n| a.flags[n] != b.flags[n]) {
+                panic!("step {step}, node {n}: type {} over the active tiles, {} over every node", a.flags[n], b.flags[n]);
+            }
+            for n in 0..a.flags.len() {
+                assert_eq!(a.cell[n], b.cell[n], "step {step}, node {n}: state");
+                assert_eq!(a.surface[n], b.surface[n], "step {step}, node {n}: fill and excess");
+                if a.flags[n] & TYPE_MASK != GAS {
+                    assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
+                }
+            }
+            let cpu = Tiles::new(a.topo, &a.flags, false).active().to_vec();
+            assert_eq!(tiled.active_tiles().unwrap(), cpu, "step {step}: active tiles");
+            changed |= cpu != start;
+        }
+        assert!(changed, "the active tiles never followed the material");
+    }
+}

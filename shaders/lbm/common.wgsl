@@ -19,6 +19,11 @@ struct Params {
     // direction index of velocity c at (cx + 1) + 3 (cy + 1) + 9 (cz + 1), packed by 4
     // (99: not a D3Q19 velocity)
     dir_of: array<vec4<u32>, 7>,
+    // active tiles (src/lbm/tiles.rs): nodes per tile along x, y, z; 1 when the node passes
+    // visit the active tiles only (free surface), 0 when they visit every node
+    tiles: vec4<u32>,
+    // tiles along x, y, z; nodes per tile
+    tile_grid: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -26,7 +31,9 @@ struct Params {
 // directions 0..9 in f_src / f_dst, 10..18 in f_src_hi / f_dst_hi (f_load, f_store)
 @group(0) @binding(1) var<storage, read> f_src: array<f32>;
 @group(0) @binding(2) var<storage, read_write> f_dst: array<f32>;
-@group(0) @binding(3) var<storage, read> flags_src: array<u32>;
+// flags_src: the types of the step; surface_finalize copies flags_dst over it at the nodes
+// it visits (the CPU path copies them in `CpuLbm::step`)
+@group(0) @binding(3) var<storage, read_write> flags_src: array<u32>;
 @group(0) @binding(4) var<storage, read_write> flags_dst: array<u32>;
 // cell: (mass, fill, massex, tau)
 @group(0) @binding(5) var<storage, read_write> cell: array<vec4<f32>>;
@@ -41,6 +48,15 @@ struct Params {
 @group(0) @binding(10) var<storage, read_write> pressure: array<f32>;
 @group(0) @binding(11) var<storage, read> f_src_hi: array<f32>;
 @group(0) @binding(12) var<storage, read_write> f_dst_hi: array<f32>;
+
+// Active tiles (group 1, src/lbm/tiles.rs; passes `tiles_rebuild`, `tiles_args` in
+// tiles.wgsl). active_tiles[0 .. count): the tiles the node passes visit, in no order.
+@group(1) @binding(0) var<storage, read_write> active_tiles: array<u32>;
+// tile_state[0]: count of `active_tiles`; [1]: tiles appended by `tiles_rebuild`; [2]: the stamp
+// of this step (a tile holds material in this step when holds[t] equals it).
+@group(1) @binding(1) var<storage, read_write> tile_state: array<atomic<u32>>;
+// holds[t]: stamp of the last step after which tile t held liquid or interface cells
+@group(1) @binding(2) var<storage, read_write> holds: array<atomic<u32>>;
 
 // Directions in the first half of the populations (src/lbm/gpu/mod.rs LOW_DIRECTIONS).
 const F_LO: u32 = 10u;
@@ -90,6 +106,41 @@ const WE: f32 = 0.027777778;
 
 fn node_index(gid: vec3<u32>) -> u32 {
     return gid.x + gid.y * 65535u * 64u;
+}
+
+// No node: an invocation past the active tiles or past the lattice's edge.
+const NO_NODE: u32 = 0xffffffffu;
+
+// The node a node pass visits in invocation gid: with active tiles, invocation k takes the
+// node k % nodes-per-tile of the active tile k / nodes-per-tile (x fastest within the
+// tile, as src/lbm/tiles.rs lists them); else node k itself. NO_NODE when there is none.
+fn visited_node(gid: vec3<u32>) -> u32 {
+    let k = node_index(gid);
+    if (P.tiles.w == 0u) {
+        return select(NO_NODE, k, k < P.dims.w);
+    }
+    let per_tile = P.tile_grid.w;
+    let slot = k / per_tile;
+    if (slot >= atomicLoad(&tile_state[0])) {
+        return NO_NODE;
+    }
+    let t = active_tiles[slot];
+    let l = k % per_tile;
+    let g = P.tile_grid.xyz;
+    let sz = P.tiles.xyz;
+    let tc = vec3<u32>(t % g.x, (t / g.x) % g.y, t / (g.x * g.y));
+    let q = tc * sz + vec3<u32>(l % sz.x, (l / sz.x) % sz.y, l / (sz.x * sz.y));
+    if (any(q >= P.dims.xyz)) {
+        return NO_NODE;
+    }
+    return q.x + P.dims.x * (q.y + P.dims.y * q.z);
+}
+
+// The tile of node n.
+fn tile_of(n: u32) -> u32 {
+    let q = vec3<u32>(coords(n)) / P.tiles.xyz;
+    let g = P.tile_grid.xyz;
+    return q.x + g.x * (q.y + g.y * q.z);
 }
 
 fn coords(n: u32) -> vec3<i32> {

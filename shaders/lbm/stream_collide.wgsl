@@ -163,7 +163,7 @@ fn relaxation_time_of_flux(rho: f32, p: f32, q: f32, usq: f32, tau_prev: f32) ->
 
 @compute @workgroup_size(64)
 fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = node_index(gid);
+    let n = visited_node(gid);
     let N = P.dims.w;
     if (n >= N) {
         return;

@@ -13,7 +13,7 @@ fn neighbour(p: vec3<i32>, i: u32) -> i32 {
 // Mark interface cells that fill or empty; tell the 18 neighbours (atomic OR).
 @compute @workgroup_size(64)
 fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = node_index(gid);
+    let n = visited_node(gid);
     if (n >= P.dims.w) {
         return;
     }
@@ -73,7 +73,7 @@ fn empties(word: u32) -> bool {
 // their liquid and interface neighbours' mean density and velocity, mass 0.
 @compute @workgroup_size(64)
 fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = node_index(gid);
+    let n = visited_node(gid);
     let N = P.dims.w;
     if (n >= N) {
         return;
@@ -151,10 +151,11 @@ fn receivers(pos: vec3<i32>) -> u32 {
 }
 
 // Masses of converted cells, excess mass split over the receiving neighbours, new fill;
-// clears the mark words for the next step.
+// clears the mark words for the next step, makes the new types current and stamps the
+// tiles that hold material (tiles.wgsl).
 @compute @workgroup_size(64)
 fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = node_index(gid);
+    let n = visited_node(gid);
     if (n >= P.dims.w) {
         return;
     }
@@ -207,4 +208,10 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         c.y = 0.0;
     }
     cell[n] = c;
+    // the new type becomes the type of the next step (no other invocation of this pass
+    // reads flags_src[n]); its tile holds material after this step
+    flags_src[n] = flags_dst[n];
+    if (P.tiles.w != 0u && (next == LIQUID || next == INTERFACE)) {
+        atomicStore(&holds[tile_of(n)], atomicLoad(&tile_state[2]));
+    }
 }

@@ -54,10 +54,17 @@ pub fn pipelines(device: &wgpu::Device, source: &dyn Fn(&str) -> String, pass: &
 
 /// One compute pipeline per entry point of the WGSL `source` (a generated shader).
 pub fn pipelines_of(device: &wgpu::Device, pass: &str, source: String, layout: &wgpu::BindGroupLayout, entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
+    pipelines_with(device, pass, source, &[layout], entries)
+}
+
+/// One compute pipeline per entry point of the WGSL `source`, with bind groups 0, 1, ...
+/// of `layouts`.
+pub fn pipelines_with(device: &wgpu::Device, pass: &str, source: String, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(pass), source: wgpu::ShaderSource::Wgsl(source.into()) });
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(pass),
-        bind_group_layouts: &[Some(layout)],
+        bind_group_layouts: &groups,
         immediate_size: 0,
     });
     entries

@@ -28,11 +28,12 @@ pub fn dem_source(pass: &str) -> String {
 }
 
 /// The LBM passes: (file stem, entry points).
-pub const LBM_PASSES: [(&str, &[&str]); 4] = [
+pub const LBM_PASSES: [(&str, &[&str]); 5] = [
     ("overburden", &["overburden"]),
     ("stream_collide", &["stream_collide"]),
     ("surface", &["surface_mark", "surface_convert", "surface_finalize"]),
     ("macroscopic", &["macroscopic"]),
+    ("tiles", &["tiles_rebuild", "tiles_args"]),
 ];
 
 const LBM_COMMON: &str = include_str!("../../shaders/lbm/common.wgsl");
@@ -44,6 +45,7 @@ pub fn lbm_source(pass: &str) -> String {
         "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
         "macroscopic" => include_str!("../../shaders/lbm/macroscopic.wgsl"),
         "overburden" => include_str!("../../shaders/lbm/overburden.wgsl"),
+        "tiles" => include_str!("../../shaders/lbm/tiles.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
     format!("{LBM_COMMON}\n{body}")

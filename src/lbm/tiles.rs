@@ -41,8 +41,7 @@ pub struct Tiles {
 impl Tiles {
     /// Tiles of `topo`; with `dense` every node stays active.
     pub fn new(topo: Topology, flags: &[u32], dense: bool) -> Self {
-        let size = topo.dims.map(|d| d.min(TILE));
-        let grid: [usize; 3] = std::array::from_fn(|a| topo.dims[a].div_ceil(size[a]));
+        let (size, grid) = Self::geometry(topo.dims);
         let count = grid.iter().product();
         let mut t = Self { topo, size, grid, dense, active: Vec::new(), nodes: Vec::new(), starts: Vec::new(), holds: vec![false; count], next: Vec::new() };
         // everything active, then (with a free surface) narrowed to the material
@@ -54,6 +53,18 @@ impl Tiles {
             t.rebuild(flags);
         }
         t
+    }
+
+    /// Nodes per tile along x, y, z (a tile of [`TILE`]^3, fewer along an axis with fewer
+    /// nodes) and tiles along x, y, z of a lattice of `dims` nodes.
+    pub fn geometry(dims: [usize; 3]) -> ([usize; 3], [usize; 3]) {
+        let size = dims.map(|d| d.min(TILE));
+        (size, std::array::from_fn(|a| dims[a].div_ceil(size[a])))
+    }
+
+    /// The active tiles, ascending (tile x + gx (y + gy z)).
+    pub fn active(&self) -> &[u32] {
+        &self.active
     }
 
     /// The active nodes.

@@ -10,7 +10,7 @@ use std::time::Instant;
 use crate::config::{BoundaryKind, RheologyModel};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
-use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines, storage, BindKind};
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_with, storage, BindKind};
 use crate::gpu::readback::read_buffer;
 use crate::gpu::shaders::lbm_source;
 use crate::gpu::GpuContext;
@@ -20,6 +20,7 @@ use super::lattice::Q;
 use super::params::LbmParams;
 use super::state::{CellState, Lattice, Surface, INTERFACE, LIQUID};
 use super::step::LbmBackend;
+use super::tiles::Tiles;
 
 /// The uniform parameters of every LBM pass (`struct Params` in `shaders/lbm/common.wgsl`).
 #[repr(C)]
@@ -50,6 +51,11 @@ pub struct LbmParamsU {
     pub dirs: [[i32; 4]; 19],
     /// Direction index of velocity c at (cx + 1) + 3 (cy + 1) + 9 (cz + 1) (99: none).
     pub dir_of: [[u32; 4]; 7],
+    /// Nodes per tile along x, y, z ([`Tiles`]); 1 when the node passes visit the active
+    /// tiles only (free surface), 0 when they visit every node.
+    pub tiles: [u32; 4],
+    /// Tiles along x, y, z; nodes per tile.
+    pub tile_grid: [u32; 4],
 }
 
 fn face(b: BoundaryKind) -> u32 {
@@ -61,8 +67,10 @@ fn face(b: BoundaryKind) -> u32 {
 }
 
 impl LbmParamsU {
-    /// Pack the parameters.
+    /// Pack the parameters; with a free surface the node passes visit the active tiles.
     pub fn new(p: &LbmParams) -> Self {
+        let (size, grid) = Tiles::geometry(p.dims);
+        let per_tile = size.iter().product::<usize>() as u32;
         let r = &p.rheology;
         let u = &p.units;
         let b = p.boundaries;
@@ -97,12 +105,15 @@ impl LbmParamsU {
                 }
                 t
             },
+            tiles: [size[0] as u32, size[1] as u32, size[2] as u32, u32::from(p.free_surface)],
+            tile_grid: [grid[0] as u32, grid[1] as u32, grid[2] as u32, per_tile],
         }
     }
 }
 
-/// Storage buffers the LBM bind group layout holds.
-pub const STORAGE_BUFFERS: u32 = 12;
+/// Storage buffers an LBM pass binds: 12 in group 0, and in group 1 the active tiles (3;
+/// the tile passes 4, with their dispatch arguments).
+pub const STORAGE_BUFFERS: u32 = 16;
 
 /// Directions in the first of the two population buffers (`F_LO` in
 /// `shaders/lbm/common.wgsl`): no binding holds all 19, so a lattice twice as large fits
@@ -129,6 +140,10 @@ pub enum LbmPass {
     SurfaceConvert,
     /// `surface_finalize` of `surface.wgsl`.
     SurfaceFinalize,
+    /// `tiles_rebuild` of `tiles.wgsl` (the active tiles of the next step).
+    TilesRebuild,
+    /// `tiles_args` of `tiles.wgsl` (the node passes' dispatch arguments).
+    TilesArgs,
 }
 
 /// The LBM on the GPU (f32 deviations from the weights).
@@ -139,7 +154,22 @@ pub struct GpuLbm {
     n: usize,
     /// Ping-pong copies, each as (directions 0..10, directions 10..19).
     f: [[wgpu::Buffer; 2]; 2],
+    /// Types of the step and the new types (`surface_finalize` copies the second over the
+    /// first at the nodes it visits).
     flags: [wgpu::Buffer; 2],
+    /// The node passes visit the active tiles only (free surface, unless made dense).
+    tiles_on: bool,
+    /// Tiles of the lattice.
+    tile_count: usize,
+    /// The active tiles, in no order (the first `tile_state[0]`).
+    active: wgpu::Buffer,
+    /// Count of the active tiles, tiles appended by `tiles_rebuild`, stamp of the step.
+    tile_state: wgpu::Buffer,
+    /// Indirect dispatch arguments of the node passes.
+    args: wgpu::Buffer,
+    /// Group 1 of the node passes (active, tile_state, holds) and of the tile passes (and args).
+    bind_tiles: [wgpu::BindGroup; 2],
+    p_tiles: Vec<wgpu::ComputePipeline>,
     cell: wgpu::Buffer,
     rho_u: wgpu::Buffer,
     mark: wgpu::Buffer,
@@ -151,7 +181,7 @@ pub struct GpuLbm {
     p_surface: Vec<wgpu::ComputePipeline>,
     p_macro: wgpu::ComputePipeline,
     p_overburden: wgpu::ComputePipeline,
-    /// 0: f[0], flags[0] are the current state.
+    /// 0: f[0] holds the current populations.
     parity: usize,
     steps_per_submit: u64,
     seconds: f64,
@@ -169,11 +199,24 @@ fn f_to_gpu(l: &Lattice) -> Vec<f32> {
 }
 
 impl GpuLbm {
-    /// Upload a lattice and build the pipelines.
+    /// Upload a lattice and build the pipelines; with a free surface a step visits the
+    /// active tiles only ([`Tiles`]).
     pub fn new(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Self> {
+        let tiles_on = params.free_surface;
+        Self::with_tiles(ctx, params, lattice, steps_per_submit, tiles_on)
+    }
+
+    /// A GPU solver that visits every node in every step (the reference of the active
+    /// tiles, as [`super::step::CpuLbm::dense`]).
+    pub fn dense(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Self> {
+        Self::with_tiles(ctx, params, lattice, steps_per_submit, false)
+    }
+
+    fn with_tiles(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32, tiles_on: bool) -> Result<Self> {
         let d = &ctx.device;
         let n = lattice.topo.len();
-        let pu = LbmParamsU::new(&params);
+        let mut pu = LbmParamsU::new(&params);
+        pu.tiles[3] = u32::from(tiles_on);
         let buf_params = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lbm params"),
             size: std::mem::size_of::<LbmParamsU>() as u64,
@@ -199,19 +242,49 @@ impl GpuLbm {
         let fields = storage(d, "fields", bytemuck::cast_slice(&vec![[0f32; 4]; 2 * n]));
         let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
         let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
+        // the active tiles as the CPU path lists them; holds 0 and stamp 1: no tile is
+        // stamped before the first step's surface_finalize
+        let (tile_count, mut list) = if tiles_on {
+            let start = Tiles::new(lattice.topo, &lattice.flags, false);
+            (start.counts().1, start.active().to_vec())
+        } else {
+            (0, Vec::new())
+        };
+        let count = list.len() as u32;
+        list.resize(tile_count.max(1), 0);
+        let active = storage(d, "active tiles", bytemuck::cast_slice(&list));
+        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&[count, 0, 1, 0]));
+        let holds = storage(d, "holds", bytemuck::cast_slice(&vec![0u32; tile_count.max(1)]));
+        let (gx, gy) = groups(count as usize * pu.tile_grid[3] as usize);
+        let args = {
+            use wgpu::util::DeviceExt;
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("tile dispatch"),
+                contents: bytemuck::cast_slice(&[gx, gy, 1, 0]),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            })
+        };
         use BindKind::*;
-        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
+        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
         let bind = [0, 1].map(|k| {
             bind_group(
                 d,
                 &layout,
-                &[&buf_params, &f[k][0], &f[1 - k][0], &flags[k], &flags[1 - k], &cell, &rho_u, &mark, &force, &fields, &pressure, &f[k][1], &f[1 - k][1]],
+                &[&buf_params, &f[k][0], &f[1 - k][0], &flags[0], &flags[1], &cell, &rho_u, &mark, &force, &fields, &pressure, &f[k][1], &f[1 - k][1]],
             )
         });
-        let p_stream = pipelines(d, &lbm_source, "stream_collide", &layout, &["stream_collide"]).remove(0);
-        let p_surface = pipelines(d, &lbm_source, "surface", &layout, &["surface_mark", "surface_convert", "surface_finalize"]);
-        let p_macro = pipelines(d, &lbm_source, "macroscopic", &layout, &["macroscopic"]).remove(0);
-        let p_overburden = pipelines(d, &lbm_source, "overburden", &layout, &["overburden"]).remove(0);
+        // group 1: the node passes' tile list, and the tile passes' with the dispatch
+        // arguments (not bound while the node passes dispatch from them)
+        let layout_nodes = bind_layout(d, "lbm tiles", &[ReadWrite, ReadWrite, ReadWrite]);
+        let layout_list = bind_layout(d, "lbm tile list", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
+        let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
+        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_with(d, pass, lbm_source(pass), layouts, entries);
+        let nodes = [&layout, &layout_nodes];
+        let p_stream = make("stream_collide", &nodes, &["stream_collide"]).remove(0);
+        let p_surface = make("surface", &nodes, &["surface_mark", "surface_convert", "surface_finalize"]);
+        let p_macro = make("macroscopic", &nodes, &["macroscopic"]).remove(0);
+        let p_overburden = make("overburden", &nodes, &["overburden"]).remove(0);
+        let p_tiles = make("tiles", &[&layout, &layout_list], &["tiles_rebuild", "tiles_args"]);
         Ok(Self {
             ctx,
             params,
@@ -219,6 +292,13 @@ impl GpuLbm {
             n,
             f,
             flags,
+            tiles_on,
+            tile_count,
+            active,
+            tile_state,
+            args,
+            bind_tiles,
+            p_tiles,
             cell,
             rho_u,
             mark,
@@ -237,18 +317,38 @@ impl GpuLbm {
     }
 
     fn encode(&self, cp: &mut wgpu::ComputePass, pass: LbmPass, parity: usize) {
-        let items = if pass == LbmPass::Overburden { self.params.dims[0] * self.params.dims[1] } else { self.n };
-        let (gx, gy) = groups(items);
         cp.set_bind_group(0, &self.bind[parity], &[]);
+        let tile_pass = matches!(pass, LbmPass::TilesRebuild | LbmPass::TilesArgs);
+        cp.set_bind_group(1, &self.bind_tiles[usize::from(tile_pass)], &[]);
         let pl = match pass {
             LbmPass::Overburden => &self.p_overburden,
             LbmPass::StreamCollide => &self.p_stream,
             LbmPass::SurfaceMark => &self.p_surface[0],
             LbmPass::SurfaceConvert => &self.p_surface[1],
             LbmPass::SurfaceFinalize => &self.p_surface[2],
+            LbmPass::TilesRebuild => &self.p_tiles[0],
+            LbmPass::TilesArgs => &self.p_tiles[1],
         };
         cp.set_pipeline(pl);
+        let items = match pass {
+            LbmPass::Overburden => self.params.dims[0] * self.params.dims[1],
+            LbmPass::TilesRebuild => self.tile_count,
+            LbmPass::TilesArgs => 1,
+            // the node passes: over the active tiles, as many workgroups as `tiles_args` said
+            _ if self.tiles_on => return cp.dispatch_workgroups_indirect(&self.args, 0),
+            _ => self.n,
+        };
+        let (gx, gy) = groups(items);
         cp.dispatch_workgroups(gx, gy, 1);
+    }
+
+    /// The active tiles, ascending (as [`Tiles::active`] lists them).
+    pub fn active_tiles(&self) -> Result<Vec<u32>> {
+        let state: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.tile_state)?;
+        let mut list: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.active)?;
+        list.truncate(state[0] as usize);
+        list.sort_unstable();
+        Ok(list)
     }
 
     /// The passes of one step.
@@ -278,6 +378,10 @@ impl GpuLbm {
                 for &p in &passes {
                     self.encode(&mut cp, p, self.parity);
                 }
+                if self.tiles_on {
+                    self.encode(&mut cp, LbmPass::TilesRebuild, self.parity);
+                    self.encode(&mut cp, LbmPass::TilesArgs, self.parity);
+                }
                 self.parity = 1 - self.parity;
             }
         }
@@ -299,9 +403,8 @@ impl GpuLbm {
         }
         self.ctx.queue.submit([enc.finish()]);
         self.wait()?;
-        let next = 1 - self.parity;
-        let fv = self.read_populations(next)?;
-        let flags_next: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[next])?;
+        let fv = self.read_populations(1 - self.parity)?;
+        let flags_next: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[1])?;
         let mark: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.mark)?;
         let (cell, surface) = self.read_cells()?;
         Ok(super::step::StepProbe { f_next: f_from_gpu(&fv, self.n), flags_next, mark, cell, surface })
@@ -357,8 +460,7 @@ impl LbmBackend for GpuLbm {
     }
     fn lattice(&mut self) -> Result<Lattice> {
         let fv = self.read_populations(self.parity)?;
-        let flags_buf = if self.params.free_surface { &self.flags[self.parity] } else { &self.flags[0] };
-        let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, flags_buf)?;
+        let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[0])?;
         let (cell, surface) = self.read_cells()?;
         let force = self.link_forces()?;
         Ok(Lattice { topo: self.like.topo, f: f_from_gpu(&fv, self.n), flags, cell, surface, force })
@@ -368,8 +470,8 @@ impl LbmBackend for GpuLbm {
         {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("macroscopic"), timestamp_writes: None });
             let (gx, gy) = groups(self.n);
-            let parity = if self.params.free_surface { self.parity } else { 0 };
-            cp.set_bind_group(0, &self.bind[parity], &[]);
+            cp.set_bind_group(0, &self.bind[self.parity], &[]);
+            cp.set_bind_group(1, &self.bind_tiles[0], &[]);
             cp.set_pipeline(&self.p_macro);
             cp.dispatch_workgroups(gx, gy, 1);
         }

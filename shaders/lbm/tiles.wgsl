@@ -1,0 +1,60 @@
+// Active tiles of the free surface (src/lbm/tiles.rs, CPU twin `Tiles::rebuild`): after
+// each step the list of tiles the node passes visit becomes the tiles that hold liquid or
+// interface cells (stamped by surface_finalize) and their 26 neighbours, wrapped across
+// periodic faces; then the indirect dispatch arguments of the next step's node passes.
+
+// (x, y, z) workgroups of the node passes' indirect dispatch (wgpu DispatchIndirectArgs)
+@group(1) @binding(3) var<storage, read_write> args: array<u32>;
+
+// One invocation per tile of the lattice: appended to the list when a tile within one tile
+// of it held material after this step.
+@compute @workgroup_size(64)
+fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let t = node_index(gid);
+    let g = vec3<i32>(P.tile_grid.xyz);
+    if (t >= u32(g.x * g.y * g.z)) {
+        return;
+    }
+    let stamp = atomicLoad(&tile_state[2]);
+    let c = vec3<i32>(i32(t % u32(g.x)), i32((t / u32(g.x)) % u32(g.y)), i32(t / u32(g.x * g.y)));
+    let periodic = P.bnd_lo.xyz == vec3<u32>(B_PERIODIC);
+    var near = false;
+    for (var dz = -1; dz <= 1; dz++) {
+        for (var dy = -1; dy <= 1; dy++) {
+            for (var dx = -1; dx <= 1; dx++) {
+                var q = c + vec3<i32>(dx, dy, dz);
+                let outside = (q < vec3<i32>(0)) | (q >= g);
+                if (any(outside & !periodic)) {
+                    continue;
+                }
+                q = (q + g) % g;
+                if (atomicLoad(&holds[u32(q.x + g.x * (q.y + g.y * q.z))]) == stamp) {
+                    near = true;
+                }
+            }
+        }
+    }
+    if (near) {
+        active_tiles[atomicAdd(&tile_state[1], 1u)] = t;
+    }
+}
+
+// One invocation: the new list becomes the list of the next step, with its dispatch
+// arguments (64 invocations per workgroup, at most 65535 workgroups along x, as
+// src/gpu/pipeline.rs `groups`), and the stamp moves on.
+@compute @workgroup_size(1)
+fn tiles_args() {
+    let count = atomicLoad(&tile_state[1]);
+    atomicStore(&tile_state[0], count);
+    atomicStore(&tile_state[1], 0u);
+    atomicStore(&tile_state[2], atomicLoad(&tile_state[2]) + 1u);
+    let groups = max(1u, (count * P.tile_grid.w + 63u) / 64u);
+    if (groups <= 65535u) {
+        args[0] = groups;
+        args[1] = 1u;
+    } else {
+        args[0] = 65535u;
+        args[1] = (groups + 65534u) / 65535u;
+    }
+    args[2] = 1u;
+}
