@@ -155,3 +155,46 @@ fn the_coarse_column_never_gains_mechanical_energy() {
     eprintln!("coarse column, 1 s: largest rise of the mechanical energy {:.2e} of the initial potential energy; kinetic energy at 1 s {last_kinetic:.2e} J", worst);
     assert!(worst < 5e-3, "the mechanical energy rose by {worst} of the initial potential energy");
 }
+
+/// `stream_collide` collides groups of four nodes together (`LANES`): every node's
+/// populations, state and link forces are those of `stream_collide_node` alone, bit for
+/// bit, at walls, slip faces, an obstacle, the surface and in the bulk, for BGK and the
+/// regularised collision, constant and per-node tau.
+#[test]
+fn nodes_collided_in_groups_are_nodes_collided_alone() {
+    use granflow::lbm::cpu::stream_collide::{stream_collide, stream_collide_node, StreamInput};
+    use granflow::lbm::tiles::Tiles;
+    use std::sync::atomic::AtomicU32;
+    let obstacle = "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.015, 0.0, 0.0]\nmax = [0.018, 0.001, 0.004]\n";
+    let cases = [
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
+        collapse(40, 30, 10, 20, "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"").replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\nbulk_relaxation_time = 1.0\n") + obstacle,
+    ];
+    for text in cases {
+        let mut s = cpu(&config(&text));
+        s.advance(300).unwrap();
+        let (p, lat) = (&s.params, &s.state);
+        let nodes = Tiles::new(lat.topo, &lat.flags, false).nodes().to_vec();
+        let marks = |n: usize| (0..n).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
+        let (mark_a, mark_b) = (marks(lat.flags.len()), marks(lat.flags.len()));
+        let input = |mark| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark) };
+        let (mut fa, mut ca, mut la) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
+        stream_collide(p, &lat.topo, &input(&mark_a[..]), &nodes, &mut fa, &mut ca, &mut la);
+        let (mut fb, mut cb, mut lb) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
+        for &n in &nodes {
+            let n = n as usize;
+            stream_collide_node(p, &lat.topo, &input(&mark_b[..]), n, &mut fb[n], &mut cb[n], &mut lb[n]);
+        }
+        let streamed = nodes.iter().filter(|&&n| matches!(lat.flags[n as usize] & 3, 1 | 2)).count();
+        assert!(streamed > 100, "only {streamed} nodes stream: a weak test");
+        for &n in &nodes {
+            let n = n as usize;
+            assert_eq!(fa[n].map(f64::to_bits), fb[n].map(f64::to_bits), "node {n}: populations");
+            assert_eq!(ca[n], cb[n], "node {n}: state");
+            assert_eq!(la[n], lb[n], "node {n}: link forces");
+            assert_eq!(mark_a[n].load(std::sync::atomic::Ordering::Relaxed), mark_b[n].load(std::sync::atomic::Ordering::Relaxed), "node {n}: mark");
+        }
+        assert!(la.iter().any(|l| l[0] != 0.0 || l[2] != 0.0) || !text.contains("obstacles"), "no link force on the obstacle");
+    }
+}

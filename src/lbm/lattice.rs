@@ -3,6 +3,8 @@
 //! deviations from the weights, `fd_i = f_i - w_i` (physics.md 2.2 on f32), so every
 //! function here takes and returns deviations; `rho - 1` is their sum.
 
+use super::lanes::Real;
+
 /// Number of directions.
 pub const Q: usize = 19;
 
@@ -140,63 +142,73 @@ pub const PAIRS: [usize; 9] = [1, 3, 5, 7, 9, 11, 13, 15, 17];
 /// (the shape of the kernels): rho - 1 = sum fd_i, rho u = sum_pairs c_i (fd_i - fd_opp) + F/2,
 /// and for a pair feq = w (base + 9/2 rho (c.u)^2) +- 3 w rho c.u with
 /// base = (rho - 1) - 3/2 rho u.u (the terms of [`feq_dev`] even and odd in c_i).
-#[inline]
-pub fn equilibrium_by_pairs(fd: &[f64; Q], force: [f64; 3]) -> (f64, [f64; 3], [f64; Q]) {
+/// Generic over [`Real`]: one node (`f64`) or several ([`super::lanes::Lanes`]).
+#[inline(always)]
+pub fn equilibrium_by_pairs<T: Real>(fd: &[T; Q], force: [T; 3]) -> (T, [T; 3], [T; Q]) {
+    let s = T::splat;
     let mut drho = fd[0];
-    let mut j = [0.5 * force[0], 0.5 * force[1], 0.5 * force[2]];
+    let mut j = [s(0.5) * force[0], s(0.5) * force[1], s(0.5) * force[2]];
     for &i in &PAIRS {
         drho += fd[i] + fd[i + 1];
         let d = fd[i] - fd[i + 1];
         for a in 0..3 {
-            j[a] += CF[i][a] * d;
+            j[a] += s(CF[i][a]) * d;
         }
     }
-    let rho = 1.0 + drho;
+    let rho = s(1.0) + drho;
     let u = [j[0] / rho, j[1] / rho, j[2] / rho];
-    let base = drho - 1.5 * rho * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-    let mut eq = [0.0; Q];
-    eq[0] = W[0] * base;
+    let base = drho - s(1.5) * rho * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    let mut eq = [s(0.0); Q];
+    eq[0] = s(W[0]) * base;
     for &i in &PAIRS {
-        let cu = cu(i, u);
-        let even = W[i] * (base + 4.5 * rho * cu * cu);
-        let odd = 3.0 * W[i] * rho * cu;
+        let cu = cu_of(i, u);
+        let even = s(W[i]) * (base + s(4.5) * rho * cu * cu);
+        let odd = s(3.0) * s(W[i]) * rho * cu;
         eq[i] = even + odd;
         eq[i + 1] = even - odd;
     }
     (rho, u, eq)
 }
 
+/// c_i . u of any [`Real`] ([`cu`]).
+#[inline(always)]
+fn cu_of<T: Real>(i: usize, u: [T; 3]) -> T {
+    T::splat(CF[i][0]) * u[0] + T::splat(CF[i][1]) * u[1] + T::splat(CF[i][2]) * u[2]
+}
+
 /// [`neq_flux`] by pairs, from the equilibrium at hand: c_a c_b is the same for both
 /// directions of a pair.
-#[inline]
-pub fn neq_flux_by_pairs(fd: &[f64; Q], eq: &[f64; Q]) -> [f64; 6] {
-    let mut p = [0.0; 6];
+#[inline(always)]
+pub fn neq_flux_by_pairs<T: Real>(fd: &[T; Q], eq: &[T; Q]) -> [T; 6] {
+    let k = T::splat;
+    let mut p = [k(0.0); 6];
     for &i in &PAIRS {
         let s = (fd[i] - eq[i]) + (fd[i + 1] - eq[i + 1]);
         let c = CF[i];
-        p[0] += s * (c[0] * c[0]);
-        p[1] += s * (c[1] * c[1]);
-        p[2] += s * (c[2] * c[2]);
-        p[3] += s * (c[0] * c[1]);
-        p[4] += s * (c[1] * c[2]);
-        p[5] += s * (c[0] * c[2]);
+        p[0] += s * k(c[0] * c[0]);
+        p[1] += s * k(c[1] * c[1]);
+        p[2] += s * k(c[2] * c[2]);
+        p[3] += s * k(c[0] * c[1]);
+        p[4] += s * k(c[1] * c[2]);
+        p[5] += s * k(c[0] * c[2]);
     }
     p
 }
 
 /// Guo's forcing terms of all directions ([`guo_source`]) by pairs: for a pair,
 /// w (1 - 1/(2 tau)) [(9 (c.u)(c.F) - 3 u.F) +- 3 c.F].
-#[inline]
-pub fn guo_by_pairs(tau: f64, u: [f64; 3], f: [f64; 3]) -> [f64; Q] {
-    let g = 1.0 - 0.5 / tau;
+#[inline(always)]
+pub fn guo_by_pairs<T: Real>(tau: T, u: [T; 3], f: [T; 3]) -> [T; Q] {
+    let k = T::splat;
+    let g = k(1.0) - k(0.5) / tau;
     let uf = u[0] * f[0] + u[1] * f[1] + u[2] * f[2];
-    let mut s = [0.0; Q];
-    s[0] = W[0] * g * (-3.0 * uf);
+    let mut s = [k(0.0); Q];
+    s[0] = k(W[0]) * g * (k(-3.0) * uf);
     for &i in &PAIRS {
-        let cf = cu(i, f);
-        let cu = cu(i, u);
-        let even = W[i] * g * (9.0 * cu * cf - 3.0 * uf);
-        let odd = 3.0 * W[i] * g * cf;
+        let cf = cu_of(i, f);
+        let cu = cu_of(i, u);
+        let even = k(W[i]) * g * (k(9.0) * cu * cf - k(3.0) * uf);
+        let odd = k(3.0) * k(W[i]) * g * cf;
         s[i] = even + odd;
         s[i + 1] = even - odd;
     }
@@ -204,10 +216,11 @@ pub fn guo_by_pairs(tau: f64, u: [f64; 3], f: [f64; 3]) -> [f64; Q] {
 }
 
 /// c_i c_i : Pi for a flux (xx, yy, zz, xy, yz, xz).
-#[inline]
-fn cc_contract(i: usize, pi: &[f64; 6]) -> f64 {
+#[inline(always)]
+fn cc_contract<T: Real>(i: usize, pi: &[T; 6]) -> T {
     let c = CF[i];
-    c[0] * c[0] * pi[0] + c[1] * c[1] * pi[1] + c[2] * c[2] * pi[2] + 2.0 * (c[0] * c[1] * pi[3] + c[1] * c[2] * pi[4] + c[0] * c[2] * pi[5])
+    let k = T::splat;
+    k(c[0] * c[0]) * pi[0] + k(c[1] * c[1]) * pi[1] + k(c[2] * c[2]) * pi[2] + k(2.0) * (k(c[0] * c[1]) * pi[3] + k(c[1] * c[2]) * pi[4] + k(c[0] * c[2]) * pi[5])
 }
 
 /// The regularised non-equilibrium population of direction i rebuilt from Pi:
@@ -224,22 +237,24 @@ pub fn regularized_neq(i: usize, pi: &[f64; 6]) -> f64 {
 /// force the non-equilibrium momentum is j_neq = sum (f - f_eq) c = -F/2, and dropping it
 /// (as the second-order projection alone does) changes the force by (tau - 1) / (2 tau).
 /// With tau_b = tau and j_neq = 0 this is (1 - 1/tau) [`regularized_neq`].
-#[inline]
-pub fn regularized_neq_post(i: usize, pi: &[f64; 6], j_neq: [f64; 3], tau: f64, tau_b: f64) -> f64 {
+#[inline(always)]
+pub fn regularized_neq_post<T: Real>(i: usize, pi: &[T; 6], j_neq: [T; 3], tau: T, tau_b: T) -> T {
     let c = CF[i];
+    let k = T::splat;
     let qpi = cc_contract(i, pi);
-    let t = (pi[0] + pi[1] + pi[2]) / 3.0;
+    let t = (pi[0] + pi[1] + pi[2]) / k(3.0);
     let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-    let cj = c[0] * j_neq[0] + c[1] * j_neq[1] + c[2] * j_neq[2];
-    4.5 * W[i] * ((1.0 - 1.0 / tau) * (qpi - c2 * t) + (1.0 - 1.0 / tau_b) * (c2 - 1.0) * t) + (1.0 - 1.0 / tau) * 3.0 * W[i] * cj
+    let cj = k(c[0]) * j_neq[0] + k(c[1]) * j_neq[1] + k(c[2]) * j_neq[2];
+    k(4.5 * W[i]) * ((k(1.0) - k(1.0) / tau) * (qpi - k(c2) * t) + (k(1.0) - k(1.0) / tau_b) * k(c2 - 1.0) * t) + (k(1.0) - k(1.0) / tau) * k(3.0) * k(W[i]) * cj
 }
 
 /// q = sqrt(2 Pi:Pi) of a flux (xx, yy, zz, xy, yz, xz) ([`neq_flux`]); the shear rate
 /// is gamma_dot = 3 q / (2 rho tau) (physics.md 2.3: S_ab = -(3 / (2 rho tau)) Pi_ab,
 /// gamma_dot = sqrt(2 S:S)).
-pub fn norm_of_flux(p: &[f64; 6]) -> f64 {
-    let ss = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) + 2.0 * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
-    (2.0 * ss).sqrt()
+#[inline(always)]
+pub fn norm_of_flux<T: Real>(p: &[T; 6]) -> T {
+    let ss = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) + T::splat(2.0) * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
+    (T::splat(2.0) * ss).sqrt()
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! time per node from a rheology (physics.md section 2).
 //!
 //! - [`lattice`]: velocities, weights, equilibrium, forcing, strain rate;
+//! - [`lanes`]: the numbers of its node formulas, for one node or several at once;
 //! - [`rheology`]: Newtonian, Bingham, frictional, Voellmy, mu(I), Smagorinsky;
 //! - [`features`]: the parts a scene switches on and the kernel that runs them;
 //! - [`params`]: lattice-unit parameters and the config checks (tau, Mach);
@@ -18,6 +19,7 @@ pub mod checkpoint;
 pub mod cpu;
 pub mod features;
 pub mod gpu;
+pub mod lanes;
 pub mod lattice;
 pub mod measure;
 pub mod params;

@@ -232,6 +232,37 @@ impl Around {
     pub fn upstream(&self, topo: &Topology, i: usize) -> Source {
         self.step(topo, [-C[i][0], -C[i][1], -C[i][2]])
     }
+
+    /// `f(i, source)` for the 18 moving directions in order, with the source `n - c_i`
+    /// ([`Around::upstream`]); away from every face the sources are index offsets taken once.
+    #[inline(always)]
+    pub fn each_upstream(&self, topo: &Topology, f: impl FnMut(usize, Source)) {
+        self.each(topo, -1, f)
+    }
+
+    /// `f(i, neighbour)` for the 18 moving directions in order, with the neighbour `n + c_i`
+    /// ([`Around::step`] by `c_i`).
+    #[inline(always)]
+    pub fn each_downstream(&self, topo: &Topology, f: impl FnMut(usize, Source)) {
+        self.each(topo, 1, f)
+    }
+
+    #[inline(always)]
+    fn each(&self, topo: &Topology, sign: i32, mut f: impl FnMut(usize, Source)) {
+        if self.interior {
+            // two copies of the loop: here the compiler sees that every source is a node
+            let s = self.strides;
+            let sg = sign as isize;
+            let off: [isize; Q] = std::array::from_fn(|i| sg * (C[i][0] as isize * s[0] + C[i][1] as isize * s[1] + C[i][2] as isize * s[2]));
+            for (i, o) in off.iter().enumerate().skip(1) {
+                f(i, Source::Node((self.n as isize + o) as usize));
+            }
+        } else {
+            for (i, c) in C.iter().enumerate().skip(1) {
+                f(i, topo.step(self.pos, [sign * c[0], sign * c[1], sign * c[2]]));
+            }
+        }
+    }
 }
 
 /// The direction whose velocity is `c_i` with the components on the `out` axes negated
@@ -292,6 +323,11 @@ pub fn node_mass(topo: &Topology, flags: &[u32], cell: &[CellState], surface: &[
 /// `flags` is liquid or interface. `surface_finalize` splits the excess over them (with the
 /// new types) and `stream_collide` gathers over the same 18 directions.
 pub fn receivers(topo: &Topology, flags: &[u32], n: usize) -> usize {
-    let here = topo.around(n);
-    (1..Q).filter(|&i| matches!(here.step(topo, C[i]), Source::Node(s) if matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE))).count()
+    let mut k = 0;
+    topo.around(n).each_downstream(topo, |_, s| {
+        if let Source::Node(s) = s {
+            k += usize::from(matches!(flags[s] & TYPE_MASK, LIQUID | INTERFACE));
+        }
+    });
+    k
 }

@@ -161,6 +161,13 @@ pub fn for_each_node(nodes: &[u32], f: impl Fn(usize) + Sync + Send) {
     crate::parallel::for_each_chunk(nodes.len(), NODE_CHUNK, &|r| nodes[r].iter().for_each(|&n| f(n as usize)));
 }
 
+/// Run `f(group)` for consecutive groups of `group` nodes of `nodes` (the last may be
+/// shorter), chunked as [`for_each_node`] (a chunk holds whole groups when `group` divides
+/// [`NODE_CHUNK`]).
+pub fn for_each_group(nodes: &[u32], group: usize, f: impl Fn(&[u32]) + Sync + Send) {
+    crate::parallel::for_each_chunk(nodes.len(), NODE_CHUNK, &|r| nodes[r].chunks(group).for_each(&f));
+}
+
 /// A slice that a pass writes at the nodes of a list, from several threads: each node is
 /// in the list once, so no element is reached twice.
 pub struct NodeSlice<'a, T> {

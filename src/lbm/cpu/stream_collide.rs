@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use crate::lbm::lattice::{equilibrium_by_pairs, feq_dev, guo_by_pairs, neq_flux_by_pairs, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
-use crate::lbm::tiles::{for_each_node, NodeSlice};
+use crate::lbm::lanes::{Lanes, Real};
+use crate::lbm::tiles::{for_each_group, NodeSlice};
 use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, FRAGMENT_CORE, FRAGMENT_FILL, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
 /// What one node needs to read from the previous step.
@@ -32,12 +33,32 @@ pub struct StreamInput<'a> {
 /// tau: from the non-equilibrium momentum flux of the streamed populations, solved exactly
 /// for the Bingham, frictional and Voellmy laws; mu(I) and Smagorinsky take the shear rate
 /// with the node's tau of the previous step ([`crate::lbm::rheology::Rheology::relaxation_time_of_flux`]).
-/// Visits the active nodes `nodes` only ([`crate::lbm::tiles`]).
+/// Visits the active nodes `nodes` only ([`crate::lbm::tiles`]): each node streams on its
+/// own ([`pull`]), and [`LANES`] consecutive nodes of the list that all stream collide
+/// together ([`collide`], the same operations per node as one at a time).
 pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
     let (fo, c, fl) = (NodeSlice::new(f_out), NodeSlice::new(cell), NodeSlice::new(force));
-    // SAFETY: each node of the list is visited once (NodeSlice)
-    for_each_node(nodes, |n| unsafe { stream_collide_node(p, topo, input, n, fo.at(n), c.at(n), fl.at(n)) });
+    for_each_group(nodes, LANES, |group| {
+        let streams = |n: u32| matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
+        if group.len() == LANES && group.iter().all(|&n| streams(n)) {
+            let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+            // SAFETY: each node of the list is visited once (NodeSlice)
+            let mut pulled = [Pulled::default(), Pulled::default(), Pulled::default(), Pulled::default()];
+            for l in 0..LANES {
+                pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
+            }
+            unsafe { collide(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
+        } else {
+            for &n in group {
+                // SAFETY: as above
+                unsafe { stream_collide_node(p, topo, input, n as usize, fo.at(n as usize), c.at(n as usize), fl.at(n as usize)) };
+            }
+        }
+    });
 }
+
+/// Nodes that [`stream_collide`] collides together.
+pub const LANES: usize = 4;
 
 /// Weight of the mass exchange of an interface cell with a neighbour of type `st`
 /// (physics.md 2.4): 1 for liquid, the mean fill (eps_self + eps_neighbour) / 2 for
@@ -57,10 +78,44 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     if ty == GAS || ty == SOLID {
         return;
     }
+    let mut pulled = [Pulled::default()];
+    pull(p, topo, input, n, c.u, &mut pulled[0]);
+    collide(p, input, [n], &pulled, [fo], [c], [fl]);
+}
+
+/// What a liquid or interface node gathers from its neighbours: the streamed populations
+/// and what the free surface and the obstacles need (physics.md 2.4, 2.5).
+#[derive(Debug, Clone, Default)]
+pub struct Pulled {
+    /// Streamed population deviations.
+    pub fd: [f64; Q],
+    /// Mass exchanged with the neighbours (interface cells) [lattice].
+    pub dm: f64,
+    /// Excess mass handed on by the neighbours [lattice].
+    pub excess: f64,
+    /// Momentum exchange with obstacle nodes (sum of 2 f_opp c_opp) [lattice].
+    pub fx: [f64; 3],
+    /// Links to obstacle nodes.
+    pub links: u32,
+    /// A liquid neighbour other than the node itself.
+    pub saw_liquid: bool,
+    /// Summed fill of the interface neighbours, and their number.
+    pub neighbour_fill: f64,
+    /// Number of interface neighbours.
+    pub interface_links: f64,
+}
+
+/// Pull streaming of node `n` (liquid or interface), with bounce-back at walls and
+/// obstacles, specular reflection at slip faces, populations from gas rebuilt from the gas
+/// pressure at the node's velocity `u_old` of the last step, the interface mass exchange
+/// and the excess mass of the neighbours.
+#[inline(always)]
+pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], out: &mut Pulled) {
+    let ty = input.flags[n] & TYPE_MASK;
     let here = topo.around(n);
     let own = &input.f[n];
     let fill_self = input.surface[n].fill;
-    let mut fd = [0.0; Q];
+    let fd = &mut out.fd;
     let mut dm = 0.0;
     let mut excess = 0.0;
     let mut fx = [0.0; 3];
@@ -68,11 +123,10 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
     let mut saw_liquid = false;
     let mut neighbour_fill = 0.0;
     let mut interface_links = 0.0;
-    let u_old = c.u;
     fd[0] = own[0];
-    for i in 1..Q {
+    here.each_upstream(topo, #[inline(always)] |i, source| {
         let o = opp(i);
-        match here.upstream(topo, i) {
+        match source {
             Source::Node(s) => {
                 let st = input.flags[s] & TYPE_MASK;
                 excess += input.surface[s].massex;
@@ -128,52 +182,82 @@ pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, 
                 }
             }
         }
-    }
+    });
+    (out.dm, out.excess, out.fx, out.links) = (dm, excess, fx, links);
+    (out.saw_liquid, out.neighbour_fill, out.interface_links) = (saw_liquid, neighbour_fill, interface_links);
+}
+
+/// Collision of `L` nodes that have streamed ([`pull`]): the density, velocity and
+/// equilibrium, tau from the rheology (node by node), BGK or the regularised collision with
+/// Guo forcing; writes the populations `fo`, the node state `c` and the link forces `fl`.
+/// The lanes run the same operations as one node alone ([`crate::lbm::lanes`]).
+#[inline(always)]
+fn collide<const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
+    let ty = n.map(|n| input.flags[n] & TYPE_MASK);
+    let fill_self = n.map(|n| input.surface[n].fill);
     // excess mass handed on by the neighbours goes into the node's mass, never into its
     // populations: an interface cell keeps it, a liquid cell hands it on again in
     // `surface_finalize`, so that it travels through the liquid to the surface without
     // changing any density (the pressure the frictional laws read)
-    let mass = c.mass + dm + excess;
+    let mass: [f64; L] = std::array::from_fn(|l| c[l].mass + pulled[l].dm + pulled[l].excess);
     if let Some(mark) = input.mark {
-        if ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links {
-            mark[n].fetch_or(FRAGMENT_CORE, Ordering::Relaxed);
+        for l in 0..L {
+            let q = &pulled[l];
+            if ty[l] == LIQUID && !q.saw_liquid && q.neighbour_fill < FRAGMENT_FILL * q.interface_links {
+                mark[n[l]].fetch_or(FRAGMENT_CORE, Ordering::Relaxed);
+            }
         }
     }
-    let gscale = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
-    let rho_est: f64 = 1.0 + fd.iter().sum::<f64>();
-    let force_density = [p.gravity[0] * rho_est * gscale, p.gravity[1] * rho_est * gscale, p.gravity[2] * rho_est * gscale];
+    let k = Lanes::<L>::splat;
+    let gscale = Lanes::<L>::from_fn(|l| if ty[l] == INTERFACE { fill_self[l].clamp(0.0, 1.0) } else { 1.0 });
+    let fd: [Lanes<L>; Q] = std::array::from_fn(|i| Lanes::from_fn(|l| pulled[l].fd[i]));
+    let mut sum = fd[0];
+    for f in &fd[1..] {
+        sum += *f;
+    }
+    let rho_est = k(1.0) + sum;
+    let force_density = [k(p.gravity[0]) * rho_est * gscale, k(p.gravity[1]) * rho_est * gscale, k(p.gravity[2]) * rho_est * gscale];
     let (rho, u, eq) = equilibrium_by_pairs(&fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
-    let pi = if r.is_constant() && !p.regularized { [0.0; 6] } else { neq_flux_by_pairs(&fd, &eq) };
+    let pi = if r.is_constant() && !p.regularized { [k(0.0); 6] } else { neq_flux_by_pairs(&fd, &eq) };
     let tau = if r.is_constant() {
-        r.newtonian_tau()
+        k(r.newtonian_tau())
     } else {
-        let pr = match input.pressure {
-            Some(pb) => pb[n],
-            None => lattice_pressure(rho),
-        };
-        r.relaxation_time_of_flux(rho, pr, norm_of_flux(&pi), usq, c.tau)
+        let q = norm_of_flux(&pi);
+        Lanes::from_fn(|l| {
+            let pr = match input.pressure {
+                Some(pb) => pb[n[l]],
+                None => lattice_pressure(rho.0[l]),
+            };
+            r.relaxation_time_of_flux(rho.0[l], pr, q.0[l], usq.0[l], c[l].tau)
+        })
     };
-    let tau_b = p.bulk_tau.unwrap_or(tau);
-    let j_neq = force_density.map(|f| -0.5 * f);
+    let tau_b = p.bulk_tau.map(k).unwrap_or(tau);
+    let j_neq = force_density.map(|f| k(-0.5) * f);
     let source = guo_by_pairs(tau, u, force_density);
-    let keep = 1.0 - 1.0 / tau;
+    let keep = k(1.0) - k(1.0) / tau;
     for i in 0..Q {
         let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { keep * (fd[i] - eq[i]) };
-        fo[i] = eq[i] + neq_post + source[i];
+        let v = eq[i] + neq_post + source[i];
+        for l in 0..L {
+            fo[l][i] = v.0[l];
+        }
     }
-    c.mass = if ty == LIQUID { rho + excess } else { mass };
-    c.tau = tau;
-    c.rho = rho;
-    c.u = u;
-    if links > 0 {
-        // an interface cell holds the fraction `fill` of the material its populations stand
-        // for: its links carry that fraction of the momentum exchange
-        let w = if ty == INTERFACE { fill_self.clamp(0.0, 1.0) } else { 1.0 };
-        for a in 0..3 {
-            fl[a] = w * fx[a];
-            fl[3 + a] += w * fx[a];
+    for (l, (c, fl)) in c.into_iter().zip(fl).enumerate() {
+        let q = &pulled[l];
+        c.mass = if ty[l] == LIQUID { rho.0[l] + q.excess } else { mass[l] };
+        c.tau = tau.0[l];
+        c.rho = rho.0[l];
+        c.u = [u[0].0[l], u[1].0[l], u[2].0[l]];
+        if q.links > 0 {
+            // an interface cell holds the fraction `fill` of the material its populations
+            // stand for: its links carry that fraction of the momentum exchange
+            let w = if ty[l] == INTERFACE { fill_self[l].clamp(0.0, 1.0) } else { 1.0 };
+            for a in 0..3 {
+                fl[a] = w * q.fx[a];
+                fl[3 + a] += w * q.fx[a];
+            }
         }
     }
 }

@@ -5,7 +5,6 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::lbm::tiles::for_each_node;
 
-use crate::lbm::lattice::{C, Q};
 use crate::lbm::params::LbmParams;
 use crate::lbm::state::{CellState, Source, Topology, FRAGMENT_CORE, GAS, INTERFACE, LIQUID, MARK_EMPTY, MARK_FILL, NEAR_EMPTY, NEAR_FILL, TYPE_MASK};
 
@@ -39,8 +38,8 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         let mut has_fluid = false;
         let mut has_liquid = false;
         let mut has_body_liquid = false;
-        for i in 1..Q {
-            if let Source::Node(s) = here.step(topo, C[i]) {
+        here.each_downstream(topo, |_, s| {
+            if let Source::Node(s) = s {
                 match flags[s] & TYPE_MASK {
                     GAS => has_gas = true,
                     INTERFACE => has_fluid |= s != n,
@@ -52,7 +51,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
                     _ => {}
                 }
             }
-        }
+        });
         let c = &cell[n];
         let k = p.mass_margin;
         let full = c.mass > (1.0 + k) * c.rho;
@@ -70,10 +69,10 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
         };
         mark[n].fetch_or(m, Ordering::Relaxed);
         let near = if m == MARK_FILL { NEAR_FILL } else { NEAR_EMPTY };
-        for i in 1..Q {
-            if let Source::Node(s) = here.step(topo, C[i]) {
+        here.each_downstream(topo, |_, s| {
+            if let Source::Node(s) = s {
                 mark[s].fetch_or(near, Ordering::Relaxed);
             }
-        }
+        });
     });
 }
