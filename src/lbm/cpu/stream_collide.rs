@@ -37,24 +37,53 @@ pub struct StreamInput<'a> {
 /// own ([`pull`]), and [`LANES`] consecutive nodes of the list that all stream collide
 /// together ([`collide`], the same operations per node as one at a time).
 pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
-    let (fo, c, fl) = (NodeSlice::new(f_out), NodeSlice::new(cell), NodeSlice::new(force));
-    for_each_group(nodes, LANES, |group| {
-        let streams = |n: u32| matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
-        if group.len() == LANES && group.iter().all(|&n| streams(n)) {
-            let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+    let out = Out { fo: NodeSlice::new(f_out), c: NodeSlice::new(cell), fl: NodeSlice::new(force) };
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2
+        return for_each_group(nodes, LANES, |group| unsafe { stream_group_avx2(p, topo, input, group, &out) });
+    }
+    for_each_group(nodes, LANES, |group| stream_group(p, topo, input, group, &out));
+}
+
+/// What [`stream_collide`] writes, at the nodes of its list.
+struct Out<'a> {
+    fo: NodeSlice<'a, [f64; Q]>,
+    c: NodeSlice<'a, CellState>,
+    fl: NodeSlice<'a, [f64; 6]>,
+}
+
+/// [`stream_group`] compiled for AVX2 (4 lanes in one instruction; the same IEEE
+/// operations, so the same bits).
+///
+/// # Safety
+/// The processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn stream_group_avx2(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
+    stream_group(p, topo, input, group, out)
+}
+
+/// One group of the list: [`LANES`] nodes that all stream together, else node by node.
+#[inline(always)]
+fn stream_group(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
+    let Out { fo, c, fl } = out;
+    let streams = |n: u32| matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
+    if group.len() == LANES && group.iter().all(|&n| streams(n)) {
+        let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+        let mut pulled = [Pulled::default(), Pulled::default(), Pulled::default(), Pulled::default()];
+        for l in 0..LANES {
             // SAFETY: each node of the list is visited once (NodeSlice)
-            let mut pulled = [Pulled::default(), Pulled::default(), Pulled::default(), Pulled::default()];
-            for l in 0..LANES {
-                pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
-            }
-            unsafe { collide(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
-        } else {
-            for &n in group {
-                // SAFETY: as above
-                unsafe { stream_collide_node(p, topo, input, n as usize, fo.at(n as usize), c.at(n as usize), fl.at(n as usize)) };
-            }
+            pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
         }
-    });
+        // SAFETY: as above
+        unsafe { collide(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
+    } else {
+        for &n in group {
+            // SAFETY: as above
+            unsafe { stream_collide_node(p, topo, input, n as usize, fo.at(n as usize), c.at(n as usize), fl.at(n as usize)) };
+        }
+    }
 }
 
 /// Nodes that [`stream_collide`] collides together.
