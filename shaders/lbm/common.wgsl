@@ -41,13 +41,12 @@ struct Params {
 @group(0) @binding(6) var<storage, read_write> rho_u: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> mark: array<atomic<u32>>;
 // force[n]: last step's link force, force[N + n]: sum since the last reset [lattice]
+// (one element when the lattice has no obstacle node: no link writes it)
 @group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
-// fields[n]: (u [m/s], p [Pa]); fields[N + n]: (eta [Pa s], fill, type, mass [kg])
-@group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
 // pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
-@group(0) @binding(10) var<storage, read_write> pressure: array<f32>;
-@group(0) @binding(11) var<storage, read> f_src_hi: array<f32>;
-@group(0) @binding(12) var<storage, read_write> f_dst_hi: array<f32>;
+@group(0) @binding(9) var<storage, read_write> pressure: array<f32>;
+@group(0) @binding(10) var<storage, read> f_src_hi: array<f32>;
+@group(0) @binding(11) var<storage, read_write> f_dst_hi: array<f32>;
 
 // Active tiles (group 1, src/lbm/tiles.rs; passes `tiles_rebuild`, `tiles_args` in
 // tiles.wgsl). active_tiles[0 .. count): the tiles the node passes visit, in no order.

@@ -1,4 +1,18 @@
 // macroscopic: output fields in SI units. CPU twin: src/lbm/cpu/macroscopic.rs.
+// The fields go into the population copy that the next step writes (f_dst, free between
+// steps): eight values per node, (u [m/s], p [Pa]) and (eta [Pa s], fill, type, mass [kg]).
+
+fn fields_store(n: u32, a: vec4<f32>, b: vec4<f32>) {
+    let k = 8u * n;
+    f_dst[k] = a.x;
+    f_dst[k + 1u] = a.y;
+    f_dst[k + 2u] = a.z;
+    f_dst[k + 3u] = a.w;
+    f_dst[k + 4u] = b.x;
+    f_dst[k + 5u] = b.y;
+    f_dst[k + 6u] = b.z;
+    f_dst[k + 7u] = b.w;
+}
 
 // The excess a node hands on and its receivers take up next step (src/lbm/state.rs node_mass).
 fn pending_excess(n: u32, massex: f32) -> f32 {
@@ -30,13 +44,11 @@ fn macroscopic(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = cell[n];
     if (ty == GAS || ty == SOLID) {
         let mass = select(0.0, (c.x + pending_excess(n, c.z)) * P.misc2.y, ty == GAS);
-        fields[n] = vec4<f32>(0.0);
-        fields[N + n] = vec4<f32>(0.0, 0.0, f32(ty), mass);
+        fields_store(n, vec4<f32>(0.0), vec4<f32>(0.0, 0.0, f32(ty), mass));
         return;
     }
     let ru = rho_u[n];
     let rho = 1.0 + ru.w;
     let own = select(c.x, rho, ty == LIQUID) + pending_excess(n, c.z);
-    fields[n] = vec4<f32>(ru.xyz * P.misc.z, ru.w / 3.0 * P.misc.w);
-    fields[N + n] = vec4<f32>(rho * (c.w - 0.5) / 3.0 * P.misc2.x, c.y, f32(ty), own * P.misc2.y);
+    fields_store(n, vec4<f32>(ru.xyz * P.misc.z, ru.w / 3.0 * P.misc.w), vec4<f32>(rho * (c.w - 0.5) / 3.0 * P.misc2.x, c.y, f32(ty), own * P.misc2.y));
 }

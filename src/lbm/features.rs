@@ -76,12 +76,12 @@ impl Features {
 
 impl Kernel {
     /// GPU memory per node [bytes]: one f32 copy of the 19 populations (plain), or two
-    /// copies with the types, marks, node state, link forces and output fields (general,
-    /// [`crate::lbm::run::GPU_BYTES_PER_NODE`]).
-    pub fn gpu_bytes_per_node(&self) -> u64 {
+    /// copies with the types, marks, node state and, with `obstacles`, the link forces
+    /// (general, [`super::gpu::general_bytes_per_node`]).
+    pub fn gpu_bytes_per_node(&self, obstacles: bool) -> u64 {
         match self {
             Kernel::Plain { .. } => super::gpu::plain::PLAIN_BYTES_PER_NODE,
-            Kernel::General => super::run::GPU_BYTES_PER_NODE,
+            Kernel::General => super::gpu::general_bytes_per_node(obstacles),
         }
     }
 

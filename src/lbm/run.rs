@@ -26,10 +26,6 @@ use crate::run::checkpoint::Sections;
 use crate::run::{Backend, Finished, RunEnd, RunOptions, Sample, Solver};
 use crate::units::CS2;
 
-/// Bytes of GPU memory per node: two population copies (2 x 19 f32), two flag words, the
-/// mark word, cell (vec4), rho_u (vec4), force (2 x vec4), output fields (2 x vec4).
-pub const GPU_BYTES_PER_NODE: u64 = 2 * 19 * 4 + 3 * 4 + 16 + 16 + 32 + 32;
-
 /// What `check` prints for an LBM scene.
 #[derive(Debug, Clone)]
 pub struct LbmDerived {
@@ -53,7 +49,7 @@ pub fn derive(l: &LoadedConfig) -> LbmDerived {
     if c.run.max_steps > 0 {
         steps = steps.min(c.run.max_steps);
     }
-    let gpu_bytes = params.nodes() as u64 * Features::of(&params).kernel().gpu_bytes_per_node();
+    let gpu_bytes = params.nodes() as u64 * Features::of(&params).kernel().gpu_bytes_per_node(params.obstacles);
     LbmDerived { steps, expected_speed: expected_speed(c), expected_mach: expected_mach(c), gpu_bytes, params }
 }
 
@@ -87,7 +83,7 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
             let k = Features::of(p).kernel();
             format!(
                 "memory per node: GPU {} B (f32), CPU path {} B (f64); this lattice: GPU {:.1} MiB, host {:.1} MiB",
-                k.gpu_bytes_per_node(),
+                k.gpu_bytes_per_node(p.obstacles),
                 k.host_bytes_per_node(),
                 d.gpu_bytes as f64 / 1048576.0,
                 (p.nodes() as u64 * k.host_bytes_per_node()) as f64 / 1048576.0

@@ -111,9 +111,9 @@ impl LbmParamsU {
     }
 }
 
-/// Storage buffers an LBM pass binds: 12 in group 0, and in group 1 the active tiles (3;
+/// Storage buffers an LBM pass binds: 11 in group 0, and in group 1 the active tiles (3;
 /// the tile passes 4, with their dispatch arguments).
-pub const STORAGE_BUFFERS: u32 = 16;
+pub const STORAGE_BUFFERS: u32 = 15;
 
 /// Directions in the first of the two population buffers (`F_LO` in
 /// `shaders/lbm/common.wgsl`): no binding holds all 19, so a lattice twice as large fits
@@ -121,10 +121,18 @@ pub const STORAGE_BUFFERS: u32 = 16;
 pub const LOW_DIRECTIONS: usize = 10;
 
 /// What the LBM needs of the device: the largest binding is the first half of the
-/// populations (the output fields, 32 B per node, are smaller).
+/// populations (the link forces, 32 B per node with obstacles, are smaller).
 pub fn needs(p: &LbmParams) -> Needs {
     let n = p.nodes() as u64;
     Needs { max_binding_bytes: (n * LOW_DIRECTIONS as u64 * 4).max(n * 32), storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
+}
+
+/// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): two population copies (2 x 19
+/// f32), the two type words and the mark word, cell and rho_u (vec4 each), and the link
+/// forces (2 x vec4) where there are obstacles. The output fields use the population copy
+/// that the next step writes; the active tiles add 8 B per tile.
+pub fn general_bytes_per_node(obstacles: bool) -> u64 {
+    2 * Q as u64 * 4 + 3 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
 }
 
 /// A pass of one LBM step, for running passes one at a time in tests.
@@ -173,8 +181,10 @@ pub struct GpuLbm {
     cell: wgpu::Buffer,
     rho_u: wgpu::Buffer,
     mark: wgpu::Buffer,
+    /// Link forces (one element when the lattice has no obstacle node).
     force: wgpu::Buffer,
-    fields: wgpu::Buffer,
+    /// The lattice has obstacle nodes.
+    links: bool,
     pressure: wgpu::Buffer,
     bind: [wgpu::BindGroup; 2],
     p_stream: wgpu::ComputePipeline,
@@ -233,13 +243,16 @@ impl GpuLbm {
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
         let rho_u = storage(d, "rho_u", bytemuck::cast_slice(&rho_u_v));
         let mark = storage(d, "mark", bytemuck::cast_slice(&vec![0u32; n]));
-        let mut fv4 = vec![[0f32; 4]; 2 * n];
-        for (k, fl) in lattice.force.iter().enumerate() {
-            fv4[k] = [fl[0] as f32, fl[1] as f32, fl[2] as f32, 0.0];
-            fv4[n + k] = [fl[3] as f32, fl[4] as f32, fl[5] as f32, 0.0];
+        // link forces only where an obstacle node can have links
+        let links = lattice.flags.iter().any(|f| f & super::state::TYPE_MASK == super::state::SOLID);
+        let mut fv4 = vec![[0f32; 4]; if links { 2 * n } else { 1 }];
+        if links {
+            for (k, fl) in lattice.force.iter().enumerate() {
+                fv4[k] = [fl[0] as f32, fl[1] as f32, fl[2] as f32, 0.0];
+                fv4[n + k] = [fl[3] as f32, fl[4] as f32, fl[5] as f32, 0.0];
+            }
         }
         let force = storage(d, "force", bytemuck::cast_slice(&fv4));
-        let fields = storage(d, "fields", bytemuck::cast_slice(&vec![[0f32; 4]; 2 * n]));
         let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
         let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
         // the active tiles as the CPU path lists them; holds 0 and stamp 1: no tile is
@@ -265,12 +278,12 @@ impl GpuLbm {
             })
         };
         use BindKind::*;
-        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
+        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
         let bind = [0, 1].map(|k| {
             bind_group(
                 d,
                 &layout,
-                &[&buf_params, &f[k][0], &f[1 - k][0], &flags[0], &flags[1], &cell, &rho_u, &mark, &force, &fields, &pressure, &f[k][1], &f[1 - k][1]],
+                &[&buf_params, &f[k][0], &f[1 - k][0], &flags[0], &flags[1], &cell, &rho_u, &mark, &force, &pressure, &f[k][1], &f[1 - k][1]],
             )
         });
         // group 1: the node passes' tile list, and the tile passes' with the dispatch
@@ -303,7 +316,7 @@ impl GpuLbm {
             rho_u,
             mark,
             force,
-            fields,
+            links,
             pressure,
             bind,
             p_stream,
@@ -476,13 +489,14 @@ impl LbmBackend for GpuLbm {
             cp.dispatch_workgroups(gx, gy, 1);
         }
         self.ctx.queue.submit([enc.finish()]);
-        let v: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.fields)?;
+        // the pass wrote them into the copy the next step writes
+        let v: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[1 - self.parity][0])?;
         let n = self.n;
         let units = self.params.units;
         Ok((0..n)
             .map(|k| {
-                let a = v[k];
-                let b = v[n + k];
+                let a = v[2 * k];
+                let b = v[2 * k + 1];
                 let ty = b[2] as u32;
                 NodeFields {
                     velocity: [a[0] as f64, a[1] as f64, a[2] as f64],
@@ -497,11 +511,17 @@ impl LbmBackend for GpuLbm {
             .collect())
     }
     fn link_forces(&mut self) -> Result<Vec<[f64; 6]>> {
-        let fo: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.force)?;
         let n = self.n;
+        if !self.links {
+            return Ok(vec![[0.0; 6]; n]);
+        }
+        let fo: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.force)?;
         Ok((0..n).map(|k| [fo[k][0], fo[k][1], fo[k][2], fo[n + k][0], fo[n + k][1], fo[n + k][2]].map(|v| v as f64)).collect())
     }
     fn reset_force_sums(&mut self) -> Result<()> {
+        if !self.links {
+            return Ok(());
+        }
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("force reset") });
         enc.clear_buffer(&self.force, (self.n * 16) as u64, Some((self.n * 16) as u64));
         self.ctx.queue.submit([enc.finish()]);
