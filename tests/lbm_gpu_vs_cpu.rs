@@ -125,7 +125,8 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
     let Some(ctx) = common::gpu() else { return };
     let cases = [
         collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
-        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
+        // an odd node count (41 x 31): the output fields read back from the population copy
+        collapse(41, 31, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
     ];
     for text in cases {
         let (p, lat) = scene(&config(&text));
@@ -148,6 +149,10 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
                 if a.flags[n] & TYPE_MASK != GAS {
                     assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
                 }
+            }
+            let (fa, fb) = (tiled.fields().unwrap(), dense.fields().unwrap());
+            for n in 0..fa.len() {
+                assert_eq!(fa[n], fb[n], "step {step}, node {n}: output fields");
             }
             let cpu = Tiles::new(a.topo, &a.flags, false).active().to_vec();
             assert_eq!(tiled.active_tiles().unwrap(), cpu, "step {step}: active tiles");

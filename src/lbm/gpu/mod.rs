@@ -490,13 +490,12 @@ impl LbmBackend for GpuLbm {
         }
         self.ctx.queue.submit([enc.finish()]);
         // the pass wrote them into the copy the next step writes
-        let v: Vec<[f32; 4]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[1 - self.parity][0])?;
+        let v: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[1 - self.parity][0])?;
         let n = self.n;
         let units = self.params.units;
         Ok((0..n)
             .map(|k| {
-                let a = v[2 * k];
-                let b = v[2 * k + 1];
+                let (a, b) = (&v[8 * k..8 * k + 4], &v[8 * k + 4..8 * k + 8]);
                 let ty = b[2] as u32;
                 NodeFields {
                     velocity: [a[0] as f64, a[1] as f64, a[2] as f64],
