@@ -89,7 +89,12 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
                 (p.nodes() as u64 * k.host_bytes_per_node()) as f64 / 1048576.0
             )
         },
-        format!("passes per step: {}", passes(p).join(", ")),
+        if p.free_surface {
+            // the GPU follows the active tiles with two more dispatches (shaders/lbm/tiles.wgsl)
+            format!("passes per step: {} (on the GPU also tiles_rebuild, tiles_args: {} dispatches, the node passes over the active tiles)", passes(p).join(", "), passes(p).len() + 2)
+        } else {
+            format!("passes per step: {}", passes(p).join(", "))
+        },
         format!(
             "switched on: {}",
             if Features::of(p).names().is_empty() { "nothing beyond BGK with constant tau".to_string() } else { Features::of(p).names().join(", ") }
