@@ -233,6 +233,15 @@ impl Around {
         self.step(topo, [-C[i][0], -C[i][1], -C[i][2]])
     }
 
+    /// The index offsets of the sources `n - c_i` of the 19 directions when the node lies
+    /// away from every face and periodic seam (then every source is node `n + offset`),
+    /// else None.
+    #[inline(always)]
+    pub fn upstream_offsets(&self) -> Option<[isize; Q]> {
+        let s = self.strides;
+        self.interior.then(|| std::array::from_fn(|i| -(C[i][0] as isize * s[0] + C[i][1] as isize * s[1] + C[i][2] as isize * s[2])))
+    }
+
     /// `f(i, source)` for the 18 moving directions in order, with the source `n - c_i`
     /// ([`Around::upstream`]); away from every face the sources are index offsets taken once.
     #[inline(always)]

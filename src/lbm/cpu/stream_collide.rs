@@ -72,9 +72,11 @@ fn stream_group(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u3
     if group.len() == LANES && group.iter().all(|&n| streams(n)) {
         let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
         let mut pulled = [Pulled::default(), Pulled::default(), Pulled::default(), Pulled::default()];
-        for l in 0..LANES {
-            // SAFETY: each node of the list is visited once (NodeSlice)
-            pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
+        if !pull_bulk(topo, input, n, &mut pulled) {
+            for l in 0..LANES {
+                // SAFETY: each node of the list is visited once (NodeSlice)
+                pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
+            }
         }
         // SAFETY: as above
         unsafe { collide(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
@@ -214,6 +216,48 @@ pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old
     });
     (out.dm, out.excess, out.fx, out.links) = (dm, excess, fx, links);
     (out.saw_liquid, out.neighbour_fill, out.interface_links) = (saw_liquid, neighbour_fill, interface_links);
+}
+
+/// [`pull`] of `L` liquid nodes in the bulk, lane by lane in each direction: when every
+/// node lies away from the faces and every source is a liquid or interface node (no
+/// bounce-back, no gas, no exchange of an interface cell), the populations are the sources'
+/// and the sums run over the directions in the same order as [`pull`]. Returns false,
+/// gathering nothing, when the nodes are not such.
+#[inline(always)]
+fn pull_bulk<const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], out: &mut [Pulled; L]) -> bool {
+    if n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
+        return false;
+    }
+    let Some(off) = topo.around(n[0]).upstream_offsets() else { return false };
+    if n[1..].iter().any(|&n| topo.around(n).upstream_offsets().is_none()) {
+        return false;
+    }
+    let source = |l: usize, i: usize| (n[l] as isize + off[i]) as usize;
+    for i in 1..Q {
+        for l in 0..L {
+            if !matches!(input.flags[source(l, i)] & TYPE_MASK, LIQUID | INTERFACE) {
+                return false;
+            }
+        }
+    }
+    for l in 0..L {
+        out[l].fd[0] = input.f[n[l]][0];
+    }
+    for i in 1..Q {
+        for l in 0..L {
+            let s = source(l, i);
+            let st = input.flags[s] & TYPE_MASK;
+            let q = &mut out[l];
+            q.excess += input.surface[s].massex;
+            q.saw_liquid |= st == LIQUID && s != n[l];
+            if st == INTERFACE {
+                q.neighbour_fill += input.surface[s].fill;
+                q.interface_links += 1.0;
+            }
+            q.fd[i] = input.f[s][i];
+        }
+    }
+    true
 }
 
 /// Collision of `L` nodes that have streamed ([`pull`]): the density, velocity and
