@@ -11,8 +11,8 @@
 # (cr 0.01, two corrector iterations): us per step and particle-steps/s.
 # LBM: the plain D3Q19 box (../shared/peers/lbm/periodic.toml) at 128^3, 256^3 and 384^3:
 # MLUPS, its memory traffic and that traffic as a share of the device's measured copy
-# bandwidth (FluidX3D reaches 75-85%); then the column (configs/column_lbm.toml), MLUPS on all
-# and on fluid nodes.
+# bandwidth (FluidX3D reaches 75-85%); then the column (configs/column_lbm.toml) and the
+# 1e7-node 3D column (configs/large/column3d_lbm.toml), MLUPS on all and on fluid nodes.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${BIN:-target/release/granflow-gpu}
@@ -35,4 +35,6 @@ run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
     done
     run ../shared/peers/lbm/periodic.toml --backend cpu --steps 50 --set "domain.size=[0.256,0.256,0.256]" --set "scene.block_max=[0.256,0.256,0.256]"
     run configs/column_lbm.toml --backend gpu cpu --steps 2000
+    # the 1e7-node 3D column: the free-surface step over the active tiles at scale
+    run configs/large/column3d_lbm.toml --backend gpu --steps 200
 } 2>&1 | say

@@ -170,12 +170,15 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
         collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
         collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
         collapse(40, 30, 10, 20, "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"").replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\nbulk_relaxation_time = 1.0\n") + obstacle,
+        // three dimensions: a block 5 cells deep in a box 9 cells deep
+        collapse(24, 20, 10, 14, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35").replace("size = [0.024, 0.001,", "size = [0.024, 0.009,").replace("block_max = [0.01, 0.001,", "block_max = [0.01, 0.005,"),
     ];
     for text in cases {
         let mut s = cpu(&config(&text));
         s.advance(300).unwrap();
         let (p, lat) = (&s.params, &s.state);
         let nodes = Tiles::new(lat.topo, &lat.flags, false).nodes().to_vec();
+        eprintln!("lattice {:?}: {} active nodes", lat.topo.dims, nodes.len());
         let marks = |n: usize| (0..n).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
         let (mark_a, mark_b) = (marks(lat.flags.len()), marks(lat.flags.len()));
         let input = |mark| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark) };

@@ -127,9 +127,13 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
         collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
         // an odd node count (41 x 31): the output fields read back from the population copy
         collapse(41, 31, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
+        // three dimensions (tiles of 4^3, cut at the lattice's edge along y and z): a block
+        // 3 cells deep in a box 7 cells deep
+        collapse(22, 18, 8, 12, "model = \"newtonian\"\nviscosity = 0.05").replace("size = [0.022, 0.001,", "size = [0.022, 0.007,").replace("block_max = [0.008, 0.001,", "block_max = [0.008, 0.003,"),
     ];
     for text in cases {
         let (p, lat) = scene(&config(&text));
+        eprintln!("lattice {:?}", lat.topo.dims);
         let start = Tiles::new(lat.topo, &lat.flags, false).active().to_vec();
         let mut tiled = GpuLbm::new(ctx.clone(), p.clone(), lat.clone(), 100).unwrap();
         let mut dense = GpuLbm::dense(ctx.clone(), p, lat, 100).unwrap();
