@@ -238,8 +238,14 @@ impl Around {
     /// else None.
     #[inline(always)]
     pub fn upstream_offsets(&self) -> Option<[isize; Q]> {
+        self.interior.then(|| self.offsets(-1))
+    }
+
+    /// The index offsets of the nodes `n + sign c_i` away from the faces.
+    #[inline(always)]
+    fn offsets(&self, sign: isize) -> [isize; Q] {
         let s = self.strides;
-        self.interior.then(|| std::array::from_fn(|i| -(C[i][0] as isize * s[0] + C[i][1] as isize * s[1] + C[i][2] as isize * s[2])))
+        std::array::from_fn(|i| sign * (C[i][0] as isize * s[0] + C[i][1] as isize * s[1] + C[i][2] as isize * s[2]))
     }
 
     /// `f(i, source)` for the 18 moving directions in order, with the source `n - c_i`
@@ -260,10 +266,7 @@ impl Around {
     fn each(&self, topo: &Topology, sign: i32, mut f: impl FnMut(usize, Source)) {
         if self.interior {
             // two copies of the loop: here the compiler sees that every source is a node
-            let s = self.strides;
-            let sg = sign as isize;
-            let off: [isize; Q] = std::array::from_fn(|i| sg * (C[i][0] as isize * s[0] + C[i][1] as isize * s[1] + C[i][2] as isize * s[2]));
-            for (i, o) in off.iter().enumerate().skip(1) {
+            for (i, o) in self.offsets(sign as isize).iter().enumerate().skip(1) {
                 f(i, Source::Node((self.n as isize + o) as usize));
             }
         } else {
