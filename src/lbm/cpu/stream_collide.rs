@@ -71,7 +71,7 @@ fn stream_group(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u3
     let streams = |n: u32| matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
     if group.len() == LANES && group.iter().all(|&n| streams(n)) {
         let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
-        let mut pulled = [Pulled::default(), Pulled::default(), Pulled::default(), Pulled::default()];
+        let mut pulled: [Pulled; LANES] = std::array::from_fn(|_| Pulled::default());
         if !pull_bulk(topo, input, n, &mut pulled) {
             for l in 0..LANES {
                 // SAFETY: each node of the list is visited once (NodeSlice)
@@ -130,7 +130,7 @@ pub struct Pulled {
     pub links: u32,
     /// A liquid neighbour other than the node itself.
     pub saw_liquid: bool,
-    /// Summed fill of the interface neighbours, and their number.
+    /// Summed fill of the interface neighbours.
     pub neighbour_fill: f64,
     /// Number of interface neighbours.
     pub interface_links: f64,
