@@ -23,6 +23,61 @@ pub struct Features {
     pub regularized: bool,
 }
 
+/// The parts of the model a variant of the general stream-collide pass is compiled with
+/// (`S::FREE_SURFACE` and so on are constants: a part that is off is not in its code).
+/// [`Variant`] implements it for every combination; [`with_switches!`] calls the one that
+/// matches a scene's [`Features`]. Slip faces are a branch on the links that leave through
+/// a face, so they need no switch of their own.
+pub trait Switches {
+    /// Gas, interface cells and mass exchange ([`Features::free_surface`]).
+    const FREE_SURFACE: bool;
+    /// Per-node tau from the rheology ([`Features::rheology`]).
+    const RHEOLOGY: bool;
+    /// Guo's forcing ([`Features::body_force`]).
+    const BODY_FORCE: bool;
+    /// Obstacle nodes ([`Features::obstacles`]).
+    const OBSTACLES: bool;
+    /// The regularised collision ([`Features::regularized`]).
+    const REGULARIZED: bool;
+}
+
+/// The variant with the parts `FS` (free surface), `RH` (rheology), `BF` (body force), `OB`
+/// (obstacles) and `RG` (regularised collision) compiled in.
+#[derive(Debug, Clone, Copy)]
+pub struct Variant<const FS: bool, const RH: bool, const BF: bool, const OB: bool, const RG: bool>;
+
+impl<const FS: bool, const RH: bool, const BF: bool, const OB: bool, const RG: bool> Switches for Variant<FS, RH, BF, OB, RG> {
+    const FREE_SURFACE: bool = FS;
+    const RHEOLOGY: bool = RH;
+    const BODY_FORCE: bool = BF;
+    const OBSTACLES: bool = OB;
+    const REGULARIZED: bool = RG;
+}
+
+/// Every part compiled in, each taken or not at run time from the parameters: the
+/// reference that every variant equals on the scenes it is built for (`stream_collide_node`).
+pub type AllParts = Variant<true, true, true, true, true>;
+
+/// `with_switches!(features, function, args...)` calls `function::<Variant<..>>(args...)`
+/// with the [`Variant`] of the switched-on parts of `features` ([`Features`]).
+#[macro_export]
+macro_rules! with_switches {
+    ($f:expr, $call:ident, $($arg:expr),* $(,)?) => {{
+        let f: $crate::lbm::features::Features = $f;
+        $crate::with_switches!(@pick [f.free_surface, f.rheology, f.body_force, f.obstacles, f.regularized] [] $call ($($arg),*))
+    }};
+    (@pick [$b:expr $(, $rest:expr)*] [$($done:tt)*] $call:ident $args:tt) => {
+        if $b {
+            $crate::with_switches!(@pick [$($rest),*] [$($done)* true,] $call $args)
+        } else {
+            $crate::with_switches!(@pick [$($rest),*] [$($done)* false,] $call $args)
+        }
+    };
+    (@pick [] [$($done:tt)*] $call:ident ($($arg:expr),*)) => {
+        $call::<$crate::lbm::features::Variant<$($done)*>>($($arg),*)
+    };
+}
+
 /// The stream-collide kernel a scene runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
@@ -105,7 +160,7 @@ impl Kernel {
                 "stream_collide_plain (BGK, constant tau, one population copy in the AA pattern{})",
                 if *forced { ", Guo forcing" } else { "" }
             ),
-            Kernel::General => "stream_collide (general: per-node tau, free surface, obstacles, slip; two population copies)".into(),
+            Kernel::General => "stream_collide (general, two population copies; a variant compiled with the switched-on parts only)".into(),
         }
     }
 }

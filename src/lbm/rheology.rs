@@ -142,6 +142,7 @@ impl Rheology {
     /// [tau_min, tau_max].
     /// `p` is the pressure of the pressure-dependent laws ([`lattice_pressure`] of `rho`, or
     /// the overburden).
+    #[inline(always)]
     pub fn relaxation_time_of_flux(&self, rho: f64, p: f64, q: f64, u_sq: f64, tau_prev: f64) -> f64 {
         let (eta0, s0) = match self.model {
             RheologyModel::Newtonian => (self.eta, 0.0),

@@ -5,6 +5,7 @@
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use crate::lbm::lattice::{equilibrium_by_pairs, feq_dev, guo_by_pairs, neq_flux_by_pairs, norm_of_flux, opp, regularized_neq_post, C, Q};
+use crate::lbm::features::{AllParts, Features, Switches};
 use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
 use crate::lbm::lanes::{Lanes, Real};
@@ -36,14 +37,22 @@ pub struct StreamInput<'a> {
 /// Visits the active nodes `nodes` only ([`crate::lbm::tiles`]): each node streams on its
 /// own ([`pull`]), and [`LANES`] consecutive nodes of the list that all stream collide
 /// together ([`collide`], the same operations per node as one at a time).
+/// Runs the variant compiled with the parts the scene switches on ([`Features`],
+/// [`crate::with_switches`]); [`stream_collide_with`] runs a chosen one.
 pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
+    crate::with_switches!(Features::of(p), stream_collide_with, p, topo, input, nodes, f_out, cell, force)
+}
+
+/// [`stream_collide`] compiled with the parts `S`: a part that `S` leaves out must be off in
+/// `p` (with [`AllParts`] every part is taken or not at run time, as `p` says).
+pub fn stream_collide_with<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
     let out = Out { fo: NodeSlice::new(f_out), c: NodeSlice::new(cell), fl: NodeSlice::new(force) };
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2
-        return for_each_group(nodes, LANES, |group| unsafe { stream_group_avx2(p, topo, input, group, &out) });
+        return for_each_group(nodes, LANES, |group| unsafe { stream_group_avx2::<S>(p, topo, input, group, &out) });
     }
-    for_each_group(nodes, LANES, |group| stream_group(p, topo, input, group, &out));
+    for_each_group(nodes, LANES, |group| stream_group::<S>(p, topo, input, group, &out));
 }
 
 /// What [`stream_collide`] writes, at the nodes of its list.
@@ -60,30 +69,31 @@ struct Out<'a> {
 /// The processor must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn stream_group_avx2(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
-    stream_group(p, topo, input, group, out)
+unsafe fn stream_group_avx2<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
+    stream_group::<S>(p, topo, input, group, out)
 }
 
 /// One group of the list: [`LANES`] nodes that all stream together, else node by node.
 #[inline(always)]
-fn stream_group(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
+fn stream_group<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, group: &[u32], out: &Out) {
     let Out { fo, c, fl } = out;
-    let streams = |n: u32| matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
+    // without a free surface or obstacles every node is liquid
+    let streams = |n: u32| !(S::FREE_SURFACE || S::OBSTACLES) || matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
     if group.len() == LANES && group.iter().all(|&n| streams(n)) {
         let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
         let mut pulled: [Pulled; LANES] = std::array::from_fn(|_| Pulled::default());
-        if !pull_bulk(topo, input, n, &mut pulled) {
+        if !pull_bulk::<S, LANES>(topo, input, n, &mut pulled) {
             for l in 0..LANES {
                 // SAFETY: each node of the list is visited once (NodeSlice)
-                pull(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
+                pull::<S>(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
             }
         }
         // SAFETY: as above
-        unsafe { collide(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
+        unsafe { collide::<S, LANES>(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
     } else {
         for &n in group {
             // SAFETY: as above
-            unsafe { stream_collide_node(p, topo, input, n as usize, fo.at(n as usize), c.at(n as usize), fl.at(n as usize)) };
+            unsafe { stream_collide_node_with::<S>(p, topo, input, n as usize, fo.at(n as usize), c.at(n as usize), fl.at(n as usize)) };
         }
     }
 }
@@ -103,15 +113,22 @@ fn exchange_share(st: u32, fill_self: f64, fill_neighbour: f64) -> f64 {
     }
 }
 
-/// The work of one node (shared by the CPU pass and the tests).
+/// The work of one node with every part compiled in ([`AllParts`]): the reference of the
+/// grouped pass and of its variants (tests).
 pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, fo: &mut [f64; Q], c: &mut CellState, fl: &mut [f64; 6]) {
+    stream_collide_node_with::<AllParts>(p, topo, input, n, fo, c, fl)
+}
+
+/// [`stream_collide_node`] compiled with the parts `S`.
+#[inline(always)]
+fn stream_collide_node_with<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, fo: &mut [f64; Q], c: &mut CellState, fl: &mut [f64; 6]) {
     let ty = input.flags[n] & TYPE_MASK;
     if ty == GAS || ty == SOLID {
         return;
     }
     let mut pulled = [Pulled::default()];
-    pull(p, topo, input, n, c.u, &mut pulled[0]);
-    collide(p, input, [n], &pulled, [fo], [c], [fl]);
+    pull::<S>(p, topo, input, n, c.u, &mut pulled[0]);
+    collide::<S, 1>(p, input, [n], &pulled, [fo], [c], [fl]);
 }
 
 /// What a liquid or interface node gathers from its neighbours: the streamed populations
@@ -141,11 +158,14 @@ pub struct Pulled {
 /// pressure at the node's velocity `u_old` of the last step, the interface mass exchange
 /// and the excess mass of the neighbours.
 #[inline(always)]
-pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], out: &mut Pulled) {
-    let ty = input.flags[n] & TYPE_MASK;
+pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], out: &mut Pulled) {
+    // without a free surface or obstacles every node is liquid, and nothing but the
+    // populations is read
+    let typed = S::FREE_SURFACE || S::OBSTACLES;
+    let ty = if typed { input.flags[n] & TYPE_MASK } else { LIQUID };
     let here = topo.around(n);
     let own = &input.f[n];
-    let fill_self = input.surface[n].fill;
+    let fill_self = if S::FREE_SURFACE { input.surface[n].fill } else { 1.0 };
     let fd = &mut out.fd;
     let mut dm = 0.0;
     let mut excess = 0.0;
@@ -159,15 +179,17 @@ pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old
         let o = opp(i);
         match source {
             Source::Node(s) => {
-                let st = input.flags[s] & TYPE_MASK;
-                excess += input.surface[s].massex;
-                saw_liquid |= st == LIQUID && s != n;
-                if st == INTERFACE {
-                    neighbour_fill += input.surface[s].fill;
-                    interface_links += 1.0;
+                let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
+                if S::FREE_SURFACE {
+                    excess += input.surface[s].massex;
+                    saw_liquid |= st == LIQUID && s != n;
+                    if st == INTERFACE {
+                        neighbour_fill += input.surface[s].fill;
+                        interface_links += 1.0;
+                    }
                 }
                 match st {
-                    SOLID => {
+                    SOLID if S::OBSTACLES => {
                         // half-way bounce-back on an obstacle node; momentum exchange
                         // 2 f_opp(i) c_opp(i) (deviation: the gas pressure is subtracted)
                         fd[i] = own[o];
@@ -176,13 +198,13 @@ pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old
                         }
                         links += 1;
                     }
-                    GAS => {
+                    GAS if S::FREE_SURFACE => {
                         // rebuilt from the gas pressure rho_gas = 1 (physics.md 2.4)
                         fd[i] = feq_dev(i, 1.0, u_old) + feq_dev(o, 1.0, u_old) - own[o];
                     }
                     _ => {
                         fd[i] = input.f[s][i];
-                        if ty == INTERFACE {
+                        if S::FREE_SURFACE && ty == INTERFACE {
                             dm += exchange_share(st, fill_self, input.surface[s].fill) * (input.f[s][i] - own[o]);
                         }
                     }
@@ -201,11 +223,11 @@ pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old
                         }
                     }
                     if let Source::Node(s) = here.step(topo, d) {
-                        let st = input.flags[s] & TYPE_MASK;
+                        let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
                         if st == LIQUID || st == INTERFACE {
                             let sc = p.slip_coefficient;
                             fd[i] = (1.0 - sc) * bounce + sc * input.f[s][k];
-                            if ty == INTERFACE {
+                            if S::FREE_SURFACE && ty == INTERFACE {
                                 dm += exchange_share(st, fill_self, input.surface[s].fill) * sc * (input.f[s][k] - own[o]);
                             }
                         }
@@ -224,8 +246,9 @@ pub fn pull(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old
 /// and the sums run over the directions in the same order as [`pull`]. Returns false,
 /// gathering nothing, when the nodes are not such.
 #[inline(always)]
-fn pull_bulk<const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], out: &mut [Pulled; L]) -> bool {
-    if n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
+fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], out: &mut [Pulled; L]) -> bool {
+    let typed = S::FREE_SURFACE || S::OBSTACLES;
+    if typed && n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
         return false;
     }
     let Some(off) = topo.around(n[0]).upstream_offsets() else { return false };
@@ -233,10 +256,12 @@ fn pull_bulk<const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L]
         return false;
     }
     let source = |l: usize, i: usize| (n[l] as isize + off[i]) as usize;
-    for i in 1..Q {
-        for l in 0..L {
-            if !matches!(input.flags[source(l, i)] & TYPE_MASK, LIQUID | INTERFACE) {
-                return false;
+    if typed {
+        for i in 1..Q {
+            for l in 0..L {
+                if !matches!(input.flags[source(l, i)] & TYPE_MASK, LIQUID | INTERFACE) {
+                    return false;
+                }
             }
         }
     }
@@ -246,13 +271,15 @@ fn pull_bulk<const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L]
     for i in 1..Q {
         for l in 0..L {
             let s = source(l, i);
-            let st = input.flags[s] & TYPE_MASK;
             let q = &mut out[l];
-            q.excess += input.surface[s].massex;
-            q.saw_liquid |= st == LIQUID && s != n[l];
-            if st == INTERFACE {
-                q.neighbour_fill += input.surface[s].fill;
-                q.interface_links += 1.0;
+            if S::FREE_SURFACE {
+                let st = input.flags[s] & TYPE_MASK;
+                q.excess += input.surface[s].massex;
+                q.saw_liquid |= st == LIQUID && s != n[l];
+                if st == INTERFACE {
+                    q.neighbour_fill += input.surface[s].fill;
+                    q.interface_links += 1.0;
+                }
             }
             q.fd[i] = input.f[s][i];
         }
@@ -265,15 +292,15 @@ fn pull_bulk<const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L]
 /// Guo forcing; writes the populations `fo`, the node state `c` and the link forces `fl`.
 /// The lanes run the same operations as one node alone ([`crate::lbm::lanes`]).
 #[inline(always)]
-fn collide<const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
-    let ty = n.map(|n| input.flags[n] & TYPE_MASK);
-    let fill_self = n.map(|n| input.surface[n].fill);
+fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
+    let ty = n.map(|n| if S::FREE_SURFACE || S::OBSTACLES { input.flags[n] & TYPE_MASK } else { LIQUID });
+    let fill_self = n.map(|n| if S::FREE_SURFACE { input.surface[n].fill } else { 1.0 });
     // excess mass handed on by the neighbours goes into the node's mass, never into its
     // populations: an interface cell keeps it, a liquid cell hands it on again in
     // `surface_finalize`, so that it travels through the liquid to the surface without
     // changing any density (the pressure the frictional laws read)
     let mass: [f64; L] = std::array::from_fn(|l| c[l].mass + pulled[l].dm + pulled[l].excess);
-    if let Some(mark) = input.mark {
+    if let (true, Some(mark)) = (S::FREE_SURFACE, input.mark) {
         for l in 0..L {
             let q = &pulled[l];
             if ty[l] == LIQUID && !q.saw_liquid && q.neighbour_fill < FRAGMENT_FILL * q.interface_links {
@@ -282,19 +309,26 @@ fn collide<const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pu
         }
     }
     let k = Lanes::<L>::splat;
-    let gscale = Lanes::<L>::from_fn(|l| if ty[l] == INTERFACE { fill_self[l].clamp(0.0, 1.0) } else { 1.0 });
     let fd: [Lanes<L>; Q] = std::array::from_fn(|i| Lanes::from_fn(|l| pulled[l].fd[i]));
-    let mut sum = fd[0];
-    for f in &fd[1..] {
-        sum += *f;
-    }
-    let rho_est = k(1.0) + sum;
-    let force_density = [k(p.gravity[0]) * rho_est * gscale, k(p.gravity[1]) * rho_est * gscale, k(p.gravity[2]) * rho_est * gscale];
+    let force_density = if S::BODY_FORCE {
+        let mut sum = fd[0];
+        for f in &fd[1..] {
+            sum += *f;
+        }
+        let rho_est = k(1.0) + sum;
+        // an interface cell feels the force on the fraction `fill` of it (a liquid cell: all)
+        let gscale = Lanes::<L>::from_fn(|l| if ty[l] == INTERFACE { fill_self[l].clamp(0.0, 1.0) } else { 1.0 });
+        std::array::from_fn(|a| if S::FREE_SURFACE { k(p.gravity[a]) * rho_est * gscale } else { k(p.gravity[a]) * rho_est })
+    } else {
+        [k(0.0); 3]
+    };
     let (rho, u, eq) = equilibrium_by_pairs(&fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
-    let pi = if r.is_constant() && !p.regularized { [k(0.0); 6] } else { neq_flux_by_pairs(&fd, &eq) };
-    let tau = if r.is_constant() {
+    let rheology = S::RHEOLOGY && !r.is_constant();
+    let regularized = S::REGULARIZED && p.regularized;
+    let pi = if rheology || regularized { neq_flux_by_pairs(&fd, &eq) } else { [k(0.0); 6] };
+    let tau = if !rheology {
         k(r.newtonian_tau())
     } else {
         let q = norm_of_flux(&pi);
@@ -308,11 +342,14 @@ fn collide<const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pu
     };
     let tau_b = p.bulk_tau.map(k).unwrap_or(tau);
     let j_neq = force_density.map(|f| k(-0.5) * f);
-    let source = guo_by_pairs(tau, u, force_density);
+    let source = S::BODY_FORCE.then(|| guo_by_pairs(tau, u, force_density));
     let keep = k(1.0) - k(1.0) / tau;
     for i in 0..Q {
-        let neq_post = if p.regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { keep * (fd[i] - eq[i]) };
-        let v = eq[i] + neq_post + source[i];
+        let neq_post = if regularized { regularized_neq_post(i, &pi, j_neq, tau, tau_b) } else { keep * (fd[i] - eq[i]) };
+        let v = match &source {
+            Some(s) => eq[i] + neq_post + s[i],
+            None => eq[i] + neq_post,
+        };
         for l in 0..L {
             fo[l][i] = v.0[l];
         }
@@ -323,7 +360,7 @@ fn collide<const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pu
         c.tau = tau.0[l];
         c.rho = rho.0[l];
         c.u = [u[0].0[l], u[1].0[l], u[2].0[l]];
-        if q.links > 0 {
+        if S::OBSTACLES && q.links > 0 {
             // an interface cell holds the fraction `fill` of the material its populations
             // stand for: its links carry that fraction of the momentum exchange
             let w = if ty[l] == INTERFACE { fill_self[l].clamp(0.0, 1.0) } else { 1.0 };
