@@ -11,7 +11,7 @@ use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_
 use crate::dem::geometry::{box_contact, Geometry, Wall, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::params::DemParams;
-use super::PARALLEL_MIN;
+use super::on_pool;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
 
 /// One contact of grain i (grain 1) with a partner (grain 2), seen from grain i.
@@ -394,7 +394,7 @@ fn gather_with(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: 
         *count = s.count;
         *overflow = s.overflow;
     };
-    let parallel = g.len() >= PARALLEL_MIN;
+    let parallel = on_pool(g.len());
     let GrainForces { force, torque, damping, contacts: count, overflow, obstacle_force } = out;
     let mc = table_out.max_contacts;
     if parallel {

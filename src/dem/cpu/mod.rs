@@ -21,6 +21,13 @@ pub mod verlet_kick;
 /// (never, until a machine measures otherwise).
 pub const PARALLEL_MIN: usize = usize::MAX;
 
+/// Whether a pass over `grains` grains runs on the rayon pool (from [`PARALLEL_MIN`]).
+#[inline]
+#[allow(clippy::absurd_extreme_comparisons)] // the bound is usize::MAX until measured otherwise
+pub fn on_pool(grains: usize) -> bool {
+    grains >= PARALLEL_MIN
+}
+
 /// From this many grains, with two or more threads, the CPU solver steps with a team of
 /// threads in lockstep (`team`), below [`PARALLEL_MIN`].
 pub const TEAM_MIN: usize = 512;
@@ -55,7 +62,7 @@ pub fn damping_factors(p: &crate::dem::params::DemParams, weights: [f64; 2], rat
 pub fn for_each_grain(x: &mut [[glam::DVec3; 6]], w: &mut [[glam::DVec3; 6]], f: impl Fn(usize, &mut [glam::DVec3; 6], &mut [glam::DVec3; 6]) + Sync + Send) {
     use rayon::prelude::*;
     let body = |(i, (x, w)): (usize, (&mut [glam::DVec3; 6], &mut [glam::DVec3; 6]))| f(i, x, w);
-    if x.len() >= PARALLEL_MIN {
+    if on_pool(x.len()) {
         x.par_iter_mut().zip(w.par_iter_mut()).enumerate().for_each(body);
     } else {
         x.iter_mut().zip(w.iter_mut()).enumerate().for_each(body);

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use super::contact_lanes::{lanes_apply, wall_forces, WallTouch, LANES};
 use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, ContactForce, GrainSum, GrainTerms, PairConstants, SlotWriter};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
-use super::PARALLEL_MIN;
+use super::on_pool;
 use crate::dem::contact_law::rolling_moment;
 use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
 use crate::dem::params::DemParams;
@@ -45,7 +45,7 @@ pub fn pair_forces(p: &DemParams, g: &Grains, list: &mut PairList, results: &mut
     results.resize(list.pairs.len());
     let PairList { springs: [old, new], pairs, constants, .. } = list;
     let PairResults { force, touching: flags, touching_pairs } = results;
-    if g.len() >= PARALLEL_MIN {
+    if on_pool(g.len()) {
         const CHUNK: usize = 64 * LANES;
         force.par_chunks_mut(CHUNK).zip(flags.par_chunks_mut(CHUNK)).zip(new.par_chunks_mut(CHUNK)).enumerate().for_each_init(Vec::new, |touching, (c, ((r, f), e))| {
             let k = c * CHUNK..c * CHUNK + r.len();
@@ -116,7 +116,7 @@ pub fn contacts_from_pairs(
     let obstacle: &mut [DVec3] = if obstacles { obstacle_force } else { &mut [] };
     let slots: &mut [ContactSlot] = if mc > 0 { &mut table_out.slots } else { &mut [] };
     let all = GatherOut { force, torque, damping, count, overflow, obstacle, slots };
-    if g.len() >= PARALLEL_MIN {
+    if on_pool(g.len()) {
         // ranges of 64 grains on the pool (each with its own scratch)
         let mut parts = Vec::new();
         let (mut rest, mut first) = (all, 0);
