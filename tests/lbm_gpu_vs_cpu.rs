@@ -165,3 +165,41 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
         assert!(changed, "the active tiles never followed the material");
     }
 }
+
+/// Each variant of the general pass on the GPU (the pipeline compiled with the scene's
+/// parts through `override` constants) against the CPU's variant: one pass from an evolved
+/// state, then 200 steps from it.
+#[test]
+fn each_gpu_variant_matches_the_cpu_pass() {
+    let Some(ctx) = common::gpu() else { return };
+    for (text, parts) in variant_cases() {
+        let mut base = cpu(&config(&text));
+        base.advance(100).unwrap();
+        let mut c = CpuLbm::new(base.params.clone(), base.state.clone());
+        let mut g = GpuLbm::new(ctx.clone(), base.params.clone(), base.state.clone(), 50).unwrap();
+        let (pc, pg) = (c.partial_step(1), g.partial_step(1).unwrap());
+        let fluid: Vec<usize> = (0..pc.cell.len()).filter(|&i| matches!(base.state.flags[i] & 3, 1 | 2)).collect();
+        let fmax = fluid.iter().flat_map(|&i| (0..19).map(move |q| (i, q))).map(|(i, q)| (pc.f_next[i][q] - pg.f_next[i][q]).abs()).fold(0.0, f64::max);
+        assert!(fmax < 2e-6, "{parts:?}: populations differ by {fmax}");
+        let tmax = fluid.iter().map(|&i| (pc.cell[i].tau - pg.cell[i].tau).abs() / pc.cell[i].tau).fold(0.0, f64::max);
+        assert!(tmax < 1e-3, "{parts:?}: tau differs by {tmax} (relative)");
+        let mmax = fluid.iter().map(|&i| (pc.cell[i].mass - pg.cell[i].mass).abs()).fold(0.0, f64::max);
+        assert!(mmax < 2e-6, "{parts:?}: masses differ by {mmax}");
+        let (mut c, mut g) = (CpuLbm::new(base.params.clone(), base.state.clone()), GpuLbm::new(ctx.clone(), base.params.clone(), base.state.clone(), 50).unwrap());
+        c.advance(200).unwrap();
+        g.advance(200).unwrap();
+        let (fc, fg) = (c.fields().unwrap(), g.fields().unwrap());
+        let both: Vec<usize> = (0..fc.len()).filter(|&i| fc[i].cell_type == 2 && fg[i].cell_type == 2).collect();
+        assert!(both.len() > 150, "{parts:?}: {} liquid nodes", both.len());
+        let umax = both.iter().map(|&i| fc[i].velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()))).fold(0.0, f64::max);
+        let du = both.iter().map(|&i| (0..3).map(|a| (fc[i].velocity[a] - fg[i].velocity[a]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        eprintln!("{parts:?}: 200 steps, velocity difference {du:.2e} of max speed {umax:.2e}");
+        assert!(umax > 0.0 && du < 0.01 * umax, "{parts:?}: velocities differ by {du} (max speed {umax})");
+        if parts[3] {
+            let (lc, lg) = (c.link_forces().unwrap(), g.link_forces().unwrap());
+            let top = lc.iter().map(|l| l[0].abs().max(l[2].abs())).fold(0.0, f64::max);
+            let dl = lc.iter().zip(&lg).map(|(a, b)| (a[0] - b[0]).abs().max((a[2] - b[2]).abs())).fold(0.0, f64::max);
+            assert!(top > 0.0 && dl < 1e-3 * top, "{parts:?}: link forces differ by {dl} of {top}");
+        }
+    }
+}

@@ -4,6 +4,15 @@
 // collision with Guo forcing. CPU twin: src/lbm/cpu/stream_collide.rs.
 // The 19 directions are written out (no dynamic indexing of private arrays).
 
+// The parts of the model this pipeline is built with (src/lbm/features.rs, Switches), set
+// when the pipeline is made: a part that is off is compiled out. Without a free surface or
+// obstacles every node is liquid and only the populations are read.
+override FREE_SURFACE: bool = true;
+override RHEOLOGY: bool = true;
+override BODY_FORCE: bool = true;
+override OBSTACLES: bool = true;
+override REGULARIZED: bool = true;
+
 var<private> acc_dm: f32;
 var<private> acc_ex: f32;
 var<private> acc_force: vec3<f32>;
@@ -30,26 +39,32 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
     let s = step_to(self_pos, -c);
     if (s >= 0) {
         let su = u32(s);
-        let st = flags_src[su] & TYPE_MASK;
-        let nb = cell[su];
-        acc_ex += nb.z;
-        if (st == LIQUID && su != self_n) {
-            saw_liquid = true;
-        } else if (st == INTERFACE) {
-            neighbour_fill += nb.y;
-            interface_links += 1.0;
+        var st = LIQUID;
+        if (FREE_SURFACE || OBSTACLES) {
+            st = flags_src[su] & TYPE_MASK;
         }
-        if (st == SOLID) {
+        var nb = vec4<f32>(0.0);
+        if (FREE_SURFACE) {
+            nb = cell[su];
+            acc_ex += nb.z;
+            if (st == LIQUID && su != self_n) {
+                saw_liquid = true;
+            } else if (st == INTERFACE) {
+                neighbour_fill += nb.y;
+                interface_links += 1.0;
+            }
+        }
+        if (OBSTACLES && st == SOLID) {
             acc_force += 2.0 * own_o * vec3<f32>(-c);
             acc_links += 1u;
             return own_o;
         }
-        if (st == GAS) {
+        if (FREE_SURFACE && st == GAS) {
             let cu = dot(vec3<f32>(c), self_u);
             return 2.0 * w * (4.5 * cu * cu - 1.5 * dot(self_u, self_u)) - own_o;
         }
         let fin = f_load(i, su);
-        if (self_type == INTERFACE) {
+        if (FREE_SURFACE && self_type == INTERFACE) {
             acc_dm += exchange_share(st, nb.y) * (fin - own_o);
         }
         return fin;
@@ -72,12 +87,15 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
     let s2 = step_to(self_pos, d);
     if (s2 >= 0) {
         let su = u32(s2);
-        let st = flags_src[su] & TYPE_MASK;
+        var st = LIQUID;
+        if (FREE_SURFACE || OBSTACLES) {
+            st = flags_src[su] & TYPE_MASK;
+        }
         if (st == LIQUID || st == INTERFACE) {
             let code27 = u32((cr.x + 1) + 3 * (cr.y + 1) + 9 * (cr.z + 1));
             let k = P.dir_of[code27 / 4u][code27 % 4u];
             let fk = f_load(k, su);
-            if (self_type == INTERFACE) {
+            if (FREE_SURFACE && self_type == INTERFACE) {
                 acc_dm += exchange_share(st, cell[su].y) * sc * (fk - own_o);
             }
             return (1.0 - sc) * own_o + sc * fk;
@@ -96,7 +114,10 @@ var<private> inv_tau_b: f32;
 fn collide(fd: f32, w: f32, c: vec3<f32>, drho: f32, u: vec3<f32>, inv_tau: f32, fr: vec3<f32>) -> f32 {
     let cu = dot(c, u);
     let eq = w * (drho + (1.0 + drho) * (3.0 * cu + 4.5 * cu * cu - 1.5 * dot(u, u)));
-    let s = w * (1.0 - 0.5 * inv_tau) * (3.0 * dot(c - u, fr) + 9.0 * cu * dot(c, fr));
+    var s = 0.0;
+    if (BODY_FORCE) {
+        s = w * (1.0 - 0.5 * inv_tau) * (3.0 * dot(c - u, fr) + 9.0 * cu * dot(c, fr));
+    }
     var neq_post = (1.0 - inv_tau) * (fd - eq);
     if (regularized) {
         // deviatoric part relaxed with tau, trace with the bulk time (src/lbm/lattice.rs)
@@ -168,7 +189,10 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= N) {
         return;
     }
-    let ty = flags_src[n] & TYPE_MASK;
+    var ty = LIQUID;
+    if (FREE_SURFACE || OBSTACLES) {
+        ty = flags_src[n] & TYPE_MASK;
+    }
     if (ty == GAS || ty == SOLID) {
         return;
     }
@@ -177,7 +201,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     self_pos = coords(n);
     self_type = ty;
     self_fill = cl.y;
-    self_u = rho_u[n].xyz;
+    if (FREE_SURFACE) {
+        self_u = rho_u[n].xyz;
+    }
     acc_dm = 0.0;
     acc_ex = 0.0;
     acc_force = vec3<f32>(0.0);
@@ -208,14 +234,17 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
 
     // excess mass of the neighbours goes into the mass, never the populations (CPU twin)
     let mass = cl.x + acc_dm + acc_ex;
-    if (P.model.z != 0u && ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links) {
+    if (FREE_SURFACE && P.model.z != 0u && ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links) {
         // the core of a fragment (src/lbm/state.rs FRAGMENT_CORE)
         atomicOr(&mark[n], FRAGMENT_CORE);
     }
     let drho = f0 + (f1 + f2) + (f3 + f4) + (f5 + f6) + (f7 + f8) + (f9 + f10) + (f11 + f12) + (f13 + f14) + (f15 + f16) + (f17 + f18);
     let rho = 1.0 + drho;
-    let gscale = select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
-    let fr = P.gravity.xyz * rho * gscale;
+    var fr = vec3<f32>(0.0);
+    if (BODY_FORCE) {
+        let gscale = select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
+        fr = P.gravity.xyz * rho * gscale;
+    }
     let jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f15 - f16) + (f17 - f18);
     let jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f11 - f12) + (f13 - f14);
     let jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18);
@@ -223,8 +252,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let usq = dot(u, u);
 
     var tau = P.misc.y;
-    regularized = P.model.w != 0u;
-    if (P.model.y == 0u || regularized) {
+    regularized = REGULARIZED && P.model.w != 0u;
+    let rheology = RHEOLOGY && P.model.y == 0u;
+    if (rheology || regularized) {
         // shear rate from the non-equilibrium populations with the previous step's tau
         let n1 = neq(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u);
         let n2 = neq(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u);
@@ -256,7 +286,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
         let ss = pxx * pxx + pyy * pyy + pzz * pzz + 2.0 * (pxy * pxy + pyz * pyz + pxz * pxz);
         pi_d = vec3<f32>(pxx, pyy, pzz);
         pi_o = vec3<f32>(pxy, pyz, pxz);
-        if (P.model.y == 0u) {
+        if (rheology) {
             // the lattice pressure from rho - 1 itself (f32 keeps the 1e-6 signal), or the
             // overburden of the `overburden` pass
             var pr = max(0.0, drho / 3.0);
@@ -291,7 +321,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     cell[n].x = select(mass, rho + acc_ex, ty == LIQUID);
     cell[n].w = tau;
     rho_u[n] = vec4<f32>(u, drho);
-    if (acc_links > 0u) {
+    if (OBSTACLES && acc_links > 0u) {
         // links of an interface cell carry the fraction `fill` of the momentum exchange
         let fw = acc_force * select(1.0, clamp(self_fill, 0.0, 1.0), ty == INTERFACE);
         force[n] = vec4<f32>(fw, 0.0);

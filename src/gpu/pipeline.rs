@@ -60,6 +60,13 @@ pub fn pipelines_of(device: &wgpu::Device, pass: &str, source: String, layout: &
 /// One compute pipeline per entry point of the WGSL `source`, with bind groups 0, 1, ...
 /// of `layouts`.
 pub fn pipelines_with(device: &wgpu::Device, pass: &str, source: String, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]) -> Vec<wgpu::ComputePipeline> {
+    pipelines_overriding(device, pass, source, layouts, entries, &[])
+}
+
+/// [`pipelines_with`] with the values of the shader's `override` constants (name, value;
+/// booleans as 0 or 1): the pipeline is compiled with them, so a branch on a constant that
+/// is off is not in its code.
+pub fn pipelines_overriding(device: &wgpu::Device, pass: &str, source: String, layouts: &[&wgpu::BindGroupLayout], entries: &[&str], constants: &[(&str, f64)]) -> Vec<wgpu::ComputePipeline> {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(pass), source: wgpu::ShaderSource::Wgsl(source.into()) });
     let groups: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|l| Some(*l)).collect();
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -75,7 +82,7 @@ pub fn pipelines_with(device: &wgpu::Device, pass: &str, source: String, layouts
                 layout: Some(&pl),
                 module: &module,
                 entry_point: Some(e),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                 cache: None,
             })
         })

@@ -115,6 +115,19 @@ impl Features {
         }
     }
 
+    /// The `override` constants of `shaders/lbm/stream_collide.wgsl` for these parts (the
+    /// GPU's [`Switches`]): the pipeline is compiled with the parts that are on.
+    pub fn pipeline_constants(&self) -> [(&'static str, f64); 5] {
+        let b = |on: bool| if on { 1.0 } else { 0.0 };
+        [
+            ("FREE_SURFACE", b(self.free_surface)),
+            ("RHEOLOGY", b(self.rheology)),
+            ("BODY_FORCE", b(self.body_force)),
+            ("OBSTACLES", b(self.obstacles)),
+            ("REGULARIZED", b(self.regularized)),
+        ]
+    }
+
     /// The names of the switched-on parts, for `check` and the summary.
     pub fn names(&self) -> Vec<&'static str> {
         let all = [

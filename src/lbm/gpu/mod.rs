@@ -10,7 +10,7 @@ use std::time::Instant;
 use crate::config::{BoundaryKind, RheologyModel};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
-use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_with, storage, BindKind};
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_overriding, pipelines_with, storage, BindKind};
 use crate::gpu::readback::read_buffer;
 use crate::gpu::shaders::lbm_source;
 use crate::gpu::GpuContext;
@@ -293,7 +293,9 @@ impl GpuLbm {
         let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
         let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_with(d, pass, lbm_source(pass), layouts, entries);
         let nodes = [&layout, &layout_nodes];
-        let p_stream = make("stream_collide", &nodes, &["stream_collide"]).remove(0);
+        // the variant with the scene's parts only (src/lbm/features.rs)
+        let parts = crate::lbm::features::Features::of(&params).pipeline_constants();
+        let p_stream = pipelines_overriding(d, "stream_collide", lbm_source("stream_collide"), &nodes, &["stream_collide"], &parts).remove(0);
         let p_surface = make("surface", &nodes, &["surface_mark", "surface_convert", "surface_finalize"]);
         let p_macro = make("macroscopic", &nodes, &["macroscopic"]).remove(0);
         let p_overburden = make("overburden", &nodes, &["overburden"]).remove(0);
