@@ -203,3 +203,62 @@ fn each_gpu_variant_matches_the_cpu_pass() {
         }
     }
 }
+
+/// The general pass with f16 population storage (`lbm.population_storage = "f16"`,
+/// binary16 pairs, `src/lbm/storage.rs`) against the CPU passes fed the same populations
+/// (the f64 state rounded as the storage keeps it): each pass within one binary16 rounding
+/// of every population, with the same marks and types; then 300 steps of the collapse
+/// against the f64 CPU path and the f32 GPU, with the mass kept.
+#[test]
+fn f16_populations_are_the_cpu_passes_within_one_rounding() {
+    use granflow::config::PopulationStorage;
+    use granflow::lbm::storage::f16_rounded;
+    let Some(ctx) = common::gpu() else { return };
+    for rheology in ["model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35", "regularized:model = \"newtonian\"\nviscosity = 0.05"] {
+        let (base, _) = evolved(rheology);
+        let mut p16 = base.params.clone();
+        p16.population_storage = PopulationStorage::F16;
+        let mut st = base.state.clone();
+        st.f.iter_mut().flatten().for_each(|v| *v = f16_rounded(*v));
+        for k in 1..=4 {
+            let mut c = CpuLbm::new(base.params.clone(), st.clone());
+            let mut g = GpuLbm::new(ctx.clone(), p16.clone(), st.clone(), 1).unwrap();
+            let (pc, pg) = (c.partial_step(k), g.partial_step(k).unwrap());
+            let pass = PASSES[k - 1];
+            let fluid: Vec<usize> = (0..pc.cell.len()).filter(|&i| matches!(st.flags[i] & 3, 1 | 2)).collect();
+            // f32 round-off, then one rounding to binary16 (2^-11 of the value)
+            let worst = fluid
+                .iter()
+                .flat_map(|&i| (0..19).map(move |q| (i, q)))
+                .map(|(i, q)| (pc.f_next[i][q] - pg.f_next[i][q]).abs() / (2e-6 + pc.f_next[i][q].abs() * 2f64.powi(-10)))
+                .fold(0.0, f64::max);
+            assert!(worst <= 1.0, "{pass}: populations differ by {worst} of the bound");
+            let mmax = fluid.iter().map(|&i| (pc.cell[i].mass - pg.cell[i].mass).abs()).fold(0.0, f64::max);
+            assert!(mmax < 2e-6, "{pass}: masses differ by {mmax}");
+            if k == 2 || k == 3 {
+                assert_eq!(pc.mark, pg.mark, "{pass}: marks differ");
+            }
+            if k >= 3 {
+                assert_eq!(pc.flags_next, pg.flags_next, "{pass}: new cell types differ");
+            }
+        }
+        let m0 = st.total_mass();
+        let mut c = CpuLbm::new(base.params.clone(), st.clone());
+        let mut g32 = GpuLbm::new(ctx.clone(), base.params.clone(), st.clone(), 100).unwrap();
+        let mut g16 = GpuLbm::new(ctx.clone(), p16.clone(), st.clone(), 100).unwrap();
+        for b in [&mut c as &mut dyn LbmBackend, &mut g32, &mut g16] {
+            b.advance(300).unwrap();
+        }
+        let (fc, f32s, f16s) = (c.fields().unwrap(), g32.fields().unwrap(), g16.fields().unwrap());
+        let liquid: Vec<usize> = (0..fc.len()).filter(|&i| fc[i].cell_type == 2 && f32s[i].cell_type == 2 && f16s[i].cell_type == 2).collect();
+        assert!(liquid.len() > 150, "{} liquid nodes", liquid.len());
+        let umax = liquid.iter().map(|&i| fc[i].velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()))).fold(0.0, f64::max);
+        let differ = |f: &[granflow::lbm::cpu::macroscopic::NodeFields]| liquid.iter().map(|&i| (0..3).map(|a| (fc[i].velocity[a] - f[i].velocity[a]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        let (d32, d16) = (differ(&f32s), differ(&f16s));
+        let types = (0..fc.len()).filter(|&i| fc[i].cell_type != f16s[i].cell_type).count();
+        let dm = (g16.lattice().unwrap().total_mass() - m0) / m0;
+        eprintln!("{rheology:?}: 300 steps, velocity against the CPU: f32 GPU {d32:.2e}, f16 GPU {d16:.2e} of max speed {umax:.2e}; {types} types differ; f16 mass change {dm:.2e}");
+        assert!(umax > 0.0 && d16 < 0.02 * umax, "f16: velocities differ by {d16} (max speed {umax})");
+        assert!(dm.abs() < 1e-5, "f16: mass changed by {dm}");
+    }
+}

@@ -79,7 +79,7 @@ fn the_scene_switches_choose_the_kernel() {
     let pc = granflow::lbm::params::LbmParams::new(&column.config);
     let f = Features::of(&pc);
     assert!(f.free_surface && f.body_force && !f.rheology);
-    assert_eq!(f.kernel(), Kernel::General);
+    assert!(matches!(f.kernel(), Kernel::General { .. }));
     let frictional = config(&collapse(20, 20, 5, 10, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"));
     assert!(Features::of(&granflow::lbm::params::LbmParams::new(&frictional.config)).rheology);
 }

@@ -2,6 +2,7 @@
 //! sizes naga computes for the WGSL structs.
 
 use granflow::dem::gpu::layout::{GpuForce, GpuGrain, GpuSlot, GpuSphere, ParamsU};
+use granflow::config::PopulationStorage;
 use granflow::gpu::shaders::{dem_source, lbm_source, validate, DEM_PASSES, LBM_PASSES};
 
 #[test]
@@ -17,11 +18,14 @@ fn every_dem_shader_validates_with_naga() {
 
 #[test]
 fn every_lbm_shader_validates_with_naga() {
-    for (pass, entries) in LBM_PASSES {
-        let src = lbm_source(pass);
-        let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl: {e}"));
-        for e in entries {
-            assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
+    // each pass with each population storage (shaders/lbm/populations_*.wgsl)
+    for storage in [PopulationStorage::F32, PopulationStorage::F16] {
+        for (pass, entries) in LBM_PASSES {
+            let src = lbm_source(pass, storage);
+            let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl with {storage:?} populations: {e}"));
+            for e in entries {
+                assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
+            }
         }
     }
 }
@@ -55,13 +59,14 @@ fn every_lbm_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".wgsl");
-        assert!(stem == "common" || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+        let storage = ["populations_f32", "populations_f16"].contains(&stem);
+        assert!(stem == "common" || storage || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
     }
 }
 
 #[test]
 fn lbm_params_layout_matches_wgsl() {
-    let (module, _) = validate(&lbm_source("stream_collide")).unwrap();
+    let (module, _) = validate(&lbm_source("stream_collide", PopulationStorage::F32)).unwrap();
     assert_eq!(wgsl_size(&module, "Params") as usize, std::mem::size_of::<granflow::lbm::gpu::LbmParamsU>());
 }
 

@@ -1,6 +1,7 @@
 // LBM common: parameters, bindings, D3Q19 constants, topology (physics.md 2.1, 2.5).
-// Prepended to every LBM pass. Populations are deviations f_i - w_i, stored per direction
-// (f[i * N + node]); node = x + nx (y + ny z). Mirrors src/lbm/{lattice,state}.rs.
+// Prepended to every LBM pass, then the population storage (populations_f32.wgsl or
+// populations_f16.wgsl, src/lbm/storage.rs). Populations are deviations f_i - w_i;
+// node = x + nx (y + ny z). Mirrors src/lbm/{lattice,state}.rs.
 
 struct Params {
     dims: vec4<u32>,      // nx, ny, nz, number of nodes
@@ -27,10 +28,8 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-// populations in two halves, so that no binding holds all 19 (the adapter's binding limit):
-// directions 0..9 in f_src / f_dst, 10..18 in f_src_hi / f_dst_hi (f_load, f_store)
-@group(0) @binding(1) var<storage, read> f_src: array<f32>;
-@group(0) @binding(2) var<storage, read_write> f_dst: array<f32>;
+// populations (bindings 1, 2, 10, 11): populations_f32.wgsl or populations_f16.wgsl, which
+// follow this file and define f_load, f_store_rest, f_store_pair and fields_store
 // flags_src: the types of the step; surface_finalize copies flags_dst over it at the nodes
 // it visits (the CPU path copies them in `CpuLbm::step`)
 @group(0) @binding(3) var<storage, read_write> flags_src: array<u32>;
@@ -45,9 +44,6 @@ struct Params {
 @group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
 // pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
 @group(0) @binding(9) var<storage, read_write> pressure: array<f32>;
-@group(0) @binding(10) var<storage, read> f_src_hi: array<f32>;
-@group(0) @binding(11) var<storage, read_write> f_dst_hi: array<f32>;
-
 // Active tiles (group 1, src/lbm/tiles.rs; passes `tiles_rebuild`, `tiles_args` in
 // tiles.wgsl). active_tiles[0 .. count): the tiles the node passes visit, in no order.
 @group(1) @binding(0) var<storage, read_write> active_tiles: array<u32>;
@@ -56,28 +52,6 @@ struct Params {
 @group(1) @binding(1) var<storage, read_write> tile_state: array<atomic<u32>>;
 // holds[t]: stamp of the last step after which tile t held liquid or interface cells
 @group(1) @binding(2) var<storage, read_write> holds: array<atomic<u32>>;
-
-// Directions in the first half of the populations (src/lbm/gpu/mod.rs LOW_DIRECTIONS).
-const F_LO: u32 = 10u;
-
-// The population of direction i at node n before the step.
-fn f_load(i: u32, n: u32) -> f32 {
-    let N = P.dims.w;
-    if (i < F_LO) {
-        return f_src[i * N + n];
-    }
-    return f_src_hi[(i - F_LO) * N + n];
-}
-
-// Write the population of direction i at node n after the step.
-fn f_store(i: u32, n: u32, v: f32) {
-    let N = P.dims.w;
-    if (i < F_LO) {
-        f_dst[i * N + n] = v;
-    } else {
-        f_dst_hi[(i - F_LO) * N + n] = v;
-    }
-}
 
 const GAS: u32 = 0u;
 const INTERFACE: u32 = 1u;

@@ -1,18 +1,7 @@
 // macroscopic: output fields in SI units. CPU twin: src/lbm/cpu/macroscopic.rs.
-// The fields go into the population copy that the next step writes (f_dst, free between
-// steps): eight values per node, (u [m/s], p [Pa]) and (eta [Pa s], fill, type, mass [kg]).
-
-fn fields_store(n: u32, a: vec4<f32>, b: vec4<f32>) {
-    let k = 8u * n;
-    f_dst[k] = a.x;
-    f_dst[k + 1u] = a.y;
-    f_dst[k + 2u] = a.z;
-    f_dst[k + 3u] = a.w;
-    f_dst[k + 4u] = b.x;
-    f_dst[k + 5u] = b.y;
-    f_dst[k + 6u] = b.z;
-    f_dst[k + 7u] = b.w;
-}
+// The fields go into the population copy that the next step writes (free between steps;
+// `fields_store` of the population storage): eight values per node, (u [m/s], p [Pa]) and
+// (eta [Pa s], fill, type, mass [kg]).
 
 // The excess a node hands on and its receivers take up next step (src/lbm/state.rs node_mass).
 fn pending_excess(n: u32, massex: f32) -> f32 {

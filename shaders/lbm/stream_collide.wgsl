@@ -298,25 +298,34 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let it = 1.0 / tau;
     inv_tau_b = select(it, 1.0 / P.misc2.w, P.misc2.w > 0.0);
-    f_store(0u, n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
-    f_store(1u, n, collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr));
-    f_store(2u, n, collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr));
-    f_store(3u, n, collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr));
-    f_store(4u, n, collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr));
-    f_store(5u, n, collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr));
-    f_store(6u, n, collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr));
-    f_store(7u, n, collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr));
-    f_store(8u, n, collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr));
-    f_store(9u, n, collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr));
-    f_store(10u, n, collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr));
-    f_store(11u, n, collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr));
-    f_store(12u, n, collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr));
-    f_store(13u, n, collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr));
-    f_store(14u, n, collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr));
-    f_store(15u, n, collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr));
-    f_store(16u, n, collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr));
-    f_store(17u, n, collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr));
-    f_store(18u, n, collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
+    f_store_rest(n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
+    f_store_pair(1u, n,
+        collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr),
+        collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr));
+    f_store_pair(3u, n,
+        collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr),
+        collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr));
+    f_store_pair(5u, n,
+        collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr),
+        collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr));
+    f_store_pair(7u, n,
+        collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr),
+        collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr));
+    f_store_pair(9u, n,
+        collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr),
+        collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr));
+    f_store_pair(11u, n,
+        collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr),
+        collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr));
+    f_store_pair(13u, n,
+        collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr),
+        collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr));
+    f_store_pair(15u, n,
+        collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr),
+        collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr));
+    f_store_pair(17u, n,
+        collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr),
+        collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
 
     cell[n].x = select(mass, rho + acc_ex, ty == LIQUID);
     cell[n].w = tau;

@@ -120,14 +120,10 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         drho /= k;
         u /= k;
         tau /= k;
-        for (var i = 0u; i < 19u; i++) {
-            var wi = WE;
-            if (i == 0u) {
-                wi = W0;
-            } else if (i < 7u) {
-                wi = WF;
-            }
-            f_store(i, n, feq_dev(wi, vec3<f32>(dir(i)), drho, u));
+        f_store_rest(n, feq_dev(W0, vec3<f32>(0.0), drho, u));
+        for (var i = 1u; i < 19u; i += 2u) {
+            let wi = select(WE, WF, i < 7u);
+            f_store_pair(i, n, feq_dev(wi, vec3<f32>(dir(i)), drho, u), feq_dev(wi, vec3<f32>(dir(i + 1u)), drho, u));
         }
         rho_u[n] = vec4<f32>(u, drho);
         // cell[n].x keeps the mass a lone droplet may have left in this gas cell

@@ -75,6 +75,12 @@ pub struct LbmConfig {
     /// tau (as BGK). A tau_b near 1 damps the acoustic waves of a low-Mach run without
     /// touching the shear viscosity the rheology sets.
     pub bulk_relaxation_time: Option<f64>,
+    /// How the GPU stores the populations of the general pass: `f32`, or `f16` (IEEE
+    /// binary16 of the deviation f_i - w_i scaled by [`crate::lbm::storage::F16_SCALE`],
+    /// two directions per 32-bit word, as FluidX3D's FP16S): half the population memory
+    /// and traffic, at a rounding of 2^-11 of each deviation per step. The CPU path keeps
+    /// f64 (it is the reference) and refuses `f16`.
+    pub population_storage: PopulationStorage,
     /// Fill / empty margin k of the free surface: an interface cell fills above
     /// (1 + k) rho and empties below -k rho.
     pub mass_margin: f64,
@@ -108,6 +114,7 @@ impl Default for LbmConfig {
             initial_velocity: [0.0; 3],
             collision: CollisionKind::Bgk,
             bulk_relaxation_time: None,
+            population_storage: PopulationStorage::F32,
             mass_margin: 1e-3,
             mach_limit: 0.3,
             force_window: 0.005,
@@ -127,4 +134,14 @@ pub enum CollisionKind {
     Bgk,
     /// Regularised BGK: f = f_eq + (1 - 1/tau) f_neq(Pi) + S.
     Regularized,
+}
+
+/// Number format of the GPU's population copies (`lbm.population_storage`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PopulationStorage {
+    /// One f32 per population (76 B per copy and node).
+    F32,
+    /// One IEEE binary16 per population, scaled, two per word (40 B per copy and node).
+    F16,
 }

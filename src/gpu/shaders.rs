@@ -1,5 +1,7 @@
 //! Shader sources: each DEM pass is `shaders/dem/common.wgsl` followed by the pass file,
-//! each LBM pass `shaders/lbm/common.wgsl` followed by the pass file.
+//! each LBM pass `shaders/lbm/common.wgsl`, the population storage and the pass file.
+
+use crate::config::PopulationStorage;
 
 /// The DEM passes: (file stem, entry points).
 pub const DEM_PASSES: [(&str, &[&str]); 6] = [
@@ -38,8 +40,17 @@ pub const LBM_PASSES: [(&str, &[&str]); 5] = [
 
 const LBM_COMMON: &str = include_str!("../../shaders/lbm/common.wgsl");
 
-/// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl` followed by the pass file.
-pub fn lbm_source(pass: &str) -> String {
+/// The population storage of the LBM passes ([`crate::lbm::storage`]).
+pub fn lbm_populations(s: PopulationStorage) -> &'static str {
+    match s {
+        PopulationStorage::F32 => include_str!("../../shaders/lbm/populations_f32.wgsl"),
+        PopulationStorage::F16 => include_str!("../../shaders/lbm/populations_f16.wgsl"),
+    }
+}
+
+/// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl`, the population storage
+/// `s` ([`lbm_populations`]), then the pass file.
+pub fn lbm_source(pass: &str, s: PopulationStorage) -> String {
     let body = match pass {
         "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
         "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
@@ -48,13 +59,17 @@ pub fn lbm_source(pass: &str) -> String {
         "tiles" => include_str!("../../shaders/lbm/tiles.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
-    format!("{LBM_COMMON}\n{body}")
+    format!("{LBM_COMMON}\n{}\n{body}", lbm_populations(s))
 }
 
 /// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.
+/// Beyond naga's default capabilities it allows `pack2x16float` / `unpack2x16float` (the
+/// f16 population storage): core WGSL, which wgpu grants where the adapter has the
+/// downlevel flag `SHADER_F16_IN_F32` (every Vulkan, Metal and DX12 adapter).
 pub fn validate(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), String> {
     let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+    let caps = naga::valid::Capabilities::default() | naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32;
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
         .validate(&module)
         .map_err(|e| e.emit_to_string(source))?;
     Ok((module, info))

@@ -2,7 +2,7 @@
 //! follows from them (FluidX3D's feature switches): a part that is off costs nothing,
 //! because the kernel that runs was built without it.
 
-use crate::config::BoundaryKind;
+use crate::config::{BoundaryKind, PopulationStorage};
 
 use super::params::LbmParams;
 
@@ -21,6 +21,10 @@ pub struct Features {
     pub slip_faces: bool,
     /// The regularised collision (`lbm.collision = "regularized"`).
     pub regularized: bool,
+    /// The GPU stores the populations as f16 pairs (`lbm.population_storage = "f16"`,
+    /// [`super::storage`]): a number format, not a part of the model, but only the
+    /// general pass has it.
+    pub f16_storage: bool,
 }
 
 /// The parts of the model a variant of the general stream-collide pass is compiled with
@@ -88,9 +92,12 @@ pub enum Kernel {
         /// Guo's forcing on.
         forced: bool,
     },
-    /// Everything else: the general pass with two population copies
-    /// ([`super::cpu::stream_collide`]).
-    General,
+    /// Everything else, and every scene with f16 storage: the general pass with two
+    /// population copies ([`super::cpu::stream_collide`]).
+    General {
+        /// How the GPU stores the populations ([`super::storage`]).
+        storage: PopulationStorage,
+    },
 }
 
 impl Features {
@@ -103,13 +110,14 @@ impl Features {
             obstacles: p.obstacles,
             slip_faces: p.slip_coefficient > 0.0 && p.boundaries.contains(&BoundaryKind::Slip),
             regularized: p.regularized,
+            f16_storage: p.population_storage == crate::config::PopulationStorage::F16,
         }
     }
 
     /// The kernel that runs these parts and nothing else.
     pub fn kernel(&self) -> Kernel {
-        if self.free_surface || self.rheology || self.obstacles || self.slip_faces || self.regularized {
-            Kernel::General
+        if self.free_surface || self.rheology || self.obstacles || self.slip_faces || self.regularized || self.f16_storage {
+            Kernel::General { storage: if self.f16_storage { PopulationStorage::F16 } else { PopulationStorage::F32 } }
         } else {
             Kernel::Plain { forced: self.body_force }
         }
@@ -149,7 +157,7 @@ impl Kernel {
     pub fn gpu_bytes_per_node(&self, obstacles: bool) -> u64 {
         match self {
             Kernel::Plain { .. } => super::gpu::plain::PLAIN_BYTES_PER_NODE,
-            Kernel::General => super::gpu::general_bytes_per_node(obstacles),
+            Kernel::General { storage } => super::gpu::general_bytes_per_node(obstacles, *storage),
         }
     }
 
@@ -162,7 +170,7 @@ impl Kernel {
         let state = (std::mem::size_of::<CellState>() + std::mem::size_of::<Surface>()) as u64;
         match self {
             Kernel::Plain { .. } => q * 8 + 4 + std::mem::size_of::<Surface>() as u64,
-            Kernel::General => 2 * q * 8 + 2 * 4 + state + 6 * 8 + 4 + 4,
+            Kernel::General { .. } => 2 * q * 8 + 2 * 4 + state + 6 * 8 + 4 + 4,
         }
     }
 
@@ -173,7 +181,10 @@ impl Kernel {
                 "stream_collide_plain (BGK, constant tau, one population copy in the AA pattern{})",
                 if *forced { ", Guo forcing" } else { "" }
             ),
-            Kernel::General => "stream_collide (general, two population copies; a variant compiled with the switched-on parts only)".into(),
+            Kernel::General { storage } => format!(
+                "stream_collide (general, two population copies{}; a variant compiled with the switched-on parts only)",
+                if *storage == PopulationStorage::F16 { " of f16 pairs on the GPU" } else { "" }
+            ),
         }
     }
 }

@@ -10,6 +10,7 @@
 //! - [`cpu`]: the CPU reference, one function per GPU pass;
 //! - [`gpu`]: the WGSL driver;
 //! - [`tiles`]: the active tiles a free-surface step visits;
+//! - [`storage`]: how the GPU stores the populations (f32, or f16 pairs);
 //! - [`step`]: a step as a list of passes, the backend interface;
 //! - [`measure`]: H, L, mass, energies from the fields;
 //! - [`run`]: the LBM's glue to the run driver;
@@ -27,4 +28,5 @@ pub mod rheology;
 pub mod run;
 pub mod state;
 pub mod step;
+pub mod storage;
 pub mod tiles;

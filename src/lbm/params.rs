@@ -35,6 +35,8 @@ pub struct LbmParams {
     pub mach_limit: f64,
     /// The scene has obstacles (solid nodes with bounce-back links).
     pub obstacles: bool,
+    /// Number format of the GPU's population copies ([`super::storage`]).
+    pub population_storage: crate::config::PopulationStorage,
 }
 
 impl LbmParams {
@@ -59,6 +61,7 @@ impl LbmParams {
             initial_velocity: l.initial_velocity.map(|u| units.velocity_to_lattice(u)),
             mach_limit: l.mach_limit,
             obstacles: !c.obstacles.is_empty(),
+            population_storage: l.population_storage,
         }
     }
 
@@ -235,5 +238,5 @@ pub fn validate(c: &Config) -> Result<(), String> {
 /// kernel: the general kernel's state plus the output fields of two samples (the last good
 /// one and the new one).
 pub fn host_bytes_per_node() -> u64 {
-    super::features::Kernel::General.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64
+    super::features::Kernel::General { storage: crate::config::PopulationStorage::F32 }.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64
 }

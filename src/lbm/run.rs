@@ -17,7 +17,7 @@ use super::state::{obstacle_of, Lattice, Source, Topology, SOLID, TYPE_MASK};
 use super::features::{Features, Kernel};
 use super::lattice::Q;
 use super::step::{passes, CpuLbm, LbmBackend, PlainCpuLbm};
-use crate::config::LoadedConfig;
+use crate::config::{LoadedConfig, PopulationStorage};
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::output::fluid_vti::fluid_frame;
@@ -82,8 +82,9 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
         {
             let k = Features::of(p).kernel();
             format!(
-                "memory per node: GPU {} B (f32), CPU path {} B (f64); this lattice: GPU {:.1} MiB, host {:.1} MiB",
+                "memory per node: GPU {} B ({}), CPU path {} B (f64); this lattice: GPU {:.1} MiB, host {:.1} MiB",
                 k.gpu_bytes_per_node(p.obstacles),
+                if p.population_storage == PopulationStorage::F16 { "f16 populations" } else { "f32" },
                 k.host_bytes_per_node(),
                 d.gpu_bytes as f64 / 1048576.0,
                 (p.nodes() as u64 * k.host_bytes_per_node()) as f64 / 1048576.0
@@ -122,7 +123,7 @@ fn adapter_fit(p: &LbmParams) -> Vec<String> {
             let binding = lim.max_storage_buffer_binding_size;
             let largest = match kernel {
                 Kernel::Plain { .. } => binding.min(1 << 33) / 4,
-                Kernel::General => binding / (Q as u64 * 4),
+                Kernel::General { storage } => binding / super::gpu::largest_binding_bytes_per_node(p.obstacles, storage),
             };
             let fits = if (p.nodes() as u64) <= largest { "fits" } else { "does NOT fit" };
             format!(
@@ -255,7 +256,12 @@ fn make_backend(opts: &RunOptions, params: &LbmParams, lattice: Lattice, steps_p
     Ok(match opts.backend {
         Backend::Cpu => match Features::of(params).kernel() {
             Kernel::Plain { .. } => Box::new(PlainCpuLbm::new(params.clone(), lattice)),
-            Kernel::General => Box::new(CpuLbm::new(params.clone(), lattice)),
+            Kernel::General { storage: PopulationStorage::F16 } => {
+                return Err(Error::Config(
+                    "key `lbm.population_storage` = \"f16\": the CPU path keeps its populations in f64 (it is the reference); f16 storage is for the GPU path (--backend gpu), or set \"f32\"".into(),
+                ))
+            }
+            Kernel::General { .. } => Box::new(CpuLbm::new(params.clone(), lattice)),
         },
         Backend::Gpu if matches!(Features::of(params).kernel(), Kernel::Plain { .. }) => {
             Box::new(super::gpu::plain::GpuPlainLbm::open(opts.adapter.as_deref(), params.clone(), lattice, steps_per_submit)?)

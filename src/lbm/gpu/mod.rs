@@ -7,7 +7,7 @@ pub mod plain;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::config::{BoundaryKind, RheologyModel};
+use crate::config::{BoundaryKind, PopulationStorage, RheologyModel};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
 use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_overriding, pipelines_with, storage, BindKind};
@@ -20,6 +20,7 @@ use super::lattice::Q;
 use super::params::LbmParams;
 use super::state::{CellState, Lattice, Surface, INTERFACE, LIQUID};
 use super::step::LbmBackend;
+use super::storage;
 use super::tiles::Tiles;
 
 /// The uniform parameters of every LBM pass (`struct Params` in `shaders/lbm/common.wgsl`).
@@ -115,24 +116,25 @@ impl LbmParamsU {
 /// the tile passes 4, with their dispatch arguments).
 pub const STORAGE_BUFFERS: u32 = 15;
 
-/// Directions in the first of the two population buffers (`F_LO` in
-/// `shaders/lbm/common.wgsl`): no binding holds all 19, so a lattice twice as large fits
-/// the adapter's binding limit.
-pub const LOW_DIRECTIONS: usize = 10;
+/// Bytes per node of the general pass's largest binding: the first buffer of a population
+/// copy (no binding holds all 19 directions, [`super::storage`]), the node state (a vec4),
+/// or with obstacles the link forces (two vec4).
+pub fn largest_binding_bytes_per_node(obstacles: bool, s: PopulationStorage) -> u64 {
+    storage::low_buffer_bytes_per_node(s).max(16).max(if obstacles { 32 } else { 0 })
+}
 
-/// What the LBM needs of the device: the largest binding is the first half of the
-/// populations (the link forces, 32 B per node with obstacles, are smaller).
+/// What the LBM needs of the device: its largest binding ([`largest_binding_bytes_per_node`]).
 pub fn needs(p: &LbmParams) -> Needs {
     let n = p.nodes() as u64;
-    Needs { max_binding_bytes: (n * LOW_DIRECTIONS as u64 * 4).max(n * 32), storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
+    Needs { max_binding_bytes: n * largest_binding_bytes_per_node(p.obstacles, p.population_storage), storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
 }
 
 /// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): two population copies (2 x 19
-/// f32), the two type words and the mark word, cell and rho_u (vec4 each), and the link
-/// forces (2 x vec4) where there are obstacles. The output fields use the population copy
-/// that the next step writes; the active tiles add 8 B per tile.
-pub fn general_bytes_per_node(obstacles: bool) -> u64 {
-    2 * Q as u64 * 4 + 3 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
+/// f32, or 2 x 10 words of f16 pairs), the two type words and the mark word, cell and rho_u
+/// (vec4 each), and the link forces (2 x vec4) where there are obstacles. The output fields
+/// use the population copy that the next step writes; the active tiles add 8 B per tile.
+pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage) -> u64 {
+    2 * storage::copy_bytes_per_node(s) + 3 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
 }
 
 /// A pass of one LBM step, for running passes one at a time in tests.
@@ -197,17 +199,6 @@ pub struct GpuLbm {
     seconds: f64,
 }
 
-fn f_to_gpu(l: &Lattice) -> Vec<f32> {
-    let n = l.f.len();
-    let mut v = vec![0f32; Q * n];
-    for (node, f) in l.f.iter().enumerate() {
-        for i in 0..Q {
-            v[i * n + node] = f[i] as f32;
-        }
-    }
-    v
-}
-
 impl GpuLbm {
     /// Upload a lattice and build the pipelines; with a free surface a step visits the
     /// active tiles only ([`Tiles`]).
@@ -225,6 +216,12 @@ impl GpuLbm {
     fn with_tiles(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32, tiles_on: bool) -> Result<Self> {
         let d = &ctx.device;
         let n = lattice.topo.len();
+        if params.population_storage == PopulationStorage::F16 && !ctx.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::SHADER_F16_IN_F32) {
+            return Err(Error::Gpu(format!(
+                "lbm.population_storage = \"f16\" needs pack2x16float in shaders (downlevel flag SHADER_F16_IN_F32), which adapter {} lacks: set \"f32\"",
+                ctx.describe()
+            )));
+        }
         let mut pu = LbmParamsU::new(&params);
         pu.tiles[3] = u32::from(tiles_on);
         let buf_params = d.create_buffer(&wgpu::BufferDescriptor {
@@ -234,9 +231,8 @@ impl GpuLbm {
             mapped_at_creation: false,
         });
         ctx.queue.write_buffer(&buf_params, 0, bytemuck::bytes_of(&pu));
-        let fv = f_to_gpu(&lattice);
-        let (lo, hi) = fv.split_at(LOW_DIRECTIONS * n);
-        let halves = |k: usize| [storage(d, &format!("f{k} lo"), bytemuck::cast_slice(lo)), storage(d, &format!("f{k} hi"), bytemuck::cast_slice(hi))];
+        let (lo, hi) = storage::encode(params.population_storage, &lattice.f);
+        let halves = |k: usize| [storage(d, &format!("f{k} lo"), bytemuck::cast_slice(&lo)), storage(d, &format!("f{k} hi"), bytemuck::cast_slice(&hi))];
         let f = [halves(0), halves(1)];
         let flags = [storage(d, "flags0", bytemuck::cast_slice(&lattice.flags)), storage(d, "flags1", bytemuck::cast_slice(&lattice.flags))];
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
@@ -291,11 +287,12 @@ impl GpuLbm {
         let layout_nodes = bind_layout(d, "lbm tiles", &[ReadWrite, ReadWrite, ReadWrite]);
         let layout_list = bind_layout(d, "lbm tile list", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
-        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_with(d, pass, lbm_source(pass), layouts, entries);
+        let stored = params.population_storage;
+        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_with(d, pass, lbm_source(pass, stored), layouts, entries);
         let nodes = [&layout, &layout_nodes];
         // the variant with the scene's parts only (src/lbm/features.rs)
         let parts = crate::lbm::features::Features::of(&params).pipeline_constants();
-        let p_stream = pipelines_overriding(d, "stream_collide", lbm_source("stream_collide"), &nodes, &["stream_collide"], &parts).remove(0);
+        let p_stream = pipelines_overriding(d, "stream_collide", lbm_source("stream_collide", stored), &nodes, &["stream_collide"], &parts).remove(0);
         let p_surface = make("surface", &nodes, &["surface_mark", "surface_convert", "surface_finalize"]);
         let p_macro = make("macroscopic", &nodes, &["macroscopic"]).remove(0);
         let p_overburden = make("overburden", &nodes, &["overburden"]).remove(0);
@@ -418,19 +415,24 @@ impl GpuLbm {
         }
         self.ctx.queue.submit([enc.finish()]);
         self.wait()?;
-        let fv = self.read_populations(1 - self.parity)?;
+        let f_next = self.read_populations(1 - self.parity)?;
         let flags_next: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[1])?;
         let mark: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.mark)?;
         let (cell, surface) = self.read_cells()?;
-        Ok(super::step::StepProbe { f_next: f_from_gpu(&fv, self.n), flags_next, mark, cell, surface })
+        Ok(super::step::StepProbe { f_next, flags_next, mark, cell, surface })
     }
 
-    /// Copy `k` of the populations, both halves, direction-major.
-    fn read_populations(&self, k: usize) -> Result<Vec<f32>> {
-        let mut v: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][0])?;
-        let hi: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][1])?;
-        v.extend(hi);
-        Ok(v)
+    /// The words of copy `k` of the populations, both buffers.
+    fn read_copy(&self, k: usize) -> Result<(Vec<u32>, Vec<u32>)> {
+        let lo: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][0])?;
+        let hi: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[k][1])?;
+        Ok((lo, hi))
+    }
+
+    /// Copy `k` of the populations, decoded ([`storage::decode`]).
+    fn read_populations(&self, k: usize) -> Result<Vec<[f64; Q]>> {
+        let (lo, hi) = self.read_copy(k)?;
+        Ok(storage::decode(self.params.population_storage, &lo, &hi, self.n))
     }
 
     fn wait(&self) -> Result<()> {
@@ -448,10 +450,6 @@ impl GpuLbm {
         let surf = c.iter().map(|c| Surface { fill: c[1] as f64, massex: c[2] as f64 }).collect();
         Ok((cells, surf))
     }
-}
-
-fn f_from_gpu(v: &[f32], n: usize) -> Vec<[f64; Q]> {
-    (0..n).map(|node| std::array::from_fn(|i| v[i * n + node] as f64)).collect()
 }
 
 fn cells_to_gpu(l: &Lattice) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
@@ -474,11 +472,11 @@ impl LbmBackend for GpuLbm {
         Ok(())
     }
     fn lattice(&mut self) -> Result<Lattice> {
-        let fv = self.read_populations(self.parity)?;
+        let f = self.read_populations(self.parity)?;
         let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[0])?;
         let (cell, surface) = self.read_cells()?;
         let force = self.link_forces()?;
-        Ok(Lattice { topo: self.like.topo, f: f_from_gpu(&fv, self.n), flags, cell, surface, force })
+        Ok(Lattice { topo: self.like.topo, f, flags, cell, surface, force })
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("macroscopic") });
@@ -492,12 +490,14 @@ impl LbmBackend for GpuLbm {
         }
         self.ctx.queue.submit([enc.finish()]);
         // the pass wrote them into the copy the next step writes
-        let v: Vec<f32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.f[1 - self.parity][0])?;
+        let (lo, hi) = self.read_copy(1 - self.parity)?;
         let n = self.n;
         let units = self.params.units;
+        let stored = self.params.population_storage;
         Ok((0..n)
             .map(|k| {
-                let (a, b) = (&v[8 * k..8 * k + 4], &v[8 * k + 4..8 * k + 8]);
+                let v = storage::fields_of(stored, &lo, &hi, k);
+                let (a, b) = (&v[..4], &v[4..]);
                 let ty = b[2] as u32;
                 NodeFields {
                     velocity: [a[0] as f64, a[1] as f64, a[2] as f64],
