@@ -178,6 +178,8 @@ fn default_out(config: &std::path::Path) -> PathBuf {
 /// Run the scene with the solver its config switches on.
 fn run_scene(l: &LoadedConfig, opts: &RunOptions) -> Result<Finished> {
     if l.config.solvers.lbm {
+        // refused before the run folder is made
+        lbm_run::check_backend(&lbm_run::derive(l).params, opts.backend)?;
         run::execute(l, opts, lbm_run::LbmRun::open)?.1
     } else {
         run::execute(l, opts, dem_run::DemRun::open)?.1

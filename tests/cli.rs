@@ -231,4 +231,27 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
             }
         }
     }
+    // f16 population storage: refused on the CPU path before anything is written; on the
+    // GPU the same deposit as f32 within a cell
+    let f16 = [small_lbm_sets(), vec!["lbm.population_storage=\"f16\"".to_string()]].concat();
+    let out_dir = dir.path().join("lbm_cpu_f16");
+    let out = run(&with_sets(vec!["run".into(), cfg.clone(), "--backend".into(), "cpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &f16));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(granflow::error::exit_code::CONFIG as i32), "{err}");
+    assert!(err.contains("lbm.population_storage") && err.contains("f16") && err.contains("--backend gpu"), "{err}");
+    assert!(!out_dir.exists(), "a refused run writes nothing");
+    let text = String::from_utf8_lossy(&run(&with_sets(vec!["check".into(), cfg.clone()], &f16)).stdout).to_string();
+    assert!(text.contains("memory per node: GPU 156 B (f16 populations)") && text.contains("f16 pairs"), "{text}");
+    if common::gpu().is_some() {
+        let out_dir = dir.path().join("lbm_gpu_f16");
+        let out = run(&with_sets(vec!["run".into(), cfg.clone(), "--backend".into(), "gpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &f16));
+        assert!(out.status.success(), "f16: {}", String::from_utf8_lossy(&out.stderr));
+        let summary = |d: &str| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(dir.path().join(d).join("summary.json")).unwrap()).unwrap() };
+        let (s16, s32) = (summary("lbm_gpu_f16"), summary("lbm_gpu"));
+        for k in ["H_f", "L_f"] {
+            let (a, b) = (s16[k].as_f64().unwrap(), s32[k].as_f64().unwrap());
+            assert!((a - b).abs() <= 8e-3, "{k}: f16 {a} m, f32 {b} m");
+        }
+        assert!(s16["mass_relative_change"].as_f64().unwrap().abs() < 1e-4, "{s16}");
+    }
 }

@@ -252,15 +252,21 @@ pub struct LbmSummary {
 /// potential energy, that `summary.json` reports as `energy_growth`.
 pub const ENERGY_GROWTH_TOLERANCE: f64 = 0.01;
 
+/// Refuse what a backend cannot run: f16 population storage on the CPU path.
+pub fn check_backend(params: &LbmParams, backend: Backend) -> Result<()> {
+    if backend == Backend::Cpu && params.population_storage == PopulationStorage::F16 {
+        return Err(Error::Config(
+            "key `lbm.population_storage` = \"f16\": the CPU path keeps its populations in f64 (it is the reference); f16 storage is for the GPU path (--backend gpu), or set \"f32\"".into(),
+        ));
+    }
+    Ok(())
+}
+
 fn make_backend(opts: &RunOptions, params: &LbmParams, lattice: Lattice, steps_per_submit: u32) -> Result<Box<dyn LbmBackend>> {
+    check_backend(params, opts.backend)?;
     Ok(match opts.backend {
         Backend::Cpu => match Features::of(params).kernel() {
             Kernel::Plain { .. } => Box::new(PlainCpuLbm::new(params.clone(), lattice)),
-            Kernel::General { storage: PopulationStorage::F16 } => {
-                return Err(Error::Config(
-                    "key `lbm.population_storage` = \"f16\": the CPU path keeps its populations in f64 (it is the reference); f16 storage is for the GPU path (--backend gpu), or set \"f32\"".into(),
-                ))
-            }
             Kernel::General { .. } => Box::new(CpuLbm::new(params.clone(), lattice)),
         },
         Backend::Gpu if matches!(Features::of(params).kernel(), Kernel::Plain { .. }) => {
