@@ -27,8 +27,18 @@ fn f_load(i: u32, n: u32) -> f32 {
     return select(h.x, h.y, i > 0u && (i & 1u) == 0u) * (1.0 / F_SCALE);
 }
 
+// x rounded to the nearest binary16 value, ties to even (the host's `half` crate): the
+// quantum is 2^(e - 11) for x = m 2^e with m in [0.5, 1), and 2^-24 below the normal
+// range. Every operation is exact in f32, so pack2x16float, whose rounding WGSL leaves to
+// the adapter, receives a value it holds exactly.
+fn f16_nearest(x: f32) -> f32 {
+    let k = max(frexp(x).exp - 11, -24);
+    return ldexp(round(ldexp(x, -k)), k);
+}
+
 fn f_pack(a: f32, b: f32) -> u32 {
-    return pack2x16float(clamp(vec2<f32>(a, b) * F_SCALE, vec2<f32>(-F16_MAX), vec2<f32>(F16_MAX)));
+    let s = clamp(vec2<f32>(a, b) * F_SCALE, vec2<f32>(-F16_MAX), vec2<f32>(F16_MAX));
+    return pack2x16float(vec2<f32>(f16_nearest(s.x), f16_nearest(s.y)));
 }
 
 fn f_store_word(w: u32, n: u32, word: u32) {
