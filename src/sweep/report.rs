@@ -16,7 +16,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::Value;
 
-use super::spec::{setting_label, Setting, SweepRun};
+use super::spec::{setting_label, value_text, Setting, SweepRun};
 use crate::error::Result;
 use crate::output::figure::drawing_error;
 
@@ -223,16 +223,29 @@ pub fn write(out: &Path, keys: &[String], outputs: &[String], rows: &[RunRow], s
 }
 
 /// Each output (mean with its seed half range as an error bar) against the first swept
-/// key, one panel per output.
+/// key, one panel per output; where that key is not a number (`backend`, `dem.integrator`)
+/// the settings stand side by side, each labelled with its values.
 fn plot_outputs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, key: &str, outputs: &[String], stats: &[SettingStats]) -> Result<()> {
     let err = drawing_error(path);
-    let x_of = |s: &SettingStats| s.setting.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)));
+    let number = |s: &SettingStats| s.setting.iter().find(|(k, _)| k == key).and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)));
+    let categorical = stats.iter().any(|s| number(s).is_none());
+    let index = |s: &SettingStats| stats.iter().position(|t| std::ptr::eq(t, s)).map(|i| i as f64);
+    let x_of = |s: &SettingStats| if categorical { index(s) } else { number(s) };
+    let labels: Vec<String> = stats.iter().map(|s| s.setting.iter().map(|(_, v)| value_text(v).trim_matches('"').to_string()).collect::<Vec<_>>().join(" ")).collect();
+    let label_at = |x: &f64| {
+        let i = x.round();
+        if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+            labels[i as usize].clone()
+        } else {
+            String::new()
+        }
+    };
     let xs: Vec<f64> = stats.iter().filter_map(x_of).collect();
     if xs.is_empty() {
         return Ok(());
     }
     let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-    let pad = 0.1 * (x_hi - x_lo).max(x_hi.abs() * 0.1).max(1e-12);
+    let pad = if categorical { 0.5 } else { 0.1 * (x_hi - x_lo).max(x_hi.abs() * 0.1).max(1e-12) };
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     for (k, panel) in root.split_evenly((outputs.len().max(1), 1)).iter().enumerate() {
         let pts: Vec<(f64, f64, f64)> = stats.iter().filter(|s| s.runs > 0).filter_map(|s| x_of(s).map(|x| (x, s.mean[k], s.spread[k]))).filter(|p| p.1.is_finite()).collect();
@@ -243,7 +256,18 @@ fn plot_outputs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, 
         let hi = pts.iter().map(|p| p.1 + p.2.max(0.0)).fold(f64::NEG_INFINITY, f64::max);
         let m = 0.1 * (hi - lo).max(hi.abs() * 0.05).max(1e-12);
         let mut chart = ChartBuilder::on(panel).margin(12).x_label_area_size(36).y_label_area_size(60).build_cartesian_2d((x_lo - pad)..(x_hi + pad), (lo - m)..(hi + m)).map_err(|e| err(e.to_string()))?;
-        chart.configure_mesh().x_desc(key).y_desc(outputs[k].as_str()).draw().map_err(|e| err(e.to_string()))?;
+        // small values (a mass change of 1e-7) in exponent form
+        let tiny = hi.abs().max(lo.abs()) < 1e-3;
+        let y_label = |y: &f64| if tiny { format!("{y:.2e}") } else { format!("{y}") };
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(if categorical { "setting" } else { key }).y_desc(outputs[k].as_str());
+        if tiny {
+            mesh.y_label_formatter(&y_label);
+        }
+        if categorical {
+            mesh.x_labels(labels.len()).x_label_formatter(&label_at);
+        }
+        mesh.draw().map_err(|e| err(e.to_string()))?;
         chart
             .draw_series(pts.iter().map(|&(x, y, d)| ErrorBar::new_vertical(x, y - d.max(0.0), y, y + d.max(0.0), BLUE.filled(), 8)))
             .map_err(|e| err(e.to_string()))?;
