@@ -162,6 +162,23 @@ fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
     return q.x + dims.x * (q.y + dims.y * q.z);
 }
 
+// Index strides along x, y, z; 0 along a periodic axis one node wide, where the neighbour
+// across it is the node itself.
+fn strides() -> vec3<i32> {
+    let dims = vec3<i32>(P.dims.xyz);
+    let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
+    return select(vec3<i32>(1, dims.x, dims.x * dims.y), vec3<i32>(0), one);
+}
+
+// Every neighbour of the node at p lies inside the lattice, or across a periodic axis one
+// node wide: the node at p + d is n + dot(d, strides()), no face crossed (the offsets of
+// src/lbm/state.rs Around).
+fn inner(p: vec3<i32>) -> bool {
+    let dims = vec3<i32>(P.dims.xyz);
+    let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
+    return all(((p >= vec3<i32>(1)) & (p <= dims - vec3<i32>(2))) | one);
+}
+
 fn dir(i: u32) -> vec3<i32> {
     return P.dirs[i].xyz;
 }

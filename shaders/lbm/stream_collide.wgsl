@@ -25,6 +25,9 @@ var<private> self_fill: f32;
 var<private> self_u: vec3<f32>;
 var<private> self_n: u32;
 var<private> self_pos: vec3<i32>;
+// the node's neighbours are index offsets (inner in common.wgsl), and the strides
+var<private> self_inner: bool;
+var<private> self_strides: vec3<i32>;
 
 // Weight of an interface cell's mass exchange with a neighbour of type st: 1 for liquid,
 // the mean fill for interface (src/lbm/cpu/stream_collide.rs exchange_share).
@@ -36,7 +39,12 @@ fn exchange_share(st: u32, fill_neighbour: f32) -> f32 {
 fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
     let N = P.dims.w;
     let own_o = f_load(o, self_n);
-    let s = step_to(self_pos, -c);
+    var s: i32;
+    if (self_inner) {
+        s = i32(self_n) - dot(c, self_strides);
+    } else {
+        s = step_to(self_pos, -c);
+    }
     if (s >= 0) {
         let su = u32(s);
         var st = LIQUID;
@@ -199,6 +207,8 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let cl = cell[n];
     self_n = n;
     self_pos = coords(n);
+    self_inner = inner(self_pos);
+    self_strides = strides();
     self_type = ty;
     self_fill = cl.y;
     if (FREE_SURFACE) {
