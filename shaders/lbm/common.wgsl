@@ -81,6 +81,22 @@ fn node_index(gid: vec3<u32>) -> u32 {
     return gid.x + gid.y * 65535u * 64u;
 }
 
+// The lattice and its tiles as pipeline constants (src/lbm/gpu/mod.rs geometry_constants):
+// the divisions that find a node's coordinates and tile compile to multiplications.
+override NX: u32;
+override NY: u32;
+override NZ: u32;
+// nodes per tile along x, y, z, and tiles along x, y (src/lbm/tiles.rs)
+override TILE_X: u32;
+override TILE_Y: u32;
+override TILE_Z: u32;
+override TILES_X: u32;
+override TILES_Y: u32;
+
+fn lattice_dims() -> vec3<u32> {
+    return vec3<u32>(NX, NY, NZ);
+}
+
 // No node: an invocation past the active tiles or past the lattice's edge.
 const NO_NODE: u32 = 0xffffffffu;
 
@@ -92,40 +108,35 @@ fn visited_node(gid: vec3<u32>) -> u32 {
     if (P.tiles.w == 0u) {
         return select(NO_NODE, k, k < P.dims.w);
     }
-    let per_tile = P.tile_grid.w;
+    let per_tile = TILE_X * TILE_Y * TILE_Z;
     let slot = k / per_tile;
     if (slot >= atomicLoad(&tile_state[0])) {
         return NO_NODE;
     }
     let t = active_tiles[slot];
     let l = k % per_tile;
-    let g = P.tile_grid.xyz;
-    let sz = P.tiles.xyz;
-    let tc = vec3<u32>(t % g.x, (t / g.x) % g.y, t / (g.x * g.y));
-    let q = tc * sz + vec3<u32>(l % sz.x, (l / sz.x) % sz.y, l / (sz.x * sz.y));
-    if (any(q >= P.dims.xyz)) {
+    let tc = vec3<u32>(t % TILES_X, (t / TILES_X) % TILES_Y, t / (TILES_X * TILES_Y));
+    let q = tc * vec3<u32>(TILE_X, TILE_Y, TILE_Z) + vec3<u32>(l % TILE_X, (l / TILE_X) % TILE_Y, l / (TILE_X * TILE_Y));
+    if (any(q >= lattice_dims())) {
         return NO_NODE;
     }
-    return q.x + P.dims.x * (q.y + P.dims.y * q.z);
+    return q.x + NX * (q.y + NY * q.z);
 }
 
 // The tile of node n.
 fn tile_of(n: u32) -> u32 {
-    let q = vec3<u32>(coords(n)) / P.tiles.xyz;
-    let g = P.tile_grid.xyz;
-    return q.x + g.x * (q.y + g.y * q.z);
+    let q = vec3<u32>(coords(n)) / vec3<u32>(TILE_X, TILE_Y, TILE_Z);
+    return q.x + TILES_X * (q.y + TILES_Y * q.z);
 }
 
 fn coords(n: u32) -> vec3<i32> {
-    let nx = P.dims.x;
-    let ny = P.dims.y;
-    return vec3<i32>(i32(n % nx), i32((n / nx) % ny), i32(n / (nx * ny)));
+    return vec3<i32>(i32(n % NX), i32((n / NX) % NY), i32(n / (NX * NY)));
 }
 
 // The node at p + d across periodic faces (>= 0), or -1 - code when the step leaves the
 // domain: code bits 0..2 = axes left through, bit 3 = every face crossed is a slip face.
 fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
-    let dims = vec3<i32>(P.dims.xyz);
+    let dims = vec3<i32>(lattice_dims());
     var q = p + d;
     var out = 0u;
     var slip = true;
@@ -165,7 +176,7 @@ fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
 // Index strides along x, y, z; 0 along a periodic axis one node wide, where the neighbour
 // across it is the node itself.
 fn strides() -> vec3<i32> {
-    let dims = vec3<i32>(P.dims.xyz);
+    let dims = vec3<i32>(lattice_dims());
     let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
     return select(vec3<i32>(1, dims.x, dims.x * dims.y), vec3<i32>(0), one);
 }
@@ -174,7 +185,7 @@ fn strides() -> vec3<i32> {
 // node wide: the node at p + d is n + dot(d, strides()), no face crossed (the offsets of
 // src/lbm/state.rs Around).
 fn inner(p: vec3<i32>) -> bool {
-    let dims = vec3<i32>(P.dims.xyz);
+    let dims = vec3<i32>(lattice_dims());
     let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
     return all(((p >= vec3<i32>(1)) & (p <= dims - vec3<i32>(2))) | one);
 }

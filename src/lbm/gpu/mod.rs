@@ -10,7 +10,7 @@ use std::time::Instant;
 use crate::config::{BoundaryKind, PopulationStorage, RheologyModel};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
-use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_overriding, pipelines_with, storage, BindKind};
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines_overriding, storage, BindKind};
 use crate::gpu::readback::read_buffer;
 use crate::gpu::shaders::lbm_source;
 use crate::gpu::GpuContext;
@@ -288,10 +288,11 @@ impl GpuLbm {
         let layout_list = bind_layout(d, "lbm tile list", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
         let stored = params.population_storage;
-        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_with(d, pass, lbm_source(pass, stored), layouts, entries);
+        let geometry = geometry_constants(&pu);
+        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_overriding(d, pass, lbm_source(pass, stored), layouts, entries, &geometry);
         let nodes = [&layout, &layout_nodes];
         // the variant with the scene's parts only (src/lbm/features.rs)
-        let parts = crate::lbm::features::Features::of(&params).pipeline_constants();
+        let parts = [geometry.as_slice(), &crate::lbm::features::Features::of(&params).pipeline_constants()].concat();
         let p_stream = pipelines_overriding(d, "stream_collide", lbm_source("stream_collide", stored), &nodes, &["stream_collide"], &parts).remove(0);
         let p_surface = make("surface", &nodes, &["surface_mark", "surface_convert", "surface_finalize"]);
         let p_macro = make("macroscopic", &nodes, &["macroscopic"]).remove(0);
@@ -450,6 +451,22 @@ impl GpuLbm {
         let surf = c.iter().map(|c| Surface { fill: c[1] as f64, massex: c[2] as f64 }).collect();
         Ok((cells, surf))
     }
+}
+
+/// The `override` constants of `shaders/lbm/common.wgsl`: the lattice's nodes along x, y, z,
+/// the nodes per tile and the tiles along x and y ([`Tiles::geometry`]).
+pub fn geometry_constants(pu: &LbmParamsU) -> Vec<(&'static str, f64)> {
+    let (d, t, g) = (pu.dims, pu.tiles, pu.tile_grid);
+    vec![
+        ("NX", d[0] as f64),
+        ("NY", d[1] as f64),
+        ("NZ", d[2] as f64),
+        ("TILE_X", t[0] as f64),
+        ("TILE_Y", t[1] as f64),
+        ("TILE_Z", t[2] as f64),
+        ("TILES_X", g[0] as f64),
+        ("TILES_Y", g[1] as f64),
+    ]
 }
 
 fn cells_to_gpu(l: &Lattice) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
