@@ -82,6 +82,13 @@ fn the_scene_switches_choose_the_kernel() {
     assert!(matches!(f.kernel(), Kernel::General { .. }));
     let frictional = config(&collapse(20, 20, 5, 10, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"));
     assert!(Features::of(&granflow::lbm::params::LbmParams::new(&frictional.config)).rheology);
+    // f16 storage exists in the general pass only, and `check` says what f32 would save
+    let mut half = plain_box(FACES[0], false);
+    half.config.lbm.population_storage = granflow::config::PopulationStorage::F16;
+    let ph = granflow::lbm::params::LbmParams::new(&half.config);
+    assert_eq!(Features::of(&ph).kernel(), Kernel::General { storage: granflow::config::PopulationStorage::F16 });
+    let report = granflow::lbm::run::check_report(&half).join("\n");
+    assert!(report.contains("note: with lbm.population_storage = \"f32\" this scene would run the plain kernel in 76 B"), "{report}");
 }
 
 #[test]

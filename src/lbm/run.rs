@@ -101,8 +101,17 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
             if Features::of(p).names().is_empty() { "nothing beyond BGK with constant tau".to_string() } else { Features::of(p).names().join(", ") }
         ),
         format!("stream-collide kernel: {}", Features::of(p).kernel().describe()),
-        format!("boundaries (-x +x -y +y -z +z): {:?}", p.boundaries.map(String::from)),
     ];
+    let f = Features::of(p);
+    if f.f16_storage && matches!(Features { f16_storage: false, ..f }.kernel(), Kernel::Plain { .. }) {
+        // f16 pairs exist in the general pass only: the plain kernel keeps one f32 copy
+        v.push(format!(
+            "note: with lbm.population_storage = \"f32\" this scene would run the plain kernel in {} B per node (one copy) against {} B with f16 in the general pass, and faster",
+            super::gpu::plain::PLAIN_BYTES_PER_NODE,
+            f.kernel().gpu_bytes_per_node(p.obstacles)
+        ));
+    }
+    v.push(format!("boundaries (-x +x -y +y -z +z): {:?}", p.boundaries.map(String::from)));
     if r.is_constant() {
         v.push("rheology: constant tau (no per-node evaluation)".into());
     }
