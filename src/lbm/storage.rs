@@ -34,7 +34,7 @@ const F16_MAX: f64 = 65504.0;
 
 /// The word that holds direction `i` with `f16` storage, and whether it is the high half.
 pub fn f16_word_of(i: usize) -> (usize, bool) {
-    (i.div_ceil(2), i > 0 && i % 2 == 0)
+    (i.div_ceil(2), i > 0 && i.is_multiple_of(2))
 }
 
 /// Bits of one scaled, clamped binary16 deviation (round to nearest even).
@@ -76,8 +76,8 @@ pub fn encode(s: PopulationStorage, f: &[[f64; Q]]) -> (Vec<u32>, Vec<u32>) {
         PopulationStorage::F32 => {
             let mut v = vec![0u32; Q * n];
             for (node, fi) in f.iter().enumerate() {
-                for i in 0..Q {
-                    v[i * n + node] = (fi[i] as f32).to_bits();
+                for (i, &dev) in fi.iter().enumerate() {
+                    v[i * n + node] = (dev as f32).to_bits();
                 }
             }
             let hi = v.split_off(F32_LOW_DIRECTIONS * n);
@@ -86,9 +86,9 @@ pub fn encode(s: PopulationStorage, f: &[[f64; Q]]) -> (Vec<u32>, Vec<u32>) {
         PopulationStorage::F16 => {
             let mut v = vec![0u32; F16_WORDS * n];
             for (node, fi) in f.iter().enumerate() {
-                for i in 0..Q {
+                for (i, &dev) in fi.iter().enumerate() {
                     let (w, high) = f16_word_of(i);
-                    v[w * n + node] |= u32::from(f16_bits(fi[i])) << if high { 16 } else { 0 };
+                    v[w * n + node] |= u32::from(f16_bits(dev)) << if high { 16 } else { 0 };
                 }
             }
             let hi = v.split_off(F16_LOW_WORDS * n);
