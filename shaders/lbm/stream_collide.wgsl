@@ -337,7 +337,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
         collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr),
         collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
 
-    cell[n].x = select(mass, rho + acc_ex, ty == LIQUID);
+    // a liquid cell of a free surface keeps only the excess it took up (src/lbm/state.rs
+    // CellState::mass): surface_finalize hands it on without rounding it to the ulp of rho
+    cell[n].x = select(mass, select(rho + acc_ex, acc_ex, P.model.z != 0u), ty == LIQUID);
     cell[n].w = tau;
     rho_u[n] = vec4<f32>(u, drho);
     if (OBSTACLES && acc_links > 0u) {

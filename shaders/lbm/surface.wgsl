@@ -169,8 +169,17 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let rho = 1.0 + rho_u[n].w;
     var excess = 0.0;
-    if ((old == INTERFACE || old == LIQUID) && next == LIQUID) {
-        // a liquid cell hands on the excess it took up (CPU twin: the reason)
+    // a liquid cell held only the excess it took up (CPU twin): its mass is rho plus that,
+    // and a cell that stays liquid hands that on as it is
+    let taken = select(0.0, c.x, old == LIQUID);
+    if (old == LIQUID) {
+        c.x = rho + taken;
+    }
+    if (old == LIQUID && next == LIQUID) {
+        excess = taken;
+        c.x = rho;
+    } else if (old == INTERFACE && next == LIQUID) {
+        // an interface cell that fills hands on what it holds above rho (CPU twin: the reason)
         excess = c.x - rho;
         c.x = rho;
     } else if (old == INTERFACE && next == GAS) {

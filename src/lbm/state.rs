@@ -59,7 +59,11 @@ pub fn obstacle_of(flag: u32) -> Option<usize> {
 /// `cell` = (mass, fill, massex, tau) and `rho_u` = (u, rho - 1)).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CellState {
-    /// Fluid mass of the node [lattice]: rho for liquid, m for interface, 0 for gas.
+    /// Fluid mass of the node [lattice]: rho for liquid, m for interface, 0 for gas. With
+    /// the free surface, a liquid cell holds here between `stream_collide` and
+    /// `surface_finalize` only the excess it took up from its neighbours (its mass is rho
+    /// plus that): finalize hands it on as it is, where rho + excess - rho in f32 on the GPU
+    /// rounded each excess to the ulp of 1 on every hop through the liquid.
     pub mass: f64,
     /// Relaxation time of the last collision.
     pub tau: f64,

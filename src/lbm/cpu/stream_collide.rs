@@ -356,7 +356,12 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
     }
     for (l, (c, fl)) in c.into_iter().zip(fl).enumerate() {
         let q = &pulled[l];
-        c.mass = if ty[l] == LIQUID { rho.0[l] + q.excess } else { mass[l] };
+        // a liquid cell of a free surface keeps only the excess it took up (CellState::mass)
+        c.mass = match ty[l] {
+            LIQUID if p.free_surface => q.excess,
+            LIQUID => rho.0[l] + q.excess,
+            _ => mass[l],
+        };
         c.tau = tau.0[l];
         c.rho = rho.0[l];
         c.u = [u[0].0[l], u[1].0[l], u[2].0[l]];

@@ -32,8 +32,18 @@ pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark
         let old = flags[n] & TYPE_MASK;
         let new = flags_next[n] & TYPE_MASK;
         let mut excess = 0.0;
+        // a liquid cell held only the excess it took up (CellState::mass): its mass is rho
+        // plus that, and a cell that stays liquid hands that on as it is
+        let taken = if old == LIQUID { c.mass } else { 0.0 };
+        if old == LIQUID {
+            c.mass = c.rho + taken;
+        }
         match (old, new) {
-            (INTERFACE | LIQUID, LIQUID) => {
+            (LIQUID, LIQUID) => {
+                excess = taken;
+                c.mass = c.rho;
+            }
+            (INTERFACE, LIQUID) => {
                 excess = c.mass - c.rho;
                 c.mass = c.rho;
             }
