@@ -262,3 +262,21 @@ fn f16_populations_are_the_cpu_passes_within_one_rounding() {
         assert!(dm.abs() < 1e-5, "f16: mass changed by {dm}");
     }
 }
+
+/// The GPU free surface keeps the mass of a pile at rest: the column on the 4.8 mm lattice
+/// for 1 s (55,556 steps; the pile comes to rest at about 0.5 s). When a liquid cell
+/// handed on its excess as (rho + excess) - rho in f32, each hop rounded it to the ulp of
+/// 1 and this run gained 3.4e-4 of its mass (2.1e-3 over 2 s on the 3.2 mm lattice).
+#[test]
+fn a_pile_at_rest_keeps_its_mass_on_the_gpu() {
+    let Some(ctx) = common::gpu() else { return };
+    let sets: Vec<String> = ["lbm.unit_length=4.8e-3", "lbm.unit_time=1.8e-5"].iter().map(|s| s.to_string()).collect();
+    let l = granflow::scene::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column_lbm.toml")), &sets).unwrap();
+    let (p, lat) = scene(&l);
+    let m0 = lat.total_mass();
+    let mut g = GpuLbm::new(ctx, p, lat, 2000).unwrap();
+    g.advance(55_556).unwrap();
+    let dm = (g.lattice().unwrap().total_mass() - m0) / m0;
+    eprintln!("1 s of the 4.8 mm column on the GPU: mass changed by {dm:.2e}");
+    assert!(dm.abs() < 2e-5, "the GPU changed the mass by {dm}");
+}
