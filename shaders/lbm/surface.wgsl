@@ -6,7 +6,12 @@
 // (src/lbm/cpu/surface_mark.rs STRAY_FILL).
 const STRAY_FILL: f32 = 0.1;
 
-fn neighbour(p: vec3<i32>, i: u32) -> i32 {
+// The neighbour of node n (at p) in direction i: an index offset where no face is crossed
+// (inner in common.wgsl), else step_to.
+fn neighbour(n: u32, p: vec3<i32>, i: u32) -> i32 {
+    if (inner(p)) {
+        return i32(n) + dot(dir(i), strides());
+    }
     return step_to(p, dir(i));
 }
 
@@ -26,7 +31,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     var has_liquid = false;
     var has_body_liquid = false;
     for (var i = 1u; i < 19u; i++) {
-        let s = neighbour(pos, i);
+        let s = neighbour(n, pos, i);
         if (s >= 0) {
             let st = flags_src[u32(s)] & TYPE_MASK;
             if (st == GAS) {
@@ -58,7 +63,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     atomicOr(&mark[n], m);
     let near = select(NEAR_EMPTY, NEAR_FILL, m == MARK_FILL);
     for (var i = 1u; i < 19u; i++) {
-        let s = neighbour(pos, i);
+        let s = neighbour(n, pos, i);
         if (s >= 0) {
             atomicOr(&mark[u32(s)], near);
         }
@@ -91,7 +96,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else if (ty == LIQUID && (w & NEAR_EMPTY) != 0u) {
         let pos = coords(n);
         for (var i = 1u; i < 19u; i++) {
-            let s = neighbour(pos, i);
+            let s = neighbour(n, pos, i);
             if (s >= 0 && empties(atomicLoad(&mark[u32(s)]))) {
                 next = INTERFACE;
             }
@@ -104,7 +109,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         var tau = 0.0;
         var k = 0.0;
         for (var i = 1u; i < 19u; i++) {
-            let s = neighbour(pos, i);
+            let s = neighbour(n, pos, i);
             if (s >= 0) {
                 let su = u32(s);
                 let st = flags_src[su] & TYPE_MASK;
@@ -132,10 +137,10 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
     flags_dst[n] = next;
 }
 
-fn receivers(pos: vec3<i32>) -> u32 {
+fn receivers(n: u32, pos: vec3<i32>) -> u32 {
     var k = 0u;
     for (var i = 1u; i < 19u; i++) {
-        let s = neighbour(pos, i);
+        let s = neighbour(n, pos, i);
         if (s >= 0) {
             let t = flags_dst[u32(s)] & TYPE_MASK;
             if (t == LIQUID || t == INTERFACE) {
@@ -198,7 +203,7 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     c.z = 0.0;
     if (excess != 0.0) {
-        let k = receivers(coords(n));
+        let k = receivers(n, coords(n));
         if (k > 0u) {
             c.z = excess / f32(k);
         } else {
