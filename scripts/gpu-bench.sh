@@ -11,8 +11,10 @@
 # (cr 0.01, two corrector iterations): us per step and particle-steps/s.
 # LBM: the plain D3Q19 box (../shared/peers/lbm/periodic.toml) at 128^3, 256^3 and 384^3:
 # MLUPS, its memory traffic and that traffic as a share of the device's measured copy
-# bandwidth (FluidX3D reaches 75-85%); then the column (configs/column_lbm.toml) and the
-# 1e7-node 3D column (configs/large/column3d_lbm.toml), MLUPS on all and on fluid nodes.
+# bandwidth (FluidX3D reaches 75-85%); the general pass on the 256^3 box (regularised
+# collision) with f32 and with f16 population storage (lbm.population_storage); then the
+# column (configs/column_lbm.toml, f32 and f16) and the 1e7-node 3D column
+# (configs/large/column3d_lbm.toml, f32 and f16), MLUPS on all and on fluid nodes.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${BIN:-target/release/granflow-gpu}
@@ -34,7 +36,14 @@ run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
         run ../shared/peers/lbm/periodic.toml --backend gpu --steps 1000 --set "domain.size=[$m,$m,$m]" --set "scene.block_max=[$m,$m,$m]"
     done
     run ../shared/peers/lbm/periodic.toml --backend cpu --steps 50 --set "domain.size=[0.256,0.256,0.256]" --set "scene.block_max=[0.256,0.256,0.256]"
+    # the general pass on the same box: two copies of f32, then of f16 pairs (half the traffic)
+    for s in f32 f16; do
+        run ../shared/peers/lbm/periodic.toml --backend gpu --steps 500 --set "domain.size=[0.256,0.256,0.256]" --set "scene.block_max=[0.256,0.256,0.256]" \
+            --set 'lbm.collision="regularized"' --set "lbm.population_storage=\"$s\""
+    done
     run configs/column_lbm.toml --backend gpu cpu --steps 2000
+    run configs/column_lbm.toml --backend gpu --steps 2000 --set 'lbm.population_storage="f16"'
     # the 1e7-node 3D column: the free-surface step over the active tiles at scale
     run configs/large/column3d_lbm.toml --backend gpu --steps 200
+    run configs/large/column3d_lbm.toml --backend gpu --steps 200 --set 'lbm.population_storage="f16"'
 } 2>&1 | say
