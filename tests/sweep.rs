@@ -83,7 +83,7 @@ fn a_bad_sweep_file_is_refused_before_any_run() {
 
 #[test]
 fn the_shipped_sweeps_name_valid_runs() {
-    for (name, runs) in [("column_verlet", 12), ("column_verlet_3cr", 9), ("column_gear", 12), ("column_lbm", 4), ("column_lbm_acoustic", 4), ("column_lbm_knobs", 6), ("stability_dem_restitution", 180), ("stability_dem_stiffness", 165), ("stability_lbm_viscosity", 80), ("column_stiffness", 9), ("precision_dem", 10), ("precision_lbm", 3), ("column_gear_x1", 3)] {
+    for (name, runs) in [("column_verlet", 12), ("column_verlet_3cr", 9), ("column_gear", 12), ("column_lbm", 4), ("column_lbm_acoustic", 4), ("column_lbm_knobs", 6), ("stability_dem_restitution", 180), ("stability_dem_stiffness", 165), ("stability_lbm_viscosity", 80), ("column_stiffness", 9), ("precision_dem", 10), ("precision_lbm", 3), ("column_gear_x1", 3), ("column_lbm_width", 4)] {
         let file = format!("{}/configs/sweeps/{name}.toml", env!("CARGO_MANIFEST_DIR"));
         let out = Command::new(exe()).args(["sweep", &file, "--list"]).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout);

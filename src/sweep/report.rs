@@ -231,7 +231,12 @@ fn plot_outputs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, 
     let categorical = stats.iter().any(|s| number(s).is_none());
     let index = |s: &SettingStats| stats.iter().position(|t| std::ptr::eq(t, s)).map(|i| i as f64);
     let x_of = |s: &SettingStats| if categorical { index(s) } else { number(s) };
-    let labels: Vec<String> = stats.iter().map(|s| s.setting.iter().map(|(_, v)| value_text(v).trim_matches('"').to_string()).collect::<Vec<_>>().join(" ")).collect();
+    let mut labels: Vec<String> = stats.iter().map(|s| s.setting.iter().map(|(_, v)| value_text(v).trim_matches('"').to_string()).collect::<Vec<_>>().join(" ")).collect();
+    // values too long to stand side by side (arrays) become the settings' numbers in sweep.md
+    let numbered = labels.iter().any(|l| l.len() > 90 / labels.len().max(1));
+    if numbered {
+        labels = (1..=labels.len()).map(|k| format!("#{k}")).collect();
+    }
     let label_at = |x: &f64| {
         let i = x.round();
         if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
@@ -260,7 +265,7 @@ fn plot_outputs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, path: &Path, 
         let tiny = hi.abs().max(lo.abs()) < 1e-3;
         let y_label = |y: &f64| if tiny { format!("{y:.2e}") } else { format!("{y}") };
         let mut mesh = chart.configure_mesh();
-        mesh.x_desc(if categorical { "setting" } else { key }).y_desc(outputs[k].as_str());
+        mesh.x_desc(if numbered { "setting (its row in sweep.md)" } else if categorical { "setting" } else { key }).y_desc(outputs[k].as_str());
         if tiny {
             mesh.y_label_formatter(&y_label);
         }
