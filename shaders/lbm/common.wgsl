@@ -173,12 +173,15 @@ fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
     return q.x + dims.x * (q.y + dims.y * q.z);
 }
 
-// Index strides along x, y, z; 0 along a periodic axis one node wide, where the neighbour
-// across it is the node itself.
+// The axes one node wide with periodic faces: the neighbour across them is the node itself.
+fn one_wide_periodic() -> vec3<bool> {
+    return (lattice_dims() == vec3<u32>(1u)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
+}
+
+// Index strides along x, y, z; 0 along a periodic axis one node wide.
 fn strides() -> vec3<i32> {
     let dims = vec3<i32>(lattice_dims());
-    let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
-    return select(vec3<i32>(1, dims.x, dims.x * dims.y), vec3<i32>(0), one);
+    return select(vec3<i32>(1, dims.x, dims.x * dims.y), vec3<i32>(0), one_wide_periodic());
 }
 
 // Every neighbour of the node at p lies inside the lattice, or across a periodic axis one
@@ -186,8 +189,7 @@ fn strides() -> vec3<i32> {
 // src/lbm/state.rs Around).
 fn inner(p: vec3<i32>) -> bool {
     let dims = vec3<i32>(lattice_dims());
-    let one = (dims == vec3<i32>(1)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));
-    return all(((p >= vec3<i32>(1)) & (p <= dims - vec3<i32>(2))) | one);
+    return all(((p >= vec3<i32>(1)) & (p <= dims - vec3<i32>(2))) | one_wide_periodic());
 }
 
 fn dir(i: u32) -> vec3<i32> {
