@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use granflow::dem::cpu::{bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict};
+use granflow::dem::cpu::{bin::bin_particles, contacts::{contacts, CellWalk}, gear_correct::gear_correct, gear_predict::gear_predict};
 use granflow::dem::gpu::{GpuDem, Pass};
 use granflow::dem::grid::Grid;
 use granflow::dem::params::DemParams;
@@ -51,7 +51,7 @@ fn main() {
     println!("cpu bin: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();
     for _ in 0..reps {
-        contacts(&c.params, &c.geom, &c.grid, &c.bins, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
+        contacts(&c.params, &c.geom, &CellWalk { grid: &c.grid, bins: &c.bins }, &c.grains, &c.tables[0], &mut t_out, &mut c.forces);
     }
     println!("cpu contacts: {:.1} us", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     let t = Instant::now();

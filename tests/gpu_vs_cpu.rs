@@ -10,11 +10,12 @@ use common::*;
 use glam::DVec3;
 use granflow::config::{DemConfig, Integrator};
 use granflow::dem::cpu::{
-    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict, verlet_drift::verlet_drift,
-    verlet_kick::verlet_kick,
+    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict,
+    list_neighbours::{list_neighbours, max_neighbours, NeighbourLists}, verlet_drift::verlet_drift, verlet_kick::verlet_kick,
 };
 use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
 use granflow::dem::gpu::{GpuDem, Pass};
+use granflow::dem::geometry::Geometry;
 use granflow::dem::grid::Grid;
 use granflow::dem::state::{ContactTable, GrainForces, Grains};
 use granflow::dem::step::{CpuDem, DemBackend};
@@ -100,12 +101,12 @@ fn gear_predict_gpu_matches_cpu() {
 #[test]
 fn bin_gpu_matches_cpu() {
     let Some(mut s) = pair(true, 0.02) else { return };
-    bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
+    bin_particles(&mut s.cpu.bins, &s.gpu.grid, &s.cpu.grains);
     s.gpu.run_pass(Pass::Bin).unwrap();
     let b = s.gpu.read_bins().unwrap();
     assert_eq!(b.cell_start, s.cpu.bins.cell_start, "cell_start");
     assert_eq!(b.cell_count, s.cpu.bins.cell_count, "cell counts");
-    for c in 0..s.cpu.grid.n_cells() {
+    for c in 0..s.gpu.grid.n_cells() {
         let r = b.cell_start[c] as usize..b.cell_start[c + 1] as usize;
         let mut gs = b.sorted[r.clone()].to_vec();
         let mut cs = s.cpu.bins.sorted[r].to_vec();
@@ -115,12 +116,95 @@ fn bin_gpu_matches_cpu() {
     }
 }
 
+/// The CPU twins of bin and list_neighbours on the GPU's grid and skin.
+fn cpu_lists(s: &mut Pair) -> NeighbourLists {
+    bin_particles(&mut s.cpu.bins, &s.gpu.grid, &s.cpu.grains);
+    let mut lists = NeighbourLists::new(s.cpu.grains.len(), max_neighbours(s.cpu.params.max_contacts), s.gpu.skin);
+    list_neighbours(&s.gpu.grid, &s.cpu.bins, &s.cpu.grains, &mut lists);
+    lists
+}
+
 fn cpu_forces(s: &mut Pair, table_in: &ContactTable) -> (GrainForces, ContactTable) {
-    bin_particles(&mut s.cpu.bins, &s.cpu.grid, &s.cpu.grains);
+    let lists = cpu_lists(s);
     let mut out = GrainForces::new(s.cpu.grains.len());
     let mut t_out = ContactTable::new(s.cpu.grains.len(), table_in.max_contacts);
-    contacts(&s.cpu.params, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, table_in, &mut t_out, &mut out);
+    contacts(&s.cpu.params, &s.cpu.geom, &lists, &s.cpu.grains, table_in, &mut t_out, &mut out);
     (out, t_out)
+}
+
+/// The GPU's bin, list_neighbours and contacts passes, run whether or not a rebuild was
+/// asked for.
+fn gpu_forces(s: &mut Pair) {
+    s.gpu.run_pass(Pass::Bin).unwrap();
+    s.gpu.run_pass(Pass::ListNeighbours).unwrap();
+    s.gpu.run_pass(Pass::Contacts).unwrap();
+}
+
+/// The neighbour lists of both paths: the same grains for each (in another order: the GPU
+/// fills a cell's bin in the order its threads arrive), except a pair at the edge of
+/// reach + skin where f32 and f64 round apart; the build positions as the grains'.
+#[test]
+fn list_neighbours_gpu_matches_cpu() {
+    let Some(mut s) = pair(true, 0.02) else { return };
+    let cpu = cpu_lists(&mut s);
+    s.gpu.run_pass(Pass::Bin).unwrap();
+    s.gpu.run_pass(Pass::ListNeighbours).unwrap();
+    let gpu = s.gpu.read_lists().unwrap();
+    let g = &s.cpu.grains;
+    let mut listed = 0;
+    let mut touching = 0;
+    for i in 0..g.len() {
+        assert_eq!(cpu.unlisted(i), 0, "grain {i}: the list must hold every neighbour here");
+        let mut a = gpu.of(i).to_vec();
+        let mut b = cpu.of(i).to_vec();
+        a.sort();
+        b.sort();
+        for &j in a.iter().filter(|j| !b.contains(j)).chain(b.iter().filter(|j| !a.contains(j))) {
+            let reach = g.radius[i] + g.radius[j as usize] + cpu.skin;
+            let dist = (g.x[j as usize][0] - g.x[i][0]).length();
+            assert!((dist - reach).abs() < 1e-6 * reach, "grain {i}: neighbour {j} listed by one path only (dist {dist:.9e}, reach + skin {reach:.9e})");
+        }
+        listed += b.len();
+        touching += b.iter().filter(|&&j| (g.x[j as usize][0] - g.x[i][0]).length() < g.radius[i] + g.radius[j as usize]).count();
+        assert!((gpu.built_at[i] - g.x[i][0]).length() <= 2e-9, "built_at of grain {i}");
+    }
+    assert!(touching > 100 && listed > touching, "the lists hold the contacts and more ({listed} listed, {touching} touching)");
+}
+
+/// A list too short for a grain's neighbours: a grain with its 12 neighbours of a
+/// face-centred cubic packing (centres 1.98 r apart) and lists of 8 entries
+/// (`max_contacts = 4`): the 4 left out count as overflow (the run stops on it), on both
+/// paths.
+#[test]
+fn a_full_neighbour_list_counts_as_overflow() {
+    let Some(ctx) = gpu() else { return };
+    let r = 0.5e-3;
+    let p = params([0.0; 3], r, |c| c.max_contacts = 4);
+    let c = DVec3::splat(0.005);
+    let h = 1.98 * r / 2f64.sqrt();
+    let mut list = vec![(c, r, DVec3::ZERO, DVec3::ZERO)];
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut d = DVec3::ZERO;
+            d[a] = sa * h;
+            d[b] = sb * h;
+            list.push((c + d, r, DVec3::ZERO, DVec3::ZERO));
+        }
+    }
+    let g = as_gpu_sees(&grains(&list), p.dt);
+    let size = [0.01; 3];
+    let grid = Grid::new(size, r, g.len());
+    let mut s = Pair { cpu: CpuDem::new(p.clone(), Geometry::default(), grid, g.clone()), gpu: GpuDem::new(ctx, p, Geometry::default(), grid, g, 1).unwrap() };
+    let cpu = cpu_lists(&mut s);
+    assert_eq!((cpu.count[0], cpu.unlisted(0)), (12, 4), "the centre grain lists 8 of its 12 neighbours");
+    let empty = ContactTable::new(13, 4);
+    let mut out = GrainForces::new(13);
+    let mut t_out = ContactTable::new(13, 4);
+    contacts(&s.cpu.params, &s.cpu.geom, &cpu, &s.cpu.grains, &empty, &mut t_out, &mut out);
+    gpu_forces(&mut s);
+    let gf = s.gpu.read_forces().unwrap();
+    assert_eq!(out.overflow[0], 4 + 4, "4 unlisted neighbours and 4 listed contacts past the table");
+    assert_eq!(gf.overflow, out.overflow, "overflow on both paths");
 }
 
 fn compare_forces(gpu: &GrainForces, cpu: &GrainForces) {
@@ -165,8 +249,7 @@ fn contacts_gpu_matches_cpu_with_and_without_history() {
         let mc = if static_friction { s.cpu.params.max_contacts } else { 0 };
         let empty = ContactTable::new(s.cpu.grains.len(), mc);
         let (cf, ct) = cpu_forces(&mut s, &empty);
-        s.gpu.run_pass(Pass::Bin).unwrap();
-        s.gpu.run_pass(Pass::Contacts).unwrap();
+        gpu_forces(&mut s);
         compare_forces(&s.gpu.read_forces().unwrap(), &cf);
         if static_friction {
             let gt = s.gpu.read_table().unwrap();
@@ -192,10 +275,10 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     no_rolling.rolling_coefficient = 0.0;
     let mut out = GrainForces::new(s.cpu.grains.len());
     let mut t_out = ContactTable::new(s.cpu.grains.len(), empty.max_contacts);
-    contacts(&no_rolling, &s.cpu.geom, &s.cpu.grid, &s.cpu.bins, &s.cpu.grains, &empty, &mut t_out, &mut out);
+    let lists = cpu_lists(&mut s);
+    contacts(&no_rolling, &s.cpu.geom, &lists, &s.cpu.grains, &empty, &mut t_out, &mut out);
     assert!(cf.torque.iter().zip(&out.torque).any(|(a, b)| (*a - *b).length() > 0.0), "rolling must change moments");
-    s.gpu.run_pass(Pass::Bin).unwrap();
-    s.gpu.run_pass(Pass::Contacts).unwrap();
+    gpu_forces(&mut s);
     let gf = s.gpu.read_forces().unwrap();
     assert_vecs("torque with rolling", &gf.torque, &cf.torque, 2e-3, 0.0);
     assert_damping(&gf, &cf);
@@ -222,8 +305,7 @@ fn gear_correct_and_verlet_kick_gpu_match_cpu() {
             }) else {
                 return;
             };
-            s.gpu.run_pass(Pass::Bin).unwrap();
-            s.gpu.run_pass(Pass::Contacts).unwrap();
+            gpu_forces(&mut s);
             let f = s.gpu.read_forces().unwrap();
             if integrator == Integrator::Gear {
                 gear_correct(&s.cpu.params, &mut s.cpu.grains, &f);
@@ -278,9 +360,22 @@ fn small_pile_1000_steps_two_corrector_iterations_gpu_matches_cpu() {
     compare_1000_steps(s);
 }
 
+/// 1000 steps on both paths; the GPU rebuilds its neighbour lists when the CPU twin of the
+/// skin check (`NeighbourLists::stale`, followed step by step) does, within one rebuild.
 fn compare_1000_steps(mut s: Pair) {
-    s.cpu.advance(1000).unwrap();
+    let mut lists = NeighbourLists::new(s.cpu.grains.len(), 1, s.gpu.skin);
+    let mut rebuilds = 0;
+    for _ in 0..1000 {
+        s.cpu.advance(1).unwrap();
+        if lists.stale(&s.cpu.grains) {
+            lists.built_at = s.cpu.grains.x.iter().map(|x| x[0]).collect();
+            rebuilds += 1;
+        }
+    }
     s.gpu.advance(1000).unwrap();
+    let gpu_rebuilds = s.gpu.rebuilds().unwrap();
+    assert!(rebuilds > 1 && rebuilds < 500, "the pile must cross the skin now and then ({rebuilds} rebuilds)");
+    assert!(gpu_rebuilds.abs_diff(rebuilds) <= 1, "rebuilds: gpu {gpu_rebuilds}, cpu twin {rebuilds}");
     let a = s.gpu.snapshot().unwrap();
     let b = s.cpu.snapshot().unwrap();
     let pos = |g: &Grains| (0..g.len()).map(|i| g.pos(i)).collect::<Vec<_>>();

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use glam::DVec3;
 use granflow::dem::cpu::bin::bin_particles;
-use granflow::dem::cpu::contacts::contacts;
+use granflow::dem::cpu::contacts::{contacts, CellWalk};
 use granflow::dem::cpu::neighbours::PairList;
 use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce, PairResults};
 use granflow::dem::geometry::Geometry;
@@ -52,7 +52,7 @@ fn pair_path_matches_the_gather_twin() {
         let (mut pa, mut pb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
         for round in 0..2 {
             let mut gather = GrainForces::new(n);
-            contacts(&p, &geom, &grid, &bins, &g, &ta, &mut tb, &mut gather);
+            contacts(&p, &geom, &CellWalk { grid: &grid, bins: &bins }, &g, &ta, &mut tb, &mut gather);
             let mut pairs = GrainForces::new(n);
             pair_forces(&p, &g, &mut list, &mut results);
             contacts_from_pairs(&p, &geom, &g, &list, &results, &pa, &mut pb, &mut pairs, &mut GatherScratch::default());

@@ -70,7 +70,7 @@ fn binary_collision_restitution_and_contact_time() {
 /// friction on grain 2 points against its slip and grain 1 is dragged along.
 #[test]
 fn friction_opposes_slip() {
-    use granflow::dem::cpu::contacts::{contact_force, for_each_contact};
+    use granflow::dem::cpu::contacts::{contact_force, for_each_contact, CellWalk};
     use granflow::dem::cpu::bin::bin_particles;
     use granflow::dem::grid::CellBins;
     for sf in [true, false] {
@@ -90,7 +90,7 @@ fn friction_opposes_slip() {
         bin_particles(&mut bins, &s.grid, &s.grains);
         for (i, sign) in [(0usize, 1.0), (1usize, -1.0)] {
             let mut seen = false;
-            for_each_contact(&p, &s.geom, &s.grid, &bins, &s.grains, i, |c| {
+            for_each_contact(&p, &s.geom, &CellWalk { grid: &s.grid, bins: &bins }, &s.grains, i, |c| {
                 let cf = contact_force(&p, &s.grains, i, c, DVec3::ZERO);
                 let (f, m, f_n) = (cf.force, cf.moment, cf.f_n);
                 let f_t = f + c.n * f_n;

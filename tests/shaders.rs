@@ -3,7 +3,7 @@
 
 use granflow::dem::gpu::layout::{GpuForce, GpuGrain, GpuSlot, GpuSphere, ParamsU};
 use granflow::config::PopulationStorage;
-use granflow::gpu::shaders::{dem_source, lbm_source, validate, DEM_PASSES, LBM_PASSES};
+use granflow::gpu::shaders::{dem_source, lbm_source, validate, DEM_PASSES, LBM_PASSES, MOVES_GRAINS};
 
 #[test]
 fn every_dem_shader_validates_with_naga() {
@@ -75,7 +75,11 @@ fn every_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/dem")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".wgsl");
-        assert!(stem == "common" || DEM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+        assert!(stem == "common" || stem == "skin" || DEM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+    }
+    // skin.wgsl is validated as part of each pass that moves grains, and of no other
+    for (pass, _) in DEM_PASSES {
+        assert_eq!(dem_source(pass).contains("fn check_skin"), MOVES_GRAINS.contains(&pass), "{pass}: skin check");
     }
 }
 

@@ -28,6 +28,7 @@ struct Params {
     k_n: f32, young: f32, poisson: f32, alpha_n: f32,
     alpha_t: f32, kt_ratio: f32, dynamic_ratio: f32, mu_p: f32,
     rolling_c: f32, drag: f32, gear_c0: f32, implicit_damping: u32,
+    skin: f32, max_neighbours: u32, pad_a: u32, pad_b: u32,   // neighbour lists: skin [m], entries per grain
     walls: array<Wall, 8>,
     boxes: array<BoxObstacle, 4>,
 }
@@ -48,6 +49,12 @@ struct GrainForce {
     force: vec4<f32>,
     torque: vec4<f32>,
     damping: vec4<f32>,
+}
+
+// a fixed-point position (the neighbour lists' build positions)
+struct FixedPos {
+    lo: vec4<u32>,
+    hi: vec4<i32>,
 }
 
 struct ContactSlot {

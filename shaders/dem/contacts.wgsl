@@ -4,17 +4,20 @@
 // and every force and moment linear in the grain's own velocity adds its coefficient to the
 // damping rates of the implicit corrector.
 // With static friction on, springs are read from table_in and written to table_out.
+// The candidate grains are the grain's neighbour list (list_neighbours.wgsl); those that
+// did not fit it count as overflow. Thread 0 zeroes the rebuild's dispatch counts
+// (skin.wgsl) and counts the rebuilds in rebuild[12].
 // CPU twin: src/dem/cpu/contacts.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> grains: array<Grain>;
 @group(0) @binding(2) var<storage, read_write> forces: array<GrainForce>;
-@group(0) @binding(3) var<storage, read> cell_start: array<u32>;
-@group(0) @binding(4) var<storage, read> sorted: array<vec2<u32>>;
-@group(0) @binding(5) var<storage, read> table_in: array<ContactSlot>;
-@group(0) @binding(6) var<storage, read_write> table_out: array<ContactSlot>;
-@group(0) @binding(7) var<storage, read> spheres: array<ObstacleSphere>;
-@group(0) @binding(8) var<storage, read_write> obstacle_force: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> neighbours: array<u32>;
+@group(0) @binding(4) var<storage, read> table_in: array<ContactSlot>;
+@group(0) @binding(5) var<storage, read_write> table_out: array<ContactSlot>;
+@group(0) @binding(6) var<storage, read> spheres: array<ObstacleSphere>;
+@group(0) @binding(7) var<storage, read_write> obstacle_force: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> rebuild: array<u32>;
 
 var<private> acc_force: vec3<f32>;
 var<private> acc_torque: vec3<f32>;
@@ -85,6 +88,14 @@ fn apply_contact(i: u32, ri: f32, inv_m: f32, r2_over_j: f32, vi: vec3<f32>, wi:
 @compute @workgroup_size(64)
 fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
+    if (i == 0u) {
+        if (rebuild[3] != 0u) {
+            rebuild[12] = rebuild[12] + 1u;
+        }
+        for (var k = 0u; k < 12u; k = k + 1u) {
+            rebuild[k] = 0u;
+        }
+    }
     if (i >= params.n_grains) {
         return;
     }
@@ -104,39 +115,25 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
         obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(0.0);
     }
-    let c = cell_coords(grain_pos(gi));
-    for (var dz = -1; dz <= 1; dz = dz + 1) {
-        let z = c.z + dz;
-        if (z < 0 || z >= i32(params.grid_nz)) { continue; }
-        for (var dy = -1; dy <= 1; dy = dy + 1) {
-            let y = c.y + dy;
-            if (y < 0 || y >= i32(params.grid_ny)) { continue; }
-            for (var dx = -1; dx <= 1; dx = dx + 1) {
-                let x = c.x + dx;
-                if (x < 0 || x >= i32(params.grid_nx)) { continue; }
-                let cell = cell_index(vec3<i32>(x, y, z));
-                let linear = cell_linear(vec3<i32>(x, y, z));
-                for (var s = cell_start[cell]; s < cell_start[cell + 1u]; s = s + 1u) {
-                    let e = sorted[s];
-                    let j = e.x;
-                    if (j == i || e.y != linear) { continue; }
-                    let gj = load_body(j);
-                    let d = pos_diff(gi, gj);
-                    let dist = length(d);
-                    let rj = gj.shape.x;
-                    let xi = ri + rj - dist;
-                    if (xi <= 0.0 || dist <= 0.0) { continue; }
-                    let n = d / dist;
-                    let mj = gj.shape.y;
-                    let wj = gj.w;
-                    let u_j = gj.v + cross(wj, -rj * n);
-                    let r_eff = ri * rj / (ri + rj);
-                    apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), r_eff, u_j, params.mu_p, MAX_OBSTACLES,
-                                  wj, 1.0 / gj.shape.z, r_eff);
-                }
-            }
-        }
+    let row = i * (params.max_neighbours + 1u);
+    let listed = neighbours[row];
+    for (var k = 0u; k < min(listed, params.max_neighbours); k = k + 1u) {
+        let j = neighbours[row + 1u + k];
+        let gj = load_body(j);
+        let d = pos_diff(gi, gj);
+        let dist = length(d);
+        let rj = gj.shape.x;
+        let xi = ri + rj - dist;
+        if (xi <= 0.0 || dist <= 0.0) { continue; }
+        let n = d / dist;
+        let mj = gj.shape.y;
+        let wj = gj.w;
+        let u_j = gj.v + cross(wj, -rj * n);
+        let r_eff = ri * rj / (ri + rj);
+        apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), r_eff, u_j, params.mu_p, MAX_OBSTACLES,
+                      wj, 1.0 / gj.shape.z, r_eff);
     }
+    acc_overflow = acc_overflow + (listed - min(listed, params.max_neighbours));
     for (var k = 0u; k < params.n_walls; k = k + 1u) {
         let w = params.walls[k];
         if (w.enabled == 0u) { continue; }

@@ -1,7 +1,8 @@
 // Gear corrector (physics.md 1.6): second-order set on positions with c_0 from the
 // uniform (see src/dem/gear.rs for the test that chose it), first-order set on angular
 // velocities. Acceleration a = F/m + g - 3 pi eta d u / m. With implicit_damping each Delta
-// is scaled by 1 / (1 + c dt Lambda) with the grain's damping rates. CPU twin: src/dem/cpu/gear_correct.rs.
+// is scaled by 1 / (1 + c dt Lambda) with the grain's damping rates. Then the skin check of the neighbour lists (skin.wgsl).
+// CPU twin: src/dem/cpu/gear_correct.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> grains: array<Grain>;
@@ -37,4 +38,5 @@ fn gear_correct(@builtin(global_invocation_id) gid: vec3<u32>) {
     g.w[4] = g.w[4] + dw * (5.0 / 48.0);
     g.w[5] = g.w[5] + dw * (1.0 / 120.0);
     grains[i] = g;
+    check_skin(i, g.pos_lo.xyz, g.pos_hi.xyz);
 }

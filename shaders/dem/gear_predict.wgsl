@@ -1,6 +1,7 @@
 // Gear predictor (physics.md 1.6): Pascal-triangle Taylor step of the 6 scaled position
 // derivatives (position in fixed point, physics.md 1.9) and of the 6 angular-velocity
-// values. CPU twin: src/dem/cpu/gear_predict.rs.
+// values. Then the skin check of the neighbour lists (skin.wgsl).
+// CPU twin: src/dem/cpu/gear_predict.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> grains: array<Grain>;
@@ -34,4 +35,5 @@ fn gear_predict(@builtin(global_invocation_id) gid: vec3<u32>) {
     g.w[3] = w3 + 4.0 * w4 + 10.0 * w5;
     g.w[4] = w4 + 5.0 * w5;
     grains[i] = g;
+    check_skin(i, g.pos_lo.xyz, g.pos_hi.xyz);
 }

@@ -1,6 +1,7 @@
 // Velocity Verlet, first half kick and drift (physics.md 1.6, src/dem/verlet.rs):
 // x1 += x2 (u += dt/2 a), position += x1 (fixed point), w0 += w1 / 2.
 // Gear's storage: x[0] = x1 = dt u, x[1] = x2 = dt^2/2 a, w[1] = dt w'.
+// Then the skin check of the neighbour lists (skin.wgsl).
 // CPU twin: src/dem/cpu/verlet_drift.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -18,4 +19,5 @@ fn verlet_drift(@builtin(global_invocation_id) gid: vec3<u32>) {
     fix_add(&g, x1);
     g.w[0] = g.w[0] + 0.5 * g.w[1];
     grains[i] = g;
+    check_skin(i, g.pos_lo.xyz, g.pos_hi.xyz);
 }

@@ -33,6 +33,12 @@ pub const BACKENDS: wgpu::Backends = wgpu::Backends::PRIMARY;
 pub fn instance() -> wgpu::Instance {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = BACKENDS;
+    // The indirect dispatches (the DEM's neighbour-list rebuild, the LBM's active tiles)
+    // take counts that this program's own passes compute within the limits; wgpu's
+    // validation of them would add a dispatch before each (unless WGPU_VALIDATION_INDIRECT_CALL asks).
+    if std::env::var_os("WGPU_VALIDATION_INDIRECT_CALL").is_none() {
+        desc.flags.remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
+    }
     wgpu::Instance::new(desc)
 }
 

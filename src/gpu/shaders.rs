@@ -4,8 +4,9 @@
 use crate::config::PopulationStorage;
 
 /// The DEM passes: (file stem, entry points).
-pub const DEM_PASSES: [(&str, &[&str]); 6] = [
+pub const DEM_PASSES: [(&str, &[&str]); 7] = [
     ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
+    ("list_neighbours", &["list_neighbours"]),
     ("contacts", &["contacts"]),
     ("gear_predict", &["gear_predict"]),
     ("gear_correct", &["gear_correct"]),
@@ -15,10 +16,17 @@ pub const DEM_PASSES: [(&str, &[&str]); 6] = [
 
 const DEM_COMMON: &str = include_str!("../../shaders/dem/common.wgsl");
 
+/// The DEM passes that move grains, and so check the neighbour lists' skin
+/// (`shaders/dem/skin.wgsl`, bind group 1).
+pub const MOVES_GRAINS: [&str; 3] = ["verlet_drift", "gear_predict", "gear_correct"];
+
+const DEM_SKIN: &str = include_str!("../../shaders/dem/skin.wgsl");
+
 /// Full WGSL source of a DEM pass.
 pub fn dem_source(pass: &str) -> String {
     let body = match pass {
         "bin" => include_str!("../../shaders/dem/bin.wgsl"),
+        "list_neighbours" => include_str!("../../shaders/dem/list_neighbours.wgsl"),
         "contacts" => include_str!("../../shaders/dem/contacts.wgsl"),
         "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
         "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
@@ -26,6 +34,9 @@ pub fn dem_source(pass: &str) -> String {
         "verlet_kick" => include_str!("../../shaders/dem/verlet_kick.wgsl"),
         other => panic!("unknown DEM pass {other}"),
     };
+    if MOVES_GRAINS.contains(&pass) {
+        return format!("{DEM_COMMON}\n{DEM_SKIN}\n{body}");
+    }
     format!("{DEM_COMMON}\n{body}")
 }
 

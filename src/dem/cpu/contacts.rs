@@ -2,7 +2,9 @@
 //! rolling moment of each contact (physics.md 1.5) when `rolling_coefficient > 0`.
 //!
 //! Each pair is evaluated from both sides (equal and opposite by construction), so no
-//! grain writes another's force: the shape the GPU needs without float atomics.
+//! grain writes another's force: the shape the GPU needs without float atomics. The
+//! candidates of grain i are its neighbour list (`list_neighbours.rs`, what the GPU pass
+//! reads) or, as an independent check, the walk over the 27 cells around it ([`CellWalk`]).
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -10,6 +12,7 @@ use rayon::prelude::*;
 use crate::dem::contact_law::{cundall_strack, normal_force_and_damping, rolling_moment, viscous_friction, Coefficients};
 use crate::dem::geometry::{box_contact, Geometry, Wall, BOX_ID, MAX_OBSTACLES, SPHERE_ID, WALL_ID};
 use crate::dem::grid::{CellBins, Grid};
+use super::list_neighbours::NeighbourLists;
 use crate::dem::params::DemParams;
 use super::on_pool;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
@@ -114,22 +117,64 @@ pub fn pair_contact(p: &DemParams, g: &Grains, j: usize, d: DVec3, dist2: f64, k
     }
 }
 
-/// Enumerate the contacts of grain i: grains in the 27 cells around it, then walls, obstacle
-/// spheres and boxes, in that order (the GPU kernels use the same order).
+/// Where the grain contacts of a grain are looked for: the grains that may touch it.
+pub trait Candidates: Sync {
+    /// Call `f(j)` for every candidate partner j of grain i (j != i), in a fixed order.
+    fn for_each_candidate(&self, g: &Grains, i: usize, f: impl FnMut(usize));
+    /// Grains within reach of grain i that the candidates leave out (a full list).
+    fn unlisted(&self, _i: usize) -> u32 {
+        0
+    }
+}
+
+/// The grains of the 27 cells around a grain, from cell bins (cells at least one largest
+/// diameter wide).
+#[derive(Clone, Copy)]
+pub struct CellWalk<'a> {
+    /// The binning grid.
+    pub grid: &'a Grid,
+    /// Its bins (the output of `bin`).
+    pub bins: &'a CellBins,
+}
+
+impl Candidates for CellWalk<'_> {
+    #[inline]
+    fn for_each_candidate(&self, g: &Grains, i: usize, mut f: impl FnMut(usize)) {
+        self.bins.for_each_near(self.grid, g.x[i][0], |j| {
+            if j != i {
+                f(j)
+            }
+        });
+    }
+}
+
+impl Candidates for NeighbourLists {
+    #[inline]
+    fn for_each_candidate(&self, _g: &Grains, i: usize, mut f: impl FnMut(usize)) {
+        for &j in self.of(i) {
+            f(j as usize);
+        }
+    }
+    #[inline]
+    fn unlisted(&self, i: usize) -> u32 {
+        NeighbourLists::unlisted(self, i)
+    }
+}
+
+/// Enumerate the contacts of grain i: its candidate grains, then walls, obstacle spheres
+/// and boxes, in that order (the GPU kernels use the same order).
 #[inline]
-pub fn for_each_contact(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
-    for_each_grain_contact(p, grid, bins, g, i, &mut f);
+pub fn for_each_contact(p: &DemParams, geom: &Geometry, near: &impl Candidates, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    for_each_grain_contact(p, near, g, i, &mut f);
     for_each_fixed_contact(p, geom, g, i, f);
 }
 
-/// The contacts of grain i with the grains in the 27 cells around it.
+/// The contacts of grain i with its candidate grains.
 #[inline]
-pub fn for_each_grain_contact(p: &DemParams, grid: &Grid, bins: &CellBins, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
-    bins.for_each_near(grid, g.x[i][0], |j| {
-        if j != i {
-            if let Some(c) = grain_contact(p, g, i, j) {
-                f(&c);
-            }
+pub fn for_each_grain_contact(p: &DemParams, near: &impl Candidates, g: &Grains, i: usize, mut f: impl FnMut(&Contact)) {
+    near.for_each_candidate(g, i, |j| {
+        if let Some(c) = grain_contact(p, g, i, j) {
+            f(&c);
         }
     });
 }
@@ -321,21 +366,22 @@ impl<'a> SlotWriter<'a> {
 /// `contacts`: for every grain, gather the forces and moments of all its contacts (and their
 /// rolling moments when c > 0) and the damping rates; with static friction on, read the
 /// springs from `table_in` and write `table_out`.
+/// The candidates are the neighbour lists (as on the GPU) or a [`CellWalk`]; grains
+/// within reach that a full list left out count as overflow.
 pub fn contacts(
     p: &DemParams,
     geom: &Geometry,
-    grid: &Grid,
-    bins: &CellBins,
+    near: &impl Candidates,
     g: &Grains,
     table_in: &ContactTable,
     table_out: &mut ContactTable,
     out: &mut GrainForces,
 ) {
-    gather_with(p, geom, grid, bins, g, table_in, table_out, out)
+    gather_with(p, geom, near, g, table_in, table_out, out)
 }
 
-/// The sum of grain i's contacts: the grains in the 27 cells around it, then walls and
-/// obstacles ([`for_each_contact`]); with static friction on
+/// The sum of grain i's contacts: its candidate grains, then walls and obstacles
+/// ([`for_each_contact`]), with the candidates a full list left out as overflow; with static friction on
 /// their springs are read from `table_in` and written to `slots` (grain i's slots of the
 /// output table), which end with an empty slot where there is room. The forces of grain i
 /// on the obstacles go to `obstacle` (its `MAX_OBSTACLES` entries of
@@ -345,8 +391,7 @@ pub fn contacts(
 pub(crate) fn gather_grain(
     p: &DemParams,
     geom: &Geometry,
-    grid: &Grid,
-    bins: &CellBins,
+    near: &impl Candidates,
     g: &Grains,
     table_in: &ContactTable,
     i: usize,
@@ -357,7 +402,8 @@ pub(crate) fn gather_grain(
     obstacle.fill(DVec3::ZERO);
     let terms = GrainTerms::new(g, i);
     let mut writer = SlotWriter::new(slots);
-    for_each_contact(p, geom, grid, bins, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
+    for_each_contact(p, geom, near, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
+    s.overflow += near.unlisted(i);
     writer.finish();
     s
 }
@@ -383,11 +429,11 @@ pub(crate) fn add_contact(p: &DemParams, g: &Grains, table_in: &ContactTable, i:
 /// The per-grain gather of `contacts` ([`gather_grain`] for every grain). Writes `out`
 /// and, with static friction on, `table_out`, without allocating.
 #[allow(clippy::too_many_arguments)]
-fn gather_with(p: &DemParams, geom: &Geometry, grid: &Grid, bins: &CellBins, g: &Grains, table_in: &ContactTable, table_out: &mut ContactTable, out: &mut GrainForces) {
+fn gather_with(p: &DemParams, geom: &Geometry, near: &impl Candidates, g: &Grains, table_in: &ContactTable, table_out: &mut ContactTable, out: &mut GrainForces) {
     // without obstacles their forces stay zero and are not written
     let obstacles = geom.n_obstacles() > 0;
     let write = |(i, ((((force, torque), damping), (count, overflow)), obstacle)): (usize, ((((&mut DVec3, &mut DVec3), &mut [f64; 2]), (&mut u32, &mut u32)), &mut [DVec3])), slots: &mut [ContactSlot]| {
-        let s = gather_grain(p, geom, grid, bins, g, table_in, i, slots, if obstacles { obstacle } else { &mut [] });
+        let s = gather_grain(p, geom, near, g, table_in, i, slots, if obstacles { obstacle } else { &mut [] });
         *force = s.force;
         *torque = s.torque;
         *damping = s.damping;

@@ -5,6 +5,7 @@ pub mod bin;
 pub mod contacts;
 pub mod gear_correct;
 pub mod gear_predict;
+pub mod list_neighbours;
 pub mod neighbours;
 pub mod contact_lanes;
 pub mod pairs;

@@ -158,13 +158,18 @@ pub struct ParamsU {
     drag: f32,
     gear_c0: f32,
     implicit_damping: u32,
+    skin: f32,
+    max_neighbours: u32,
+    pad_a: u32,
+    pad_b: u32,
     walls: [WallU; MAX_WALLS],
     boxes: [BoxU; MAX_BOXES],
 }
 
 impl ParamsU {
-    /// Build the uniform from the resolved parameters, geometry and grid.
-    pub fn new(p: &DemParams, geom: &Geometry, grid: &Grid, n_grains: usize) -> Self {
+    /// Build the uniform from the resolved parameters, geometry and grid (the neighbour
+    /// lists' grid, with their skin [m]).
+    pub fn new(p: &DemParams, geom: &Geometry, grid: &Grid, n_grains: usize, skin: f64) -> Self {
         let (model, k_n, young, poisson) = match p.normal_law {
             NormalLaw::Linear { k_n } => (0, k_n, 0.0, 0.0),
             NormalLaw::Hertz { young, poisson } => (1, 0.0, young, poisson),
@@ -239,6 +244,10 @@ impl ParamsU {
             drag: p.drag as f32,
             gear_c0: p.gear_c0 as f32,
             implicit_damping: p.implicit_damping as u32,
+            skin: skin as f32,
+            max_neighbours: crate::dem::cpu::list_neighbours::max_neighbours(p.max_contacts) as u32,
+            pad_a: 0,
+            pad_b: 0,
             walls,
             boxes,
         }

@@ -18,7 +18,8 @@ use super::step::{DemBackend, Snapshot};
 use crate::error::{Error, Result};
 use crate::gpu::context::Needs;
 use crate::gpu::readback::read_buffer;
-use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines, storage, BindKind as Kind};
+use crate::gpu::pipeline::{bind_group, bind_layout, groups, pipelines, pipelines_with, storage, BindKind as Kind};
+use super::cpu::list_neighbours::{self, NeighbourLists};
 use crate::gpu::shaders::dem_source;
 use crate::gpu::GpuContext;
 
@@ -27,8 +28,11 @@ use crate::gpu::GpuContext;
 pub enum Pass {
     /// `gear_predict.wgsl`.
     GearPredict,
-    /// `bin.wgsl` (clear, count, three-pass scan, scatter).
+    /// `bin.wgsl` (clear, count, three-pass scan, scatter); in a step only when the skin
+    /// check asks for a rebuild (indirect dispatches).
     Bin,
+    /// `list_neighbours.wgsl`: the neighbour lists from the bins; in a step only with `Bin`.
+    ListNeighbours,
     /// `contacts.wgsl`; its springs become the next step's (the contact tables swap).
     Contacts,
     /// `contacts.wgsl` in a corrector iteration before the last: it reads the step's
@@ -48,6 +52,7 @@ impl Pass {
         match self {
             Pass::GearPredict => "gear_predict",
             Pass::Bin => "bin",
+            Pass::ListNeighbours => "list_neighbours",
             Pass::Contacts | Pass::ContactsIterate => "contacts",
             Pass::GearCorrect => "gear_correct",
             Pass::VerletDrift => "verlet_drift",
@@ -62,19 +67,27 @@ impl Pass {
             _ => 1,
         }
     }
+
+    /// Whether a step runs this pass only when the neighbour lists are rebuilt (its
+    /// dispatches are indirect, with zero workgroups otherwise).
+    pub fn on_rebuild(self) -> bool {
+        matches!(self, Pass::Bin | Pass::ListNeighbours)
+    }
 }
 
-/// The passes of one step, in order: predict, then bin, contacts, correct
+/// The passes of one step, in order: predict, then bin, list_neighbours, contacts, correct
 /// `corrector_iterations` times, the order of `CpuDem::step`; with Verlet drift, bin,
-/// contacts, kick.
+/// list_neighbours, contacts, kick. Bin and list_neighbours run only when the skin check
+/// asks for it ([`Pass::on_rebuild`]).
 pub fn step_passes(p: &DemParams) -> Vec<Pass> {
     if p.integrator == crate::config::Integrator::Verlet {
-        return vec![Pass::VerletDrift, Pass::Bin, Pass::Contacts, Pass::VerletKick];
+        return vec![Pass::VerletDrift, Pass::Bin, Pass::ListNeighbours, Pass::Contacts, Pass::VerletKick];
     }
     let k = p.corrector_iterations.max(1);
     let mut v = vec![Pass::GearPredict];
     for it in 0..k {
         v.push(Pass::Bin);
+        v.push(Pass::ListNeighbours);
         v.push(if it + 1 == k { Pass::Contacts } else { Pass::ContactsIterate });
         v.push(Pass::GearCorrect);
     }
@@ -100,19 +113,37 @@ pub struct GpuDem {
     buf_sorted: wgpu::Buffer,
     buf_tables: [wgpu::Buffer; 2],
     buf_obstacle_force: wgpu::Buffer,
+    buf_neighbours: wgpu::Buffer,
+    buf_built_at: wgpu::Buffer,
+    buf_rebuild: wgpu::Buffer,
+    /// Skin of the neighbour lists [m].
+    pub skin: f64,
     p_bin: Vec<wgpu::ComputePipeline>,
+    p_list: wgpu::ComputePipeline,
     p_contacts: wgpu::ComputePipeline,
     p_predict: wgpu::ComputePipeline,
     p_correct: wgpu::ComputePipeline,
     p_drift: wgpu::ComputePipeline,
     p_kick: wgpu::ComputePipeline,
     bg_bin: wgpu::BindGroup,
+    bg_list: wgpu::BindGroup,
+    bg_skin: wgpu::BindGroup,
     bg_contacts: [wgpu::BindGroup; 2],
     bg_predict: wgpu::BindGroup,
     bg_correct: wgpu::BindGroup,
     parity: usize,
     steps_per_submit: u64,
     seconds: f64,
+}
+
+/// The workgroup counts of the rebuild's dispatches, (x, y, z) per kind: the cells, the
+/// grains, the blocks of 16 cells of the scan, one workgroup (`skin.wgsl`, request_rebuild).
+pub fn rebuild_counts(n_grains: usize, n_cells: usize) -> [u32; 12] {
+    let (cx, cy) = groups(n_cells);
+    let (gx, gy) = groups(n_grains);
+    // scan_blocks reads gid.x only: at most 65535 * 64 blocks (n_cells <= 2^23 here)
+    let (bx, _) = groups(n_cells.div_ceil(crate::dem::cpu::bin::BLOCK));
+    [cx, cy, 1, gx, gy, 1, bx, 1, 1, 1, 1, 1]
 }
 
 /// Device needs of a DEM scene.
@@ -123,20 +154,26 @@ pub fn needs(n_grains: usize, p: &DemParams) -> Needs {
 }
 
 impl GpuDem {
-    /// Upload `grains` and build the pipelines.
+    /// Upload `grains` and build the pipelines. The cells of `grid` are widened by the
+    /// neighbour lists' skin ([`list_neighbours::list_grid`]) over the same domain.
     pub fn new(ctx: Arc<GpuContext>, params: DemParams, geom: Geometry, grid: Grid, mut grains: Grains, steps_per_submit: u32) -> Result<Self> {
         grains.set_dt(params.dt);
         let n = grains.len();
         if n == 0 {
             return Err(Error::Input("no grains".into()));
         }
+        let (_, r_max) = grains.radius_range();
+        let skin = list_neighbours::skin(r_max);
+        let size = [0, 1, 2].map(|a| grid.cell_size * grid.dims[a] as f64);
+        let grid = list_neighbours::list_grid(size, r_max, skin, n);
+        let max_neighbours = list_neighbours::max_neighbours(params.max_contacts);
         if n.div_ceil(64) > 65535 {
             return Err(Error::Gpu(format!("{n} grains: at most {} fit one dispatch", 65535 * 64)));
         }
         let d = &ctx.device;
         let buf_params = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
-            contents: &ParamsU::new(&params, &geom, &grid, n).bytes(),
+            contents: &ParamsU::new(&params, &geom, &grid, n, skin).bytes(),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let buf_grains = storage(d, "grains", bytemuck::cast_slice(&grains_to_gpu(&grains)));
@@ -151,25 +188,40 @@ impl GpuDem {
         let buf_tables = [storage(d, "table_a", bytemuck::cast_slice(&empty)), storage(d, "table_b", bytemuck::cast_slice(&empty))];
         let buf_spheres = storage(d, "spheres", bytemuck::cast_slice(&spheres_to_gpu(&geom)));
         let buf_obstacle_force = storage(d, "obstacle_force", &vec![0u8; n * MAX_OBSTACLES * 16]);
+        let buf_neighbours = storage(d, "neighbours", &vec![0u8; n * (max_neighbours + 1) * 4]);
+        let buf_built_at = storage(d, "built_at", &vec![0u8; n * 32]);
+        let mut counts = rebuild_counts(n, nc).to_vec();
+        counts.extend([0u32; 4]);
+        let buf_rebuild = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("rebuild"),
+            contents: bytemuck::cast_slice(&counts),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        });
 
         use Kind::*;
         let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
-        let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, Read, ReadWrite, Read, ReadWrite]);
+        let l_list = bind_layout(d, "list_neighbours", &[Uniform, Read, Read, Read, ReadWrite, ReadWrite]);
+        let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, ReadWrite, Read, ReadWrite, ReadWrite]);
         let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
         let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
+        let l_skin = bind_layout(d, "skin", &[Read, ReadWrite]);
         let p_bin = pipelines(d, &dem_source, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
+        let p_list = pipelines(d, &dem_source, "list_neighbours", &l_list, &["list_neighbours"]).remove(0);
         let p_contacts = pipelines(d, &dem_source, "contacts", &l_contacts, &["contacts"]).remove(0);
-        let p_predict = pipelines(d, &dem_source, "gear_predict", &l_predict, &["gear_predict"]).remove(0);
-        let p_correct = pipelines(d, &dem_source, "gear_correct", &l_correct, &["gear_correct"]).remove(0);
-        let p_drift = pipelines(d, &dem_source, "verlet_drift", &l_predict, &["verlet_drift"]).remove(0);
+        let moving = |pass: &str, layout: &wgpu::BindGroupLayout| pipelines_with(d, pass, dem_source(pass), &[layout, &l_skin], &[pass]).remove(0);
+        let p_predict = moving("gear_predict", &l_predict);
+        let p_correct = moving("gear_correct", &l_correct);
+        let p_drift = moving("verlet_drift", &l_predict);
         let p_kick = pipelines(d, &dem_source, "verlet_kick", &l_correct, &["verlet_kick"]).remove(0);
         let buf_block_sums = storage(d, "block_sums", &vec![0u8; nc.div_ceil(crate::dem::cpu::bin::BLOCK) * 4]);
         let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted, &buf_block_sums]);
+        let bg_list = bind_group(d, &l_list, &[&buf_params, &buf_grains, &buf_cell_start, &buf_sorted, &buf_neighbours, &buf_built_at]);
+        let bg_skin = bind_group(d, &l_skin, &[&buf_built_at, &buf_rebuild]);
         let contacts_bg = |a: usize| {
             bind_group(
                 d,
                 &l_contacts,
-                &[&buf_params, &buf_grains, &buf_forces, &buf_cell_start, &buf_sorted, &buf_tables[a], &buf_tables[1 - a], &buf_spheres, &buf_obstacle_force],
+                &[&buf_params, &buf_grains, &buf_forces, &buf_neighbours, &buf_tables[a], &buf_tables[1 - a], &buf_spheres, &buf_obstacle_force, &buf_rebuild],
             )
         };
         let bg_contacts = [contacts_bg(0), contacts_bg(1)];
@@ -190,13 +242,20 @@ impl GpuDem {
             buf_sorted,
             buf_tables,
             buf_obstacle_force,
+            buf_neighbours,
+            buf_built_at,
+            buf_rebuild,
+            skin,
             p_bin,
+            p_list,
             p_contacts,
             p_predict,
             p_correct,
             p_drift,
             p_kick,
             bg_bin,
+            bg_list,
+            bg_skin,
             bg_contacts,
             bg_predict,
             bg_correct,
@@ -206,30 +265,39 @@ impl GpuDem {
         })
     }
 
-    fn encode(&mut self, cp: &mut wgpu::ComputePass, pass: Pass) {
+    /// Encode `pass`; with `on_request` the rebuild passes dispatch the counts the skin
+    /// check wrote (indirect: zero workgroups unless a grain crossed half the skin), else
+    /// they always run.
+    fn encode(&mut self, cp: &mut wgpu::ComputePass, pass: Pass, on_request: bool) {
         let (gx, gy) = groups(self.n);
+        let counts = rebuild_counts(self.n, self.grid.n_cells());
+        // kind k of rebuild_counts: 0 cells, 1 grains, 2 blocks of 16 cells, 3 one workgroup
+        let rebuild = &self.buf_rebuild;
+        let dispatch = |cp: &mut wgpu::ComputePass, k: usize| {
+            if on_request {
+                cp.dispatch_workgroups_indirect(rebuild, (12 * k) as u64);
+            } else {
+                cp.dispatch_workgroups(counts[3 * k], counts[3 * k + 1], counts[3 * k + 2]);
+            }
+        };
         match pass {
             Pass::GearPredict => {
                 cp.set_pipeline(&self.p_predict);
                 cp.set_bind_group(0, &self.bg_predict, &[]);
+                cp.set_bind_group(1, &self.bg_skin, &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
             Pass::Bin => {
-                let (cx, cy) = groups(self.grid.n_cells());
                 cp.set_bind_group(0, &self.bg_bin, &[]);
-                cp.set_pipeline(&self.p_bin[0]);
-                cp.dispatch_workgroups(cx, cy, 1);
-                cp.set_pipeline(&self.p_bin[1]);
-                cp.dispatch_workgroups(gx, gy, 1);
-                let blocks = self.grid.n_cells().div_ceil(crate::dem::cpu::bin::BLOCK);
-                cp.set_pipeline(&self.p_bin[2]);
-                cp.dispatch_workgroups(blocks.div_ceil(64) as u32, 1, 1);
-                cp.set_pipeline(&self.p_bin[3]);
-                cp.dispatch_workgroups(1, 1, 1);
-                cp.set_pipeline(&self.p_bin[4]);
-                cp.dispatch_workgroups(cx, cy, 1);
-                cp.set_pipeline(&self.p_bin[5]);
-                cp.dispatch_workgroups(gx, gy, 1);
+                for (p, kind) in self.p_bin.iter().zip([0, 1, 2, 3, 0, 1]) {
+                    cp.set_pipeline(p);
+                    dispatch(cp, kind);
+                }
+            }
+            Pass::ListNeighbours => {
+                cp.set_pipeline(&self.p_list);
+                cp.set_bind_group(0, &self.bg_list, &[]);
+                dispatch(cp, 1);
             }
             Pass::Contacts | Pass::ContactsIterate => {
                 cp.set_pipeline(&self.p_contacts);
@@ -242,33 +310,66 @@ impl GpuDem {
             Pass::GearCorrect | Pass::VerletKick => {
                 cp.set_pipeline(if pass == Pass::GearCorrect { &self.p_correct } else { &self.p_kick });
                 cp.set_bind_group(0, &self.bg_correct, &[]);
+                if pass == Pass::GearCorrect {
+                    cp.set_bind_group(1, &self.bg_skin, &[]);
+                }
                 cp.dispatch_workgroups(gx, gy, 1);
             }
             Pass::VerletDrift => {
                 cp.set_pipeline(&self.p_drift);
                 cp.set_bind_group(0, &self.bg_predict, &[]);
+                cp.set_bind_group(1, &self.bg_skin, &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
         }
     }
 
-    fn submit(&mut self, passes: &[Pass], repeat: u64) {
+    fn submit(&mut self, passes: &[Pass], repeat: u64, on_request: bool) {
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("dem") });
         {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("dem step"), timestamp_writes: None });
             for _ in 0..repeat {
                 for &p in passes {
-                    self.encode(&mut cp, p);
+                    self.encode(&mut cp, p, on_request);
                 }
             }
         }
         self.ctx.queue.submit([enc.finish()]);
     }
 
-    /// Run one pass alone (and wait for it).
+    /// Run one pass alone (and wait for it); `Bin` and `ListNeighbours` run whether or not
+    /// a rebuild was asked for.
     pub fn run_pass(&mut self, pass: Pass) -> Result<()> {
-        self.submit(&[pass], 1);
+        self.submit(&[pass], 1, false);
         self.wait()
+    }
+
+    /// Ask for a rebuild of the neighbour lists at the next evaluation (as the skin check
+    /// does).
+    pub fn request_rebuild(&self) {
+        self.ctx.queue.write_buffer(&self.buf_rebuild, 0, bytemuck::cast_slice(&rebuild_counts(self.n, self.grid.n_cells())));
+    }
+
+    /// Rebuilds of the neighbour lists in the steps run so far.
+    pub fn rebuilds(&self) -> Result<u64> {
+        let v: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_rebuild)?;
+        Ok(v[12] as u64)
+    }
+
+    /// Read the neighbour lists.
+    pub fn read_lists(&self) -> Result<NeighbourLists> {
+        let max = list_neighbours::max_neighbours(self.params.max_contacts);
+        let v: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_neighbours)?;
+        let at: Vec<[u32; 8]> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.buf_built_at)?;
+        let mut l = NeighbourLists::new(self.n, max, self.skin);
+        for i in 0..self.n {
+            let row = &v[i * (max + 1)..(i + 1) * (max + 1)];
+            l.count[i] = row[0];
+            l.entries[i * max..(i + 1) * max].copy_from_slice(&row[1..]);
+            let p = |a: usize| layout::from_fixed(at[i][a], at[i][4 + a] as i32);
+            l.built_at[i] = DVec3::new(p(0), p(1), p(2));
+        }
+        Ok(l)
     }
 
     fn wait(&self) -> Result<()> {
@@ -290,6 +391,7 @@ impl GpuDem {
         g.set_dt(self.params.dt);
         self.ctx.queue.write_buffer(&self.buf_grains, 0, bytemuck::cast_slice(&grains_to_gpu(&g)));
         self.like = g;
+        self.request_rebuild();
     }
 
     /// Upload a contact table (as the one the next contacts pass reads).
@@ -360,7 +462,7 @@ impl DemBackend for GpuDem {
         let mut left = steps;
         while left > 0 {
             let k = left.min(self.steps_per_submit);
-            self.submit(&passes, k);
+            self.submit(&passes, k, true);
             left -= k;
             // keep the queue short so that progress and readback stay responsive
             self.wait()?;
@@ -376,7 +478,7 @@ impl DemBackend for GpuDem {
             return Err(Error::Gpu("obstacle spheres cannot change during a run".into()));
         }
         self.geom = geom.clone();
-        self.ctx.queue.write_buffer(&self.buf_params, 0, &ParamsU::new(&self.params, &self.geom, &self.grid, self.n).bytes());
+        self.ctx.queue.write_buffer(&self.buf_params, 0, &ParamsU::new(&self.params, &self.geom, &self.grid, self.n, self.skin).bytes());
         Ok(())
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
