@@ -25,13 +25,27 @@ fn main() {
     let ctx = Arc::new(GpuContext::new(None, granflow::dem::gpu::needs(grains.len(), &p)).unwrap());
     println!("adapter: {}", ctx.describe());
     let mut g = GpuDem::new(ctx, p.clone(), geom.clone(), grid, grains.clone(), 100).unwrap();
-    for pass in [Pass::GearPredict, Pass::Bin, Pass::Contacts, Pass::GearCorrect] {
+    for pass in [Pass::GearPredict, Pass::Bin, Pass::ListNeighbours, Pass::Contacts, Pass::GearCorrect, Pass::VerletDrift, Pass::VerletKick] {
         g.run_pass(pass).unwrap();
         let t = Instant::now();
         for _ in 0..reps {
             g.run_pass(pass).unwrap();
         }
         println!("gpu {pass:?}: {:.1} us per dispatch group (with submit + wait)", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
+    }
+    // in one submission, as a step runs them: what each pass adds per step
+    g.run_pass(Pass::Bin).unwrap();
+    g.run_pass(Pass::ListNeighbours).unwrap();
+    for (what, passes, on_request) in [
+        ("drift", vec![Pass::VerletDrift], true),
+        ("kick", vec![Pass::VerletKick], true),
+        ("contacts", vec![Pass::Contacts], true),
+        ("bin + list, not asked for", vec![Pass::Bin, Pass::ListNeighbours], true),
+        ("bin + list, run", vec![Pass::Bin, Pass::ListNeighbours], false),
+    ] {
+        let t = Instant::now();
+        g.run_passes(&passes, reps as u64, on_request).unwrap();
+        println!("gpu {what}, {reps} in one submission: {:.1} us each", t.elapsed().as_secs_f64() * 1e6 / reps as f64);
     }
     use granflow::dem::step::DemBackend;
     let t = Instant::now();

@@ -282,8 +282,8 @@ fn main() -> ExitCode {
             }
             println!("passes per step: {}", d.passes.join(", "));
             println!(
-                "GPU dispatches per step: {} (steps_per_submit = {} steps in one compute pass per submission)",
-                d.dispatches, l.config.run.steps_per_submit
+                "GPU dispatches per step: {}, and {} more in a step that rebuilds the neighbour lists (bin, list_neighbours: when a grain has moved half the skin; indirect, empty otherwise); steps_per_submit = {} steps in one compute pass per submission",
+                d.dispatches, d.rebuild_dispatches, l.config.run.steps_per_submit
             );
             println!(
                 "integrator: {:?}, implicit damping {} (dem.integrator, dem.implicit_damping)",

@@ -241,7 +241,8 @@ fn fix_to_f32(lo: vec3<u32>, hi: vec3<i32>) -> vec3<f32> {
 }
 
 // What the force passes read of a grain, loaded field by field (copying the whole Grain
-// with its arrays into private memory is slow on software adapters).
+// with its arrays into private memory is slow on software adapters: every pass reads and
+// writes the fields it needs, one by one).
 struct Body {
     lo: vec3<u32>,
     hi: vec3<i32>,
@@ -274,30 +275,28 @@ fn rel_to_box(g: Body, b: BoxObstacle) -> vec3<f32> {
     return fix_diff(g.lo, g.hi, vec3<u32>(b.min_lo_x, b.min_lo_y, b.min_lo_z), vec3<i32>(b.min_hi_x, b.min_hi_y, b.min_hi_z));
 }
 
-// position += d [m]: d is split exactly into high and low words of fixed point (d carries
+// position + d [m]: d is split exactly into high and low words of fixed point (d carries
 // 24 significant bits; below 2^-13 m the low word is rounded to the nearest 2^-45 m)
-fn fix_add(g: ptr<function, Grain>, d: vec3<f32>) {
+fn fix_moved(lo: vec3<u32>, hi: vec3<i32>, d: vec3<f32>) -> FixedPos {
     let s = abs(d) * FIX_SCALE;
     let h = floor(s * (1.0 / TWO32));
     let l = round(s - h * TWO32);
     let hu = vec3<i32>(h);
     let lu = vec3<u32>(l);
-    let lo = (*g).pos_lo.xyz;
-    let hi = (*g).pos_hi.xyz;
     let neg = d < vec3<f32>(0.0);
     let up_lo = lo + lu;
     let up_hi = hi + hu + select(vec3<i32>(0), vec3<i32>(1), up_lo < lo);
     let dn_lo = lo - lu;
     let dn_hi = hi - hu - select(vec3<i32>(0), vec3<i32>(1), lo < lu);
-    (*g).pos_lo = vec4<u32>(select(up_lo, dn_lo, neg), 0u);
-    (*g).pos_hi = vec4<i32>(select(up_hi, dn_hi, neg), 0);
+    return FixedPos(vec4<u32>(select(up_lo, dn_lo, neg), 0u), vec4<i32>(select(up_hi, dn_hi, neg), 0));
 }
 
-// a = (F - 3 pi eta d u) / m + g, with x1 = dt u (the grain's g.x[0]); CPU twin:
+// a = (F - 3 pi eta d u) / m + g, with x1 = dt u (the grain's x[0]); CPU twin:
 // src/dem/cpu/mod.rs, acceleration. Shared by gear_correct and verlet_kick.
-fn grain_acceleration(g: Grain, force: vec3<f32>) -> vec3<f32> {
-    let vel = g.x[0].xyz / params.dt;
-    return (force - vel * (params.drag * 2.0 * g.shape.x)) / g.shape.y + vec3<f32>(params.gx, params.gy, params.gz);
+// (shape: radius, mass, inertia)
+fn grain_acceleration(x1: vec3<f32>, shape: vec4<f32>, force: vec3<f32>) -> vec3<f32> {
+    let vel = x1 / params.dt;
+    return (force - vel * (params.drag * 2.0 * shape.x)) / shape.y + vec3<f32>(params.gx, params.gy, params.gz);
 }
 
 // 1 / (1 + c dt Lambda) of translation and rotation with the integrator's weights c, or 1

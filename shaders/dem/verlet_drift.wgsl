@@ -13,11 +13,11 @@ fn verlet_drift(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    var g = grains[i];
-    let x1 = g.x[0].xyz + g.x[1].xyz;
-    g.x[0] = vec4<f32>(x1, 0.0);
-    fix_add(&g, x1);
-    g.w[0] = g.w[0] + 0.5 * g.w[1];
-    grains[i] = g;
-    check_skin(i, g.pos_lo.xyz, g.pos_hi.xyz);
+    let x1 = grains[i].x[0].xyz + grains[i].x[1].xyz;
+    grains[i].x[0] = vec4<f32>(x1, 0.0);
+    let p = fix_moved(grains[i].pos_lo.xyz, grains[i].pos_hi.xyz, x1);
+    grains[i].pos_lo = p.lo;
+    grains[i].pos_hi = p.hi;
+    grains[i].w[0] = grains[i].w[0] + 0.5 * grains[i].w[1];
+    check_skin(i, p.lo.xyz, p.hi.xyz);
 }

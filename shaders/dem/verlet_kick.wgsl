@@ -12,18 +12,18 @@ fn verlet_kick(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_grains) {
         return;
     }
-    var g = grains[i];
     let f = forces[i];
     let dt = params.dt;
-    let inertia = g.shape.z;
-    let a = grain_acceleration(g, f.force.xyz);
+    let shape = grains[i].shape;
+    let x1 = grains[i].x[0].xyz;
+    let a = grain_acceleration(x1, shape, f.force.xyz);
     let fac = damping_factors(vec2<f32>(0.5), f.damping.xy);
     let fv = fac.x;
     let fw = fac.y;
     let x2 = a * (0.5 * dt * dt * fv);
-    g.x[1] = vec4<f32>(x2, 0.0);
-    g.x[0] = vec4<f32>(g.x[0].xyz + x2, 0.0);
-    g.w[1] = vec4<f32>(f.torque.xyz / inertia * (dt * fw), 0.0);
-    g.w[0] = g.w[0] + 0.5 * g.w[1];
-    grains[i] = g;
+    grains[i].x[1] = vec4<f32>(x2, 0.0);
+    grains[i].x[0] = vec4<f32>(x1 + x2, 0.0);
+    let w1 = vec4<f32>(f.torque.xyz / shape.z * (dt * fw), 0.0);
+    grains[i].w[1] = w1;
+    grains[i].w[0] = grains[i].w[0] + 0.5 * w1;
 }

@@ -45,8 +45,11 @@ pub struct Derived {
     pub gpu_bytes: u64,
     /// Passes of one step.
     pub passes: Vec<&'static str>,
-    /// GPU compute dispatches of one step.
+    /// GPU compute dispatches of one step that run every step.
     pub dispatches: usize,
+    /// GPU compute dispatches of one step that run only when the neighbour lists are
+    /// rebuilt (encoded every step, indirect with zero workgroups otherwise).
+    pub rebuild_dispatches: usize,
 }
 
 fn params_for(l: &LoadedConfig, g: &Grains, critical_ratio: f64) -> DemParams {
@@ -74,8 +77,9 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
     let step_passes = crate::dem::gpu::step_passes(&params);
     let passes = step_passes.iter().map(|p| p.name()).collect();
-    let dispatches = step_passes.iter().map(|p| p.dispatches()).sum();
-    let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes, dispatches };
+    let dispatches = step_passes.iter().filter(|p| !p.on_rebuild()).map(|p| p.dispatches()).sum();
+    let rebuild_dispatches = step_passes.iter().filter(|p| p.on_rebuild()).map(|p| p.dispatches()).sum();
+    let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes, dispatches, rebuild_dispatches };
     Ok((sc, d))
 }
 

@@ -324,8 +324,10 @@ pub fn spheres_to_gpu(geom: &Geometry) -> Vec<GpuSphere> {
     v
 }
 
-/// Bytes per grain of the GPU state (grain, force, table, obstacle forces, sorted index).
+/// Bytes per grain of the GPU state (grain, force, table, obstacle forces, sorted index,
+/// neighbour list and its build position).
 pub fn bytes_per_grain(max_contacts: usize, static_friction: bool) -> u64 {
     let table = if static_friction { 2 * max_contacts * std::mem::size_of::<GpuSlot>() } else { 0 };
-    (std::mem::size_of::<GpuGrain>() + std::mem::size_of::<GpuForce>() + table + 16 * MAX_OBSTACLES + 4) as u64
+    let list = 4 * (crate::dem::cpu::list_neighbours::max_neighbours(max_contacts) + 1) + 32;
+    (std::mem::size_of::<GpuGrain>() + std::mem::size_of::<GpuForce>() + table + 16 * MAX_OBSTACLES + 8 + list) as u64
 }

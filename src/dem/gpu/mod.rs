@@ -344,6 +344,14 @@ impl GpuDem {
         self.wait()
     }
 
+    /// Run `passes` `repeat` times in one submission (and wait): what a step costs pass by
+    /// pass (`examples/pass_timing.rs`). With `on_request` the rebuild passes run only when
+    /// asked for, as in a step.
+    pub fn run_passes(&mut self, passes: &[Pass], repeat: u64, on_request: bool) -> Result<()> {
+        self.submit(passes, repeat, on_request);
+        self.wait()
+    }
+
     /// Ask for a rebuild of the neighbour lists at the next evaluation (as the skin check
     /// does).
     pub fn request_rebuild(&self) {
