@@ -41,7 +41,7 @@ fn check_prints_the_derived_quantities() {
     let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &small_sets(dir.path())));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text} {}", String::from_utf8_lossy(&out.stderr));
-    for k in ["grains: 12", "contact time t_coll", "dt = ", "steps:", "estimated GPU memory", "passes per step: verlet_drift, bin, list_neighbours, contacts, verlet_kick", "GPU dispatches per step: 3, and 7 more in a step that rebuilds", "integrator: Verlet, implicit damping on"] {
+    for k in ["grains: 12", "contact time t_coll", "dt = ", "steps:", "estimated GPU memory", "passes per step: verlet_drift, bin, list_neighbours, contacts, verlet_kick", "GPU dispatches per step: 2, and 7 more in a step that rebuilds", "integrator: Verlet, implicit damping on"] {
         assert!(text.contains(k), "check output lacks `{k}`:\n{text}");
     }
     let gear = ["dem.rolling_coefficient=0".into(), "dem.static_friction=false".into(), "dem.integrator=\"gear\"".into(), "dem.corrector_iterations=2".into()];

@@ -11,7 +11,7 @@ use glam::DVec3;
 use granflow::config::{DemConfig, Integrator};
 use granflow::dem::cpu::{
     bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict,
-    list_neighbours::{list_neighbours, max_neighbours, NeighbourLists}, verlet_drift::verlet_drift, verlet_kick::verlet_kick,
+    list_neighbours::{list_neighbours, max_neighbours, NeighbourLists}, verlet_drift::verlet_drift, verlet_kick::{verlet_kick, verlet_kick_drift},
 };
 use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
 use granflow::dem::gpu::{GpuDem, Pass};
@@ -282,6 +282,24 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     let gf = s.gpu.read_forces().unwrap();
     assert_vecs("torque with rolling", &gf.torque, &cf.torque, 2e-3, 0.0);
     assert_damping(&gf, &cf);
+}
+
+/// Verlet's kick of one step and drift of the next in one pass, against the CPU twin,
+/// from the same (GPU) forces; the submission of 3 steps fuses them between steps only.
+#[test]
+fn verlet_kick_drift_gpu_matches_cpu() {
+    let Some(mut s) = pair_with(|c| c.integrator = Integrator::Verlet) else { return };
+    gpu_forces(&mut s);
+    let f = s.gpu.read_forces().unwrap();
+    verlet_kick_drift(&s.cpu.params, &mut s.cpu.grains, &f);
+    s.gpu.run_pass(Pass::VerletKickDrift).unwrap();
+    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+    use granflow::dem::gpu::submission_passes;
+    let passes = submission_passes(&s.cpu.params, 3);
+    assert_eq!(passes.first(), Some(&Pass::VerletDrift));
+    assert_eq!(passes.last(), Some(&Pass::VerletKick));
+    assert_eq!(passes.iter().filter(|p| **p == Pass::VerletKickDrift).count(), 2);
+    assert_eq!(passes.iter().filter(|p| **p == Pass::Contacts).count(), 3);
 }
 
 #[test]

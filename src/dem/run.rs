@@ -45,7 +45,7 @@ pub struct Derived {
     pub gpu_bytes: u64,
     /// Passes of one step.
     pub passes: Vec<&'static str>,
-    /// GPU compute dispatches of one step that run every step.
+    /// GPU compute dispatches that one more step of a submission runs every step.
     pub dispatches: usize,
     /// GPU compute dispatches of one step that run only when the neighbour lists are
     /// rebuilt (encoded every step, indirect with zero workgroups otherwise).
@@ -77,8 +77,13 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
     let step_passes = crate::dem::gpu::step_passes(&params);
     let passes = step_passes.iter().map(|p| p.name()).collect();
-    let dispatches = step_passes.iter().filter(|p| !p.on_rebuild()).map(|p| p.dispatches()).sum();
-    let rebuild_dispatches = step_passes.iter().filter(|p| p.on_rebuild()).map(|p| p.dispatches()).sum();
+    // what one more step adds to a submission (with Verlet, a step's kick and the next
+    // step's drift are one pass)
+    let count = |steps: u64, rebuild: bool| -> usize {
+        crate::dem::gpu::submission_passes(&params, steps).iter().filter(|p| p.on_rebuild() == rebuild).map(|p| p.dispatches()).sum()
+    };
+    let dispatches = count(2, false) - count(1, false);
+    let rebuild_dispatches = count(2, true) - count(1, true);
     let d = Derived { params, grid, grains: n, steps, needs_settling: sc.needs_settling, prepared_path: sc.prepared_path.clone(), gpu_bytes, passes, dispatches, rebuild_dispatches };
     Ok((sc, d))
 }

@@ -4,21 +4,20 @@
 use crate::config::PopulationStorage;
 
 /// The DEM passes: (file stem, entry points).
-pub const DEM_PASSES: [(&str, &[&str]); 7] = [
+pub const DEM_PASSES: [(&str, &[&str]); 6] = [
     ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
     ("list_neighbours", &["list_neighbours"]),
     ("contacts", &["contacts"]),
     ("gear_predict", &["gear_predict"]),
     ("gear_correct", &["gear_correct"]),
-    ("verlet_drift", &["verlet_drift"]),
-    ("verlet_kick", &["verlet_kick"]),
+    ("verlet", &["verlet_drift", "verlet_kick", "verlet_kick_drift"]),
 ];
 
 const DEM_COMMON: &str = include_str!("../../shaders/dem/common.wgsl");
 
 /// The DEM passes that move grains, and so check the neighbour lists' skin
 /// (`shaders/dem/skin.wgsl`, bind group 1).
-pub const MOVES_GRAINS: [&str; 3] = ["verlet_drift", "gear_predict", "gear_correct"];
+pub const MOVES_GRAINS: [&str; 3] = ["verlet", "gear_predict", "gear_correct"];
 
 const DEM_SKIN: &str = include_str!("../../shaders/dem/skin.wgsl");
 
@@ -30,8 +29,7 @@ pub fn dem_source(pass: &str) -> String {
         "contacts" => include_str!("../../shaders/dem/contacts.wgsl"),
         "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
         "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
-        "verlet_drift" => include_str!("../../shaders/dem/verlet_drift.wgsl"),
-        "verlet_kick" => include_str!("../../shaders/dem/verlet_kick.wgsl"),
+        "verlet" => include_str!("../../shaders/dem/verlet.wgsl"),
         other => panic!("unknown DEM pass {other}"),
     };
     if MOVES_GRAINS.contains(&pass) {

@@ -1,7 +1,7 @@
 //! Pair lists with a skin for the CPU path (Verlet lists): every pair of grains that may
 //! touch is listed once, from a cell binning of cells `2 r_max + skin` wide, and the list
 //! serves every step until some grain has moved half the skin since it was built. The GPU
-//! path bins every step (`bin.wgsl`); both find the same contacts
+//! path keeps per-grain lists with the same skin (`list_neighbours.rs`); both find the same contacts
 //! (`tests/neighbours.rs`). Each pair carries its Cundall-Strack spring, and a rebuild
 //! carries the springs of the pairs that stay listed over to the new list.
 

@@ -1,4 +1,5 @@
-//! CPU twin of `shaders/dem/verlet_drift.wgsl`: velocity Verlet's first half kick and drift.
+//! CPU twin of `verlet_drift` in `shaders/dem/verlet.wgsl`: velocity Verlet's first half
+//! kick and drift.
 
 use crate::dem::state::Grains;
 use crate::dem::verlet;

@@ -1,4 +1,5 @@
-//! CPU twin of `shaders/dem/verlet_kick.wgsl`: velocity Verlet's second half kick.
+//! CPU twin of `verlet_kick` and `verlet_kick_drift` in `shaders/dem/verlet.wgsl`:
+//! velocity Verlet's second half kick, alone or followed by the next step's drift.
 
 use glam::DVec3;
 
@@ -20,4 +21,14 @@ pub fn verlet_kick_grain(p: &DemParams, radius: f64, mass: f64, inertia: f64, f:
     let a = super::acceleration(p, radius, mass, f.force[i], x[1]);
     let (fv, fw) = super::damping_factors(p, [IMPLICIT_WEIGHT; 2], f.damping[i]);
     verlet::kick(x, w, a, f.torque[i] / inertia, p.dt, fv, fw);
+}
+
+/// `verlet_kick_drift`: [`verlet_kick`] of one step, then `verlet_drift` of the next, grain
+/// by grain (what the GPU runs between two force evaluations of one submission).
+pub fn verlet_kick_drift(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
+    let Grains { radius, mass, inertia, x, w, .. } = grains;
+    super::for_each_grain(x, w, |i, x, w| {
+        verlet_kick_grain(p, radius[i], mass[i], inertia[i], f, i, x, w);
+        verlet::drift(x, w);
+    });
 }

@@ -40,10 +40,13 @@ pub enum Pass {
     ContactsIterate,
     /// `gear_correct.wgsl`.
     GearCorrect,
-    /// `verlet_drift.wgsl`.
+    /// `verlet_drift` of `verlet.wgsl`.
     VerletDrift,
-    /// `verlet_kick.wgsl`.
+    /// `verlet_kick` of `verlet.wgsl`.
     VerletKick,
+    /// `verlet_kick_drift` of `verlet.wgsl`: a step's kick and the next step's drift, in
+    /// place of both between two steps of one submission.
+    VerletKickDrift,
 }
 
 impl Pass {
@@ -57,6 +60,7 @@ impl Pass {
             Pass::GearCorrect => "gear_correct",
             Pass::VerletDrift => "verlet_drift",
             Pass::VerletKick => "verlet_kick",
+            Pass::VerletKickDrift => "verlet_kick_drift",
         }
     }
 
@@ -125,6 +129,7 @@ pub struct GpuDem {
     p_correct: wgpu::ComputePipeline,
     p_drift: wgpu::ComputePipeline,
     p_kick: wgpu::ComputePipeline,
+    p_kick_drift: wgpu::ComputePipeline,
     bg_bin: wgpu::BindGroup,
     bg_list: wgpu::BindGroup,
     bg_skin: wgpu::BindGroup,
@@ -144,6 +149,32 @@ pub fn rebuild_counts(n_grains: usize, n_cells: usize) -> [u32; 12] {
     // scan_blocks reads gid.x only: at most 65535 * 64 blocks (n_cells <= 2^23 here)
     let (bx, _) = groups(n_cells.div_ceil(crate::dem::cpu::bin::BLOCK));
     [cx, cy, 1, gx, gy, 1, bx, 1, 1, 1, 1, 1]
+}
+
+/// The passes of `steps` steps in one submission: [`step_passes`] repeated, except that
+/// with Verlet a step's kick and the next step's drift are one pass
+/// ([`Pass::VerletKickDrift`]), so the state between submissions is as after whole steps.
+pub fn submission_passes(p: &DemParams, steps: u64) -> Vec<Pass> {
+    let one = step_passes(p);
+    let mut v = Vec::with_capacity(one.len() * steps as usize);
+    for _ in 0..steps {
+        v.extend_from_slice(&one);
+    }
+    if p.integrator == crate::config::Integrator::Verlet {
+        let mut fused = Vec::with_capacity(v.len());
+        let mut k = 0;
+        while k < v.len() {
+            if v[k] == Pass::VerletKick && v.get(k + 1) == Some(&Pass::VerletDrift) {
+                fused.push(Pass::VerletKickDrift);
+                k += 2;
+            } else {
+                fused.push(v[k]);
+                k += 1;
+            }
+        }
+        return fused;
+    }
+    v
 }
 
 /// Device needs of a DEM scene.
@@ -211,8 +242,10 @@ impl GpuDem {
         let moving = |pass: &str, layout: &wgpu::BindGroupLayout| pipelines_with(d, pass, dem_source(pass), &[layout, &l_skin], &[pass]).remove(0);
         let p_predict = moving("gear_predict", &l_predict);
         let p_correct = moving("gear_correct", &l_correct);
-        let p_drift = moving("verlet_drift", &l_predict);
-        let p_kick = pipelines(d, &dem_source, "verlet_kick", &l_correct, &["verlet_kick"]).remove(0);
+        let mut p_verlet = pipelines_with(d, "verlet", dem_source("verlet"), &[&l_correct, &l_skin], &["verlet_drift", "verlet_kick", "verlet_kick_drift"]);
+        let p_kick_drift = p_verlet.pop().expect("verlet_kick_drift");
+        let p_kick = p_verlet.pop().expect("verlet_kick");
+        let p_drift = p_verlet.pop().expect("verlet_drift");
         let buf_block_sums = storage(d, "block_sums", &vec![0u8; nc.div_ceil(crate::dem::cpu::bin::BLOCK) * 4]);
         let bg_bin = bind_group(d, &l_bin, &[&buf_params, &buf_grains, &buf_cell_count, &buf_cell_start, &buf_sorted, &buf_block_sums]);
         let bg_list = bind_group(d, &l_list, &[&buf_params, &buf_grains, &buf_cell_start, &buf_sorted, &buf_neighbours, &buf_built_at]);
@@ -253,6 +286,7 @@ impl GpuDem {
             p_correct,
             p_drift,
             p_kick,
+            p_kick_drift,
             bg_bin,
             bg_list,
             bg_skin,
@@ -307,17 +341,14 @@ impl GpuDem {
                     self.parity = 1 - self.parity;
                 }
             }
-            Pass::GearCorrect | Pass::VerletKick => {
-                cp.set_pipeline(if pass == Pass::GearCorrect { &self.p_correct } else { &self.p_kick });
+            Pass::GearCorrect | Pass::VerletDrift | Pass::VerletKick | Pass::VerletKickDrift => {
+                cp.set_pipeline(match pass {
+                    Pass::GearCorrect => &self.p_correct,
+                    Pass::VerletDrift => &self.p_drift,
+                    Pass::VerletKick => &self.p_kick,
+                    _ => &self.p_kick_drift,
+                });
                 cp.set_bind_group(0, &self.bg_correct, &[]);
-                if pass == Pass::GearCorrect {
-                    cp.set_bind_group(1, &self.bg_skin, &[]);
-                }
-                cp.dispatch_workgroups(gx, gy, 1);
-            }
-            Pass::VerletDrift => {
-                cp.set_pipeline(&self.p_drift);
-                cp.set_bind_group(0, &self.bg_predict, &[]);
                 cp.set_bind_group(1, &self.bg_skin, &[]);
                 cp.dispatch_workgroups(gx, gy, 1);
             }
@@ -466,11 +497,11 @@ impl DemBackend for GpuDem {
     }
     fn advance(&mut self, steps: u64) -> Result<()> {
         let t = Instant::now();
-        let passes = self.step_passes();
         let mut left = steps;
         while left > 0 {
             let k = left.min(self.steps_per_submit);
-            self.submit(&passes, k, true);
+            let passes = submission_passes(&self.params, k);
+            self.submit(&passes, 1, true);
             left -= k;
             // keep the queue short so that progress and readback stay responsive
             self.wait()?;
