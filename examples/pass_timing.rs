@@ -25,7 +25,7 @@ fn main() {
     let ctx = Arc::new(GpuContext::new(None, granflow::dem::gpu::needs(grains.len(), &p)).unwrap());
     println!("adapter: {}", ctx.describe());
     let mut g = GpuDem::new(ctx, p.clone(), geom.clone(), grid, grains.clone(), 100).unwrap();
-    for pass in [Pass::GearPredict, Pass::Bin, Pass::ListNeighbours, Pass::Contacts, Pass::GearCorrect, Pass::VerletDrift, Pass::VerletKick, Pass::VerletKickDrift] {
+    for pass in [Pass::GearPredict, Pass::Bin, Pass::ListNeighbours, Pass::Contacts, Pass::GearCorrect, Pass::GearCorrectPredict, Pass::VerletDrift, Pass::VerletKick, Pass::VerletKickDrift] {
         g.run_pass(pass).unwrap();
         let t = Instant::now();
         for _ in 0..reps {

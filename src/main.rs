@@ -282,7 +282,7 @@ fn main() -> ExitCode {
             }
             println!("passes per step: {}", d.passes.join(", "));
             println!(
-                "GPU dispatches per step: {}, and {} more in a step that rebuilds the neighbour lists (bin, list_neighbours: when a grain has moved half the skin; indirect, empty otherwise); steps_per_submit = {} steps in one compute pass per submission (with Verlet a step's kick and the next step's drift are one pass, verlet_kick_drift)",
+                "GPU dispatches per step: {}, and {} more in a step that rebuilds the neighbour lists (bin, list_neighbours: when a grain has moved half the skin; indirect, empty otherwise); steps_per_submit = {} steps in one compute pass per submission (the last pass of a step and the first of the next are one: verlet_kick_drift, gear_correct_predict)",
                 d.dispatches, d.rebuild_dispatches, l.config.run.steps_per_submit
             );
             println!(

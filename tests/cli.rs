@@ -48,7 +48,7 @@ fn check_prints_the_derived_quantities() {
     let out = run(&with_sets(vec!["check".into(), cfg.display().to_string()], &[small_sets(dir.path()), gear.to_vec()].concat()));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("passes per step: gear_predict, bin, list_neighbours, contacts, gear_correct, bin, list_neighbours, contacts, gear_correct"), "{text}");
-    assert!(text.contains("GPU dispatches per step: 5, and 14 more"), "{text}");
+    assert!(text.contains("GPU dispatches per step: 4, and 14 more"), "{text}");
     assert!(text.contains("no contact table"), "{text}");
 }
 

@@ -10,7 +10,7 @@ use common::*;
 use glam::DVec3;
 use granflow::config::{DemConfig, Integrator};
 use granflow::dem::cpu::{
-    bin::bin_particles, contacts::contacts, gear_correct::gear_correct, gear_predict::gear_predict,
+    bin::bin_particles, contacts::contacts, gear_correct::{gear_correct, gear_correct_predict}, gear_predict::gear_predict,
     list_neighbours::{list_neighbours, max_neighbours, NeighbourLists}, verlet_drift::verlet_drift, verlet_kick::{verlet_kick, verlet_kick_drift},
 };
 use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
@@ -300,6 +300,25 @@ fn verlet_kick_drift_gpu_matches_cpu() {
     assert_eq!(passes.last(), Some(&Pass::VerletKick));
     assert_eq!(passes.iter().filter(|p| **p == Pass::VerletKickDrift).count(), 2);
     assert_eq!(passes.iter().filter(|p| **p == Pass::Contacts).count(), 3);
+}
+
+/// Gear's last correction of one step and prediction of the next in one pass, against the
+/// CPU twin; the submission of 3 steps with two corrector iterations fuses them between
+/// steps only.
+#[test]
+fn gear_correct_predict_gpu_matches_cpu() {
+    let Some(mut s) = pair_iterated(true, 0.02, 2, 0.01) else { return };
+    gpu_forces(&mut s);
+    let f = s.gpu.read_forces().unwrap();
+    gear_correct_predict(&s.cpu.params, &mut s.cpu.grains, &f);
+    s.gpu.run_pass(Pass::GearCorrectPredict).unwrap();
+    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
+    use granflow::dem::gpu::submission_passes;
+    let passes = submission_passes(&s.cpu.params, 3);
+    assert_eq!(passes.first(), Some(&Pass::GearPredict));
+    assert_eq!(passes.last(), Some(&Pass::GearCorrect));
+    assert_eq!(passes.iter().filter(|p| **p == Pass::GearCorrectPredict).count(), 2);
+    assert_eq!(passes.iter().filter(|p| **p == Pass::GearCorrect).count(), 3 + 1);
 }
 
 #[test]

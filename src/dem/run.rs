@@ -77,8 +77,8 @@ pub fn derive(l: &LoadedConfig) -> Result<(Scene, Derived)> {
     let gpu_bytes = n as u64 * crate::dem::gpu::layout::bytes_per_grain(params.max_contacts, params.static_friction) + 8 * grid.n_cells() as u64;
     let step_passes = crate::dem::gpu::step_passes(&params);
     let passes = step_passes.iter().map(|p| p.name()).collect();
-    // what one more step adds to a submission (with Verlet, a step's kick and the next
-    // step's drift are one pass)
+    // what one more step adds to a submission (the last pass of a step and the first of
+    // the next are one pass)
     let count = |steps: u64, rebuild: bool| -> usize {
         crate::dem::gpu::submission_passes(&params, steps).iter().filter(|p| p.on_rebuild() == rebuild).map(|p| p.dispatches()).sum()
     };

@@ -4,12 +4,11 @@
 use crate::config::PopulationStorage;
 
 /// The DEM passes: (file stem, entry points).
-pub const DEM_PASSES: [(&str, &[&str]); 6] = [
+pub const DEM_PASSES: [(&str, &[&str]); 5] = [
     ("bin", &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]),
     ("list_neighbours", &["list_neighbours"]),
     ("contacts", &["contacts"]),
-    ("gear_predict", &["gear_predict"]),
-    ("gear_correct", &["gear_correct"]),
+    ("gear", &["gear_predict", "gear_correct", "gear_correct_predict"]),
     ("verlet", &["verlet_drift", "verlet_kick", "verlet_kick_drift"]),
 ];
 
@@ -17,7 +16,7 @@ const DEM_COMMON: &str = include_str!("../../shaders/dem/common.wgsl");
 
 /// The DEM passes that move grains, and so check the neighbour lists' skin
 /// (`shaders/dem/skin.wgsl`, bind group 1).
-pub const MOVES_GRAINS: [&str; 3] = ["verlet", "gear_predict", "gear_correct"];
+pub const MOVES_GRAINS: [&str; 2] = ["verlet", "gear"];
 
 const DEM_SKIN: &str = include_str!("../../shaders/dem/skin.wgsl");
 
@@ -27,8 +26,7 @@ pub fn dem_source(pass: &str) -> String {
         "bin" => include_str!("../../shaders/dem/bin.wgsl"),
         "list_neighbours" => include_str!("../../shaders/dem/list_neighbours.wgsl"),
         "contacts" => include_str!("../../shaders/dem/contacts.wgsl"),
-        "gear_predict" => include_str!("../../shaders/dem/gear_predict.wgsl"),
-        "gear_correct" => include_str!("../../shaders/dem/gear_correct.wgsl"),
+        "gear" => include_str!("../../shaders/dem/gear.wgsl"),
         "verlet" => include_str!("../../shaders/dem/verlet.wgsl"),
         other => panic!("unknown DEM pass {other}"),
     };

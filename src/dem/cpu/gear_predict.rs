@@ -1,4 +1,4 @@
-//! CPU twin of `shaders/dem/gear_predict.wgsl`: Gear predictor for every grain.
+//! CPU twin of `gear_predict` in `shaders/dem/gear.wgsl`: Gear predictor for every grain.
 
 use crate::dem::gear;
 use crate::dem::state::Grains;

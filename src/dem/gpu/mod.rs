@@ -26,7 +26,7 @@ use crate::gpu::GpuContext;
 /// One DEM pass, for running passes one at a time (tests compare each with its CPU twin).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pass {
-    /// `gear_predict.wgsl`.
+    /// `gear_predict` of `gear.wgsl`.
     GearPredict,
     /// `bin.wgsl` (clear, count, three-pass scan, scatter); in a step only when the skin
     /// check asks for a rebuild (indirect dispatches).
@@ -38,8 +38,11 @@ pub enum Pass {
     /// `contacts.wgsl` in a corrector iteration before the last: it reads the step's
     /// springs and writes the other table, which is not kept (no swap).
     ContactsIterate,
-    /// `gear_correct.wgsl`.
+    /// `gear_correct` of `gear.wgsl`.
     GearCorrect,
+    /// `gear_correct_predict` of `gear.wgsl`: a step's last correction and the next step's
+    /// prediction, in place of both between two steps of one submission.
+    GearCorrectPredict,
     /// `verlet_drift` of `verlet.wgsl`.
     VerletDrift,
     /// `verlet_kick` of `verlet.wgsl`.
@@ -58,6 +61,7 @@ impl Pass {
             Pass::ListNeighbours => "list_neighbours",
             Pass::Contacts | Pass::ContactsIterate => "contacts",
             Pass::GearCorrect => "gear_correct",
+            Pass::GearCorrectPredict => "gear_correct_predict",
             Pass::VerletDrift => "verlet_drift",
             Pass::VerletKick => "verlet_kick",
             Pass::VerletKickDrift => "verlet_kick_drift",
@@ -127,6 +131,7 @@ pub struct GpuDem {
     p_contacts: wgpu::ComputePipeline,
     p_predict: wgpu::ComputePipeline,
     p_correct: wgpu::ComputePipeline,
+    p_correct_predict: wgpu::ComputePipeline,
     p_drift: wgpu::ComputePipeline,
     p_kick: wgpu::ComputePipeline,
     p_kick_drift: wgpu::ComputePipeline,
@@ -134,7 +139,6 @@ pub struct GpuDem {
     bg_list: wgpu::BindGroup,
     bg_skin: wgpu::BindGroup,
     bg_contacts: [wgpu::BindGroup; 2],
-    bg_predict: wgpu::BindGroup,
     bg_correct: wgpu::BindGroup,
     parity: usize,
     steps_per_submit: u64,
@@ -152,29 +156,27 @@ pub fn rebuild_counts(n_grains: usize, n_cells: usize) -> [u32; 12] {
 }
 
 /// The passes of `steps` steps in one submission: [`step_passes`] repeated, except that
-/// with Verlet a step's kick and the next step's drift are one pass
-/// ([`Pass::VerletKickDrift`]), so the state between submissions is as after whole steps.
+/// between two steps the last pass of one and the first of the next are one pass
+/// ([`Pass::VerletKickDrift`], [`Pass::GearCorrectPredict`]), so the state between
+/// submissions is as after whole steps.
 pub fn submission_passes(p: &DemParams, steps: u64) -> Vec<Pass> {
     let one = step_passes(p);
     let mut v = Vec::with_capacity(one.len() * steps as usize);
     for _ in 0..steps {
         v.extend_from_slice(&one);
     }
-    if p.integrator == crate::config::Integrator::Verlet {
-        let mut fused = Vec::with_capacity(v.len());
-        let mut k = 0;
-        while k < v.len() {
-            if v[k] == Pass::VerletKick && v.get(k + 1) == Some(&Pass::VerletDrift) {
-                fused.push(Pass::VerletKickDrift);
-                k += 2;
-            } else {
-                fused.push(v[k]);
-                k += 1;
-            }
-        }
-        return fused;
+    let mut fused = Vec::with_capacity(v.len());
+    let mut k = 0;
+    while k < v.len() {
+        let pair = match (v[k], v.get(k + 1)) {
+            (Pass::VerletKick, Some(Pass::VerletDrift)) => Some(Pass::VerletKickDrift),
+            (Pass::GearCorrect, Some(Pass::GearPredict)) => Some(Pass::GearCorrectPredict),
+            _ => None,
+        };
+        fused.push(pair.unwrap_or(v[k]));
+        k += if pair.is_some() { 2 } else { 1 };
     }
-    v
+    fused
 }
 
 /// Device needs of a DEM scene.
@@ -233,15 +235,15 @@ impl GpuDem {
         let l_bin = bind_layout(d, "bin", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let l_list = bind_layout(d, "list_neighbours", &[Uniform, Read, Read, Read, ReadWrite, ReadWrite]);
         let l_contacts = bind_layout(d, "contacts", &[Uniform, Read, ReadWrite, Read, Read, ReadWrite, Read, ReadWrite, ReadWrite]);
-        let l_predict = bind_layout(d, "gear_predict", &[Uniform, ReadWrite]);
         let l_correct = bind_layout(d, "gear_correct", &[Uniform, ReadWrite, Read]);
         let l_skin = bind_layout(d, "skin", &[Read, ReadWrite]);
         let p_bin = pipelines(d, &dem_source, "bin", &l_bin, &["clear_cells", "count_cells", "scan_blocks", "scan_block_sums", "add_block_offsets", "scatter_cells"]);
         let p_list = pipelines(d, &dem_source, "list_neighbours", &l_list, &["list_neighbours"]).remove(0);
         let p_contacts = pipelines(d, &dem_source, "contacts", &l_contacts, &["contacts"]).remove(0);
-        let moving = |pass: &str, layout: &wgpu::BindGroupLayout| pipelines_with(d, pass, dem_source(pass), &[layout, &l_skin], &[pass]).remove(0);
-        let p_predict = moving("gear_predict", &l_predict);
-        let p_correct = moving("gear_correct", &l_correct);
+        let mut p_gear = pipelines_with(d, "gear", dem_source("gear"), &[&l_correct, &l_skin], &["gear_predict", "gear_correct", "gear_correct_predict"]);
+        let p_correct_predict = p_gear.pop().expect("gear_correct_predict");
+        let p_correct = p_gear.pop().expect("gear_correct");
+        let p_predict = p_gear.pop().expect("gear_predict");
         let mut p_verlet = pipelines_with(d, "verlet", dem_source("verlet"), &[&l_correct, &l_skin], &["verlet_drift", "verlet_kick", "verlet_kick_drift"]);
         let p_kick_drift = p_verlet.pop().expect("verlet_kick_drift");
         let p_kick = p_verlet.pop().expect("verlet_kick");
@@ -258,7 +260,6 @@ impl GpuDem {
             )
         };
         let bg_contacts = [contacts_bg(0), contacts_bg(1)];
-        let bg_predict = bind_group(d, &l_predict, &[&buf_params, &buf_grains]);
         let bg_correct = bind_group(d, &l_correct, &[&buf_params, &buf_grains, &buf_forces]);
         Ok(Self {
             like: grains,
@@ -284,6 +285,7 @@ impl GpuDem {
             p_contacts,
             p_predict,
             p_correct,
+            p_correct_predict,
             p_drift,
             p_kick,
             p_kick_drift,
@@ -291,7 +293,6 @@ impl GpuDem {
             bg_list,
             bg_skin,
             bg_contacts,
-            bg_predict,
             bg_correct,
             parity: 0,
             steps_per_submit: steps_per_submit.max(1) as u64,
@@ -315,12 +316,6 @@ impl GpuDem {
             }
         };
         match pass {
-            Pass::GearPredict => {
-                cp.set_pipeline(&self.p_predict);
-                cp.set_bind_group(0, &self.bg_predict, &[]);
-                cp.set_bind_group(1, &self.bg_skin, &[]);
-                cp.dispatch_workgroups(gx, gy, 1);
-            }
             Pass::Bin => {
                 cp.set_bind_group(0, &self.bg_bin, &[]);
                 for (p, kind) in self.p_bin.iter().zip([0, 1, 2, 3, 0, 1]) {
@@ -341,9 +336,11 @@ impl GpuDem {
                     self.parity = 1 - self.parity;
                 }
             }
-            Pass::GearCorrect | Pass::VerletDrift | Pass::VerletKick | Pass::VerletKickDrift => {
+            Pass::GearPredict | Pass::GearCorrect | Pass::GearCorrectPredict | Pass::VerletDrift | Pass::VerletKick | Pass::VerletKickDrift => {
                 cp.set_pipeline(match pass {
+                    Pass::GearPredict => &self.p_predict,
                     Pass::GearCorrect => &self.p_correct,
+                    Pass::GearCorrectPredict => &self.p_correct_predict,
                     Pass::VerletDrift => &self.p_drift,
                     Pass::VerletKick => &self.p_kick,
                     _ => &self.p_kick_drift,
