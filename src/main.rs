@@ -358,6 +358,7 @@ fn main() -> ExitCode {
                 );
                 let stages: Vec<String> = r.stage_seconds.iter().map(|(n, s)| format!("{n} {:.1}", 1e6 * s / r.steps as f64)).collect();
                 println!("     us/step per stage: {}", stages.join(", "));
+                println!("     contact candidates rebuilt {} times in {} steps (when a grain has moved half the skin)", r.list_rebuilds, r.steps);
             }
             Ok(())
         })(),

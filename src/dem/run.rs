@@ -494,6 +494,9 @@ pub struct BenchResult {
     pub particle_steps_per_s: f64,
     /// Seconds per stage over the timed steps.
     pub stage_seconds: Vec<(&'static str, f64)>,
+    /// Rebuilds of the contact candidates (pair list or neighbour lists) over the timed
+    /// steps.
+    pub list_rebuilds: u64,
     /// Whether the timed state is the settled column (else the scene's initial state).
     pub settled: bool,
 }
@@ -515,10 +518,12 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
     b.advance(10)?;
     b.snapshot()?;
     let before = b.stage_seconds();
+    let rebuilds_before = b.list_rebuilds()?;
     let t = Instant::now();
     b.advance(steps)?;
     b.snapshot()?;
     let wall_s = t.elapsed().as_secs_f64();
+    let list_rebuilds = b.list_rebuilds()? - rebuilds_before;
     let stage_seconds = b.stage_seconds().into_iter().zip(before).map(|((name, s), (_, s0))| (name, s - s0)).collect();
     Ok(BenchResult {
         backend: b.backend(),
@@ -528,6 +533,7 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
         wall_s,
         particle_steps_per_s: sc.grains.len() as f64 * steps as f64 / wall_s,
         stage_seconds,
+        list_rebuilds,
         settled: l.config.scene.kind == crate::config::SceneKind::Column,
     })
 }

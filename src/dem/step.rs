@@ -59,6 +59,9 @@ pub trait DemBackend {
     fn set_geometry(&mut self, geom: &Geometry) -> Result<()>;
     /// Seconds spent per stage so far.
     fn stage_seconds(&self) -> Vec<(&'static str, f64)>;
+    /// Rebuilds of the contact candidates so far (the CPU's pair list, the GPU's neighbour
+    /// lists): each when a grain had moved half the skin.
+    fn list_rebuilds(&mut self) -> Result<u64>;
     /// Put the state a resumed run needs into a checkpoint (`dem::checkpoint`).
     fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()>;
     /// Take the state from a checkpoint of the same scene and backend.
@@ -216,6 +219,9 @@ impl DemBackend for CpuDem {
     fn set_geometry(&mut self, geom: &Geometry) -> Result<()> {
         self.geom = geom.clone();
         Ok(())
+    }
+    fn list_rebuilds(&mut self) -> Result<u64> {
+        Ok(self.pairs.builds)
     }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         stages(self.params.integrator).iter().copied().zip(self.times).collect()

@@ -517,6 +517,9 @@ impl DemBackend for GpuDem {
         self.ctx.queue.write_buffer(&self.buf_params, 0, &ParamsU::new(&self.params, &self.geom, &self.grid, self.n, self.skin).bytes());
         Ok(())
     }
+    fn list_rebuilds(&mut self) -> Result<u64> {
+        self.rebuilds()
+    }
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         vec![("gpu step (all passes)", self.seconds)]
     }
