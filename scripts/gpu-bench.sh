@@ -7,8 +7,10 @@
 #   BIN=path/to/granflow-gpu scripts/gpu-bench.sh
 #
 # DEM: the settled a = 4 column (1275 grains; settled on the GPU first when .granflow-cache/prepared/ has
-# no state for it), the config's setting (Verlet, cr 0.05) and the Gear reference
-# (cr 0.01, two corrector iterations): us per step and particle-steps/s.
+# no state for it), the config's setting (Verlet, cr 0.03) and the Gear reference
+# (cr 0.01, two corrector iterations), then the 97 336-grain 3D channel
+# (configs/large/column3d_dem.toml at 46^3, where a step is not bound by the cost of a
+# dispatch): us per step, particle-steps/s and how often the neighbour lists were rebuilt.
 # LBM: the plain D3Q19 box (../shared/peers/lbm/periodic.toml) at 128^3, 256^3 and 384^3:
 # MLUPS, its memory traffic and that traffic as a share of the device's measured copy
 # bandwidth (FluidX3D reaches 75-85%); the general pass on the 256^3 box (regularised
@@ -31,6 +33,9 @@ run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
     run configs/column.toml --backend gpu cpu --steps 20000
     run configs/column.toml --backend gpu --steps 5000 --set 'dem.integrator="gear"' --set dem.critical_ratio=0.01 \
         --set scene.settle_critical_ratio=0.01 --set dem.corrector_iterations=2
+    side=0.092001
+    run configs/large/column3d_dem.toml --backend gpu cpu --steps 200 --set scene.columns=46 --set scene.layers=46 --set scene.rows=46 \
+        --set scene.gate_x=$side --set "domain.size=[0.460005,$side,0.11500125]"
     for n in 128 256 384; do
         m=$(python3 -c "print($n / 1000)")
         run ../shared/peers/lbm/periodic.toml --backend gpu --steps 1000 --set "domain.size=[$m,$m,$m]" --set "scene.block_max=[$m,$m,$m]"
