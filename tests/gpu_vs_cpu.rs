@@ -284,41 +284,34 @@ fn contacts_with_rolling_gpu_matches_cpu() {
     assert_damping(&gf, &cf);
 }
 
-/// Verlet's kick of one step and drift of the next in one pass, against the CPU twin,
-/// from the same (GPU) forces; the submission of 3 steps fuses them between steps only.
-#[test]
-fn verlet_kick_drift_gpu_matches_cpu() {
-    let Some(mut s) = pair_with(|c| c.integrator = Integrator::Verlet) else { return };
+/// A fused pass (`fused`: the last pass of one step and the first of the next) against its
+/// CPU twin `cpu` from the same (GPU) forces; a submission of 3 steps begins with `first`,
+/// ends with `last` and fuses them between steps only (2 fused passes).
+fn fused_pass_matches(mut s: Pair, fused: Pass, cpu: fn(&granflow::dem::params::DemParams, &mut Grains, &GrainForces), first: Pass, last: Pass) {
     gpu_forces(&mut s);
     let f = s.gpu.read_forces().unwrap();
-    verlet_kick_drift(&s.cpu.params, &mut s.cpu.grains, &f);
-    s.gpu.run_pass(Pass::VerletKickDrift).unwrap();
+    cpu(&s.cpu.params, &mut s.cpu.grains, &f);
+    s.gpu.run_pass(fused).unwrap();
     assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
-    use granflow::dem::gpu::submission_passes;
-    let passes = submission_passes(&s.cpu.params, 3);
-    assert_eq!(passes.first(), Some(&Pass::VerletDrift));
-    assert_eq!(passes.last(), Some(&Pass::VerletKick));
-    assert_eq!(passes.iter().filter(|p| **p == Pass::VerletKickDrift).count(), 2);
+    let passes = granflow::dem::gpu::submission_passes(&s.cpu.params, 3);
+    assert_eq!((passes.first(), passes.last()), (Some(&first), Some(&last)));
+    assert_eq!(passes.iter().filter(|p| **p == fused).count(), 2);
     assert_eq!(passes.iter().filter(|p| **p == Pass::Contacts).count(), 3);
 }
 
-/// Gear's last correction of one step and prediction of the next in one pass, against the
-/// CPU twin; the submission of 3 steps with two corrector iterations fuses them between
-/// steps only.
+/// Verlet's kick of one step and drift of the next in one pass.
+#[test]
+fn verlet_kick_drift_gpu_matches_cpu() {
+    let Some(s) = pair_with(|c| c.integrator = Integrator::Verlet) else { return };
+    fused_pass_matches(s, Pass::VerletKickDrift, verlet_kick_drift, Pass::VerletDrift, Pass::VerletKick);
+}
+
+/// Gear's last correction of one step and prediction of the next in one pass, with two
+/// corrector iterations.
 #[test]
 fn gear_correct_predict_gpu_matches_cpu() {
-    let Some(mut s) = pair_iterated(true, 0.02, 2, 0.01) else { return };
-    gpu_forces(&mut s);
-    let f = s.gpu.read_forces().unwrap();
-    gear_correct_predict(&s.cpu.params, &mut s.cpu.grains, &f);
-    s.gpu.run_pass(Pass::GearCorrectPredict).unwrap();
-    assert_gear_values(&s.gpu.read_grains().unwrap(), &s.cpu.grains, 1e-5);
-    use granflow::dem::gpu::submission_passes;
-    let passes = submission_passes(&s.cpu.params, 3);
-    assert_eq!(passes.first(), Some(&Pass::GearPredict));
-    assert_eq!(passes.last(), Some(&Pass::GearCorrect));
-    assert_eq!(passes.iter().filter(|p| **p == Pass::GearCorrectPredict).count(), 2);
-    assert_eq!(passes.iter().filter(|p| **p == Pass::GearCorrect).count(), 3 + 1);
+    let Some(s) = pair_iterated(true, 0.02, 2, 0.01) else { return };
+    fused_pass_matches(s, Pass::GearCorrectPredict, gear_correct_predict, Pass::GearPredict, Pass::GearCorrect);
 }
 
 #[test]
