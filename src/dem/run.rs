@@ -423,7 +423,9 @@ impl Solver for DemRun {
         particle_file::write(&out.join("final.particles"), &self.last_good.grains)
     }
     fn finish(&mut self, end: &RunEnd) -> Finished {
+        let rebuilds = self.b.list_rebuilds().unwrap_or(0);
         let s = &mut self.summary;
+        s.list_rebuilds = rebuilds;
         let (tr, lm) = (&self.track, &self.last_m);
         s.h_i = tr.h_i;
         s.l_i = tr.l_i;

@@ -74,6 +74,11 @@ pub struct Summary {
     pub obstacle_peaks: Vec<ObstaclePeak>,
     /// Wall seconds per stage.
     pub stage_seconds: Vec<(String, f64)>,
+    /// Rebuilds of the contact candidates (the CPU's pair list, the GPU's neighbour lists),
+    /// each when a grain had moved half the skin, over the whole run (a resume carries the
+    /// count on; on the GPU it rebuilds once more where it resumes).
+    #[serde(default)]
+    pub list_rebuilds: u64,
     /// Why the run stopped early, if it did ("diverged: ...").
     pub stopped: Option<String>,
 }

@@ -526,6 +526,7 @@ impl DemBackend for GpuDem {
     fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()> {
         crate::dem::checkpoint::save_grains(s, &self.read_grains()?);
         crate::dem::checkpoint::save_table(s, &self.read_table()?);
+        s.put("dem.lists.rebuilds", &[self.rebuilds()?]);
         Ok(())
     }
     fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()> {
@@ -535,6 +536,9 @@ impl DemBackend for GpuDem {
         let table = crate::dem::checkpoint::restore_table(s, len)?;
         self.upload(&g);
         self.upload_table(&table);
+        // the count goes on (the lists themselves are rebuilt at the first step: upload)
+        let rebuilds = s.get_len::<u64>("dem.lists.rebuilds", 1)?[0];
+        self.ctx.queue.write_buffer(&self.buf_rebuild, 48, bytemuck::cast_slice(&[rebuilds.min(u32::MAX as u64) as u32]));
         Ok(())
     }
 }
