@@ -179,11 +179,19 @@ pub fn submission_passes(p: &DemParams, steps: u64) -> Vec<Pass> {
     fused
 }
 
-/// Device needs of a DEM scene.
+/// Bytes of the neighbour lists: per grain a row of a count and
+/// [`list_neighbours::max_neighbours`] entries, u32 each.
+fn lists_bytes(n_grains: usize, max_contacts: usize) -> usize {
+    n_grains * (list_neighbours::max_neighbours(max_contacts) + 1) * 4
+}
+
+/// Device needs of a DEM scene: its largest binding is the contact table, the grains or
+/// the neighbour lists.
 pub fn needs(n_grains: usize, p: &DemParams) -> Needs {
     let table = if p.static_friction { (n_grains * p.max_contacts * std::mem::size_of::<GpuSlot>()) as u64 } else { 0 };
     let grains = (n_grains * std::mem::size_of::<GpuGrain>()) as u64;
-    Needs { max_binding_bytes: table.max(grains), storage_buffers_per_stage: 8, what: "this grain count" }
+    let lists = lists_bytes(n_grains, p.max_contacts) as u64;
+    Needs { max_binding_bytes: table.max(grains).max(lists), storage_buffers_per_stage: 8, what: "this grain count" }
 }
 
 impl GpuDem {
@@ -199,7 +207,6 @@ impl GpuDem {
         let skin = list_neighbours::skin(r_max);
         let size = [0, 1, 2].map(|a| grid.cell_size * grid.dims[a] as f64);
         let grid = list_neighbours::list_grid(size, r_max, skin, n);
-        let max_neighbours = list_neighbours::max_neighbours(params.max_contacts);
         if n.div_ceil(64) > 65535 {
             return Err(Error::Gpu(format!("{n} grains: at most {} fit one dispatch", 65535 * 64)));
         }
@@ -221,7 +228,7 @@ impl GpuDem {
         let buf_tables = [storage(d, "table_a", bytemuck::cast_slice(&empty)), storage(d, "table_b", bytemuck::cast_slice(&empty))];
         let buf_spheres = storage(d, "spheres", bytemuck::cast_slice(&spheres_to_gpu(&geom)));
         let buf_obstacle_force = storage(d, "obstacle_force", &vec![0u8; n * MAX_OBSTACLES * 16]);
-        let buf_neighbours = storage(d, "neighbours", &vec![0u8; n * (max_neighbours + 1) * 4]);
+        let buf_neighbours = storage(d, "neighbours", &vec![0u8; lists_bytes(n, params.max_contacts)]);
         let buf_built_at = storage(d, "built_at", &vec![0u8; n * 32]);
         let mut counts = rebuild_counts(n, nc).to_vec();
         counts.extend([0u32; 4]);
