@@ -3,10 +3,10 @@
 //! Both run the same operations in the same order, so a node's result is the same bit for
 //! bit whichever way it is computed.
 
-use std::ops::{Add, AddAssign, Div, Mul, Sub};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// A real number of the node formulas: `f64`, or one `f64` per lane.
-pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + AddAssign {
+pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + AddAssign {
     /// The constant `v` (in every lane).
     fn splat(v: f64) -> Self;
     /// Square root (per lane).
@@ -56,6 +56,14 @@ lane_op!(Add, add, +);
 lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
+
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self(self.0.map(|v| -v))
+    }
+}
 
 impl<const L: usize> AddAssign for Lanes<L> {
     #[inline(always)]

@@ -148,32 +148,69 @@ pub fn equilibrium_by_pairs<T: Real>(fd: &[T; Q], force: [T; 3]) -> (T, [T; 3], 
     let s = T::splat;
     let mut drho = fd[0];
     let mut j = [s(0.5) * force[0], s(0.5) * force[1], s(0.5) * force[2]];
-    for &i in &PAIRS {
-        drho += fd[i] + fd[i + 1];
-        let d = fd[i] - fd[i + 1];
+    each_pair!(I, {
+        drho += fd[I] + fd[I + 1];
+        let d = fd[I] - fd[I + 1];
         for a in 0..3 {
-            j[a] += s(CF[i][a]) * d;
+            j[a] = add_times(j[a], CF[I][a], d);
         }
-    }
+    });
     let rho = s(1.0) + drho;
     let u = [j[0] / rho, j[1] / rho, j[2] / rho];
     let base = drho - s(1.5) * rho * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     let mut eq = [s(0.0); Q];
     eq[0] = s(W[0]) * base;
-    for &i in &PAIRS {
-        let cu = cu_of(i, u);
-        let even = s(W[i]) * (base + s(4.5) * rho * cu * cu);
-        let odd = s(3.0) * s(W[i]) * rho * cu;
-        eq[i] = even + odd;
-        eq[i + 1] = even - odd;
-    }
+    each_pair!(I, {
+        let cu = cu_of(I, u);
+        let even = s(W[I]) * (base + s(4.5) * rho * cu * cu);
+        let odd = s(3.0) * s(W[I]) * rho * cu;
+        eq[I] = even + odd;
+        eq[I + 1] = even - odd;
+    });
     (rho, u, eq)
 }
 
-/// c_i . u of any [`Real`] ([`cu`]).
+/// `$body` once for each pair of opposite directions, with `$i` the first of the pair as a
+/// constant (the velocity components in the body are constants, so [`add_times`] folds).
+macro_rules! each_pair {
+    ($i:ident, $body:block) => {
+        each_pair!(@ $i, $body, 1, 3, 5, 7, 9, 11, 13, 15, 17)
+    };
+    (@ $i:ident, $body:block, $($v:literal),*) => {
+        $({
+            const $i: usize = $v;
+            $body
+        })*
+    };
+}
+use each_pair;
+
+/// `acc + c v` for a lattice number c in {-1, 0, 1} (a constant where it is called):
+/// `acc + v`, `acc - v` or `acc`, the same value as the product and sum for finite v
+/// (up to the sign of an exact zero), without the multiplication.
+#[inline(always)]
+fn add_times<T: Real>(acc: T, c: f64, v: T) -> T {
+    if c == 1.0 {
+        acc + v
+    } else if c == -1.0 {
+        acc - v
+    } else if c == 0.0 {
+        acc
+    } else {
+        acc + T::splat(c) * v
+    }
+}
+
+/// c_i . u of any [`Real`] ([`cu`]), the zero components left out.
 #[inline(always)]
 fn cu_of<T: Real>(i: usize, u: [T; 3]) -> T {
-    T::splat(CF[i][0]) * u[0] + T::splat(CF[i][1]) * u[1] + T::splat(CF[i][2]) * u[2]
+    let c = CF[i];
+    let first = (0..3).find(|&a| c[a] != 0.0).expect("a moving direction");
+    let mut s = if c[first] == 1.0 { u[first] } else if c[first] == -1.0 { -u[first] } else { T::splat(c[first]) * u[first] };
+    for a in first + 1..3 {
+        s = add_times(s, c[a], u[a]);
+    }
+    s
 }
 
 /// [`neq_flux`] by pairs, from the equilibrium at hand: c_a c_b is the same for both
@@ -182,16 +219,16 @@ fn cu_of<T: Real>(i: usize, u: [T; 3]) -> T {
 pub fn neq_flux_by_pairs<T: Real>(fd: &[T; Q], eq: &[T; Q]) -> [T; 6] {
     let k = T::splat;
     let mut p = [k(0.0); 6];
-    for &i in &PAIRS {
-        let s = (fd[i] - eq[i]) + (fd[i + 1] - eq[i + 1]);
-        let c = CF[i];
-        p[0] += s * k(c[0] * c[0]);
-        p[1] += s * k(c[1] * c[1]);
-        p[2] += s * k(c[2] * c[2]);
-        p[3] += s * k(c[0] * c[1]);
-        p[4] += s * k(c[1] * c[2]);
-        p[5] += s * k(c[0] * c[2]);
-    }
+    each_pair!(I, {
+        let s = (fd[I] - eq[I]) + (fd[I + 1] - eq[I + 1]);
+        let c = CF[I];
+        p[0] = add_times(p[0], c[0] * c[0], s);
+        p[1] = add_times(p[1], c[1] * c[1], s);
+        p[2] = add_times(p[2], c[2] * c[2], s);
+        p[3] = add_times(p[3], c[0] * c[1], s);
+        p[4] = add_times(p[4], c[1] * c[2], s);
+        p[5] = add_times(p[5], c[0] * c[2], s);
+    });
     p
 }
 
@@ -204,14 +241,14 @@ pub fn guo_by_pairs<T: Real>(tau: T, u: [T; 3], f: [T; 3]) -> [T; Q] {
     let uf = u[0] * f[0] + u[1] * f[1] + u[2] * f[2];
     let mut s = [k(0.0); Q];
     s[0] = k(W[0]) * g * (k(-3.0) * uf);
-    for &i in &PAIRS {
-        let cf = cu_of(i, f);
-        let cu = cu_of(i, u);
-        let even = k(W[i]) * g * (k(9.0) * cu * cf - k(3.0) * uf);
-        let odd = k(3.0) * k(W[i]) * g * cf;
-        s[i] = even + odd;
-        s[i + 1] = even - odd;
-    }
+    each_pair!(I, {
+        let cf = cu_of(I, f);
+        let cu = cu_of(I, u);
+        let even = k(W[I]) * g * (k(9.0) * cu * cf - k(3.0) * uf);
+        let odd = k(3.0) * k(W[I]) * g * cf;
+        s[I] = even + odd;
+        s[I + 1] = even - odd;
+    });
     s
 }
 

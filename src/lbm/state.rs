@@ -112,10 +112,16 @@ impl Topology {
     pub fn index(&self, p: [usize; 3]) -> usize {
         p[0] + self.dims[0] * (p[1] + self.dims[1] * p[2])
     }
-    /// Coordinates of node `n`.
+    /// Coordinates of node `n` (in 32-bit arithmetic when the lattice allows: a 64-bit
+    /// division takes several times as long, and every pass asks this of every node).
     #[inline]
     pub fn coords(&self, n: usize) -> [usize; 3] {
-        let [nx, ny, _] = self.dims;
+        let [nx, ny, nz] = self.dims;
+        if nx * ny * nz <= u32::MAX as usize {
+            let (n, nx, ny) = (n as u32, nx as u32, ny as u32);
+            let row = n / nx;
+            return [(n - row * nx) as usize, (row % ny) as usize, (row / ny) as usize];
+        }
         [n % nx, (n / nx) % ny, n / (nx * ny)]
     }
     /// Number of nodes.

@@ -251,8 +251,12 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
     if typed && n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
         return false;
     }
-    let Some(off) = topo.around(n[0]).upstream_offsets() else { return false };
-    if n[1..].iter().any(|&n| topo.around(n).upstream_offsets().is_none()) {
+    let first = topo.around(n[0]);
+    let Some(off) = first.upstream_offsets() else { return false };
+    // nodes that follow the first along its row share its neighbourhood while they stay
+    // one node short of the row's end (the lists hold tile rows of such nodes)
+    let along_row = (1..L).all(|l| n[l] == n[0] + l) && first.pos[0] + L < topo.dims[0];
+    if !along_row && n[1..].iter().any(|&n| topo.around(n).upstream_offsets().is_none()) {
         return false;
     }
     let source = |l: usize, i: usize| (n[l] as isize + off[i]) as usize;
