@@ -243,8 +243,8 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
 /// [`pull`] of `L` liquid nodes in the bulk, lane by lane in each direction: when every
 /// node lies away from the faces and every source is a liquid or interface node (no
 /// bounce-back, no gas, no exchange of an interface cell), the populations are the sources'
-/// and the sums run over the directions in the same order as [`pull`]. Returns false,
-/// gathering nothing, when the nodes are not such.
+/// and the sums run over the directions in the same order as [`pull`]. Returns false when
+/// the nodes are not such, with `out` partly written (for [`pull`] to write again).
 #[inline(always)]
 fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], out: &mut [Pulled; L]) -> bool {
     let typed = S::FREE_SURFACE || S::OBSTACLES;
@@ -260,24 +260,20 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
         return false;
     }
     let source = |l: usize, i: usize| (n[l] as isize + off[i]) as usize;
-    if typed {
-        for i in 1..Q {
-            for l in 0..L {
-                if !matches!(input.flags[source(l, i)] & TYPE_MASK, LIQUID | INTERFACE) {
-                    return false;
-                }
-            }
-        }
-    }
     for l in 0..L {
         out[l].fd[0] = input.f[n[l]][0];
     }
+    // the sources' types are checked as they are read: on a gas or solid source the nodes
+    // go back to `pull`, which sets every field of `out` again
     for i in 1..Q {
         for l in 0..L {
             let s = source(l, i);
             let q = &mut out[l];
+            let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
+            if !matches!(st, LIQUID | INTERFACE) {
+                return false;
+            }
             if S::FREE_SURFACE {
-                let st = input.flags[s] & TYPE_MASK;
                 q.excess += input.surface[s].massex;
                 q.saw_liquid |= st == LIQUID && s != n[l];
                 if st == INTERFACE {
