@@ -427,8 +427,11 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
 
 /// Slots ahead of the block being read that the even step asks the cache for (its reads are
 /// the sweep's only ones from memory: 19 streams that cross a 4 KiB page every few rows,
-/// where the hardware prefetcher starts again).
-const PREFETCH_AHEAD: usize = 4 * LANES;
+/// where the hardware prefetcher starts again). One block ahead is about 200 ns of work on
+/// one thread, more than the memory's latency, and keeps 38 lines in flight; four blocks
+/// ahead (152 lines, more than a core's level-1 miss buffers hold) were 10% slower at
+/// 128^3 on two threads (docs/validation.md, "LBM: throughput").
+const PREFETCH_AHEAD: usize = LANES;
 
 /// Prefetch the two cache lines of the block at slot `k` into level 1, if below `end`.
 #[inline(always)]
