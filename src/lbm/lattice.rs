@@ -170,26 +170,33 @@ pub fn equilibrium_by_pairs<T: Real>(fd: &[T; Q], force: [T; 3]) -> (T, [T; 3], 
     (rho, u, eq)
 }
 
-/// `$body` once for each pair of opposite directions, with `$i` the first of the pair as a
-/// constant (the velocity components in the body are constants, so [`add_times`] folds).
+/// `each_pair!(I, { ... })` runs the block once for each pair of opposite directions, with
+/// `I` the first of the pair as a constant (`each_pair!(I, O, { ... })` also binds its
+/// opposite `O = I + 1`): the velocity components in the block are constants, so
+/// [`add_times`] and [`cu_of`] fold and every direction is written out.
 macro_rules! each_pair {
     ($i:ident, $body:block) => {
-        each_pair!(@ $i, $body, 1, 3, 5, 7, 9, 11, 13, 15, 17)
+        $crate::lbm::lattice::each_pair!($i, _OPPOSITE, $body)
     };
-    (@ $i:ident, $body:block, $($v:literal),*) => {
+    ($i:ident, $o:ident, $body:block) => {
+        $crate::lbm::lattice::each_pair!(@ $i, $o, $body, 1, 3, 5, 7, 9, 11, 13, 15, 17)
+    };
+    (@ $i:ident, $o:ident, $body:block, $($v:literal),*) => {
         $({
             const $i: usize = $v;
+            #[allow(dead_code)]
+            const $o: usize = $v + 1;
             $body
         })*
     };
 }
-use each_pair;
+pub(crate) use each_pair;
 
 /// `acc + c v` for a lattice number c in {-1, 0, 1} (a constant where it is called):
 /// `acc + v`, `acc - v` or `acc`, the same value as the product and sum for finite v
 /// (up to the sign of an exact zero), without the multiplication.
 #[inline(always)]
-fn add_times<T: Real>(acc: T, c: f64, v: T) -> T {
+pub(crate) fn add_times<T: Real>(acc: T, c: f64, v: T) -> T {
     if c == 1.0 {
         acc + v
     } else if c == -1.0 {
@@ -203,7 +210,7 @@ fn add_times<T: Real>(acc: T, c: f64, v: T) -> T {
 
 /// c_i . u of any [`Real`] ([`cu`]), the zero components left out.
 #[inline(always)]
-fn cu_of<T: Real>(i: usize, u: [T; 3]) -> T {
+pub(crate) fn cu_of<T: Real>(i: usize, u: [T; 3]) -> T {
     let c = CF[i];
     let first = (0..3).find(|&a| c[a] != 0.0).expect("a moving direction");
     let mut s = if c[first] == 1.0 { u[first] } else if c[first] == -1.0 { -u[first] } else { T::splat(c[first]) * u[first] };

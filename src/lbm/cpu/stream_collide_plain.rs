@@ -19,7 +19,7 @@
 use rayon::prelude::*;
 
 use crate::config::BoundaryKind;
-use crate::lbm::lattice::{opp, C, Q, W};
+use crate::lbm::lattice::{add_times, cu_of, each_pair, opp, C, CF, Q, W};
 use crate::lbm::state::{CellState, Lattice, Surface, Topology};
 
 /// Nodes of a row collided together.
@@ -484,46 +484,6 @@ unsafe fn write(f: *mut f64, k: usize, src: &[f64; LANES], len: usize) {
     }
 }
 
-/// Run `$body` for each pair of opposite directions (`$i`, `$o` = opp(`$i`)) of D3Q19, as
-/// constants: the velocity components fold away and every direction is written out.
-macro_rules! for_pairs {
-    ($i:ident, $o:ident, $body:block) => {
-        for_pairs!(@ $i, $o, $body, (1, 2), (3, 4), (5, 6), (7, 8), (9, 10), (11, 12), (13, 14), (15, 16), (17, 18))
-    };
-    (@ $i:ident, $o:ident, $body:block, $(($a:literal, $b:literal)),*) => {
-        $({
-            const $i: usize = $a;
-            const $o: usize = $b;
-            $body
-        })*
-    };
-}
-
-/// c_ia * v for a lattice velocity component (-1, 0 or 1) known at compile time: exact,
-/// and no arithmetic for a zero component.
-#[inline(always)]
-fn times(c: i32, v: f64) -> f64 {
-    match c {
-        1 => v,
-        -1 => -v,
-        _ => 0.0,
-    }
-}
-
-/// c_i . a without the zero components.
-#[inline(always)]
-fn dot(c: [i32; 3], a: [f64; 3]) -> f64 {
-    let mut s = 0.0;
-    let mut first = true;
-    for k in 0..3 {
-        if c[k] != 0 {
-            s = if first { times(c[k], a[k]) } else { s + times(c[k], a[k]) };
-            first = false;
-        }
-    }
-    s
-}
-
 /// BGK with Guo's forcing on a block of nodes (physics.md 2.2), lane by lane, each pair of
 /// opposite directions together:
 /// rho = 1 + sum fd_i, u = (sum fd_i c_i + F/2) / rho, F = rho g,
@@ -539,15 +499,13 @@ fn collide<const FORCED: bool>(p: &PlainParams, fin: &[[f64; LANES]; Q], fout: &
     for l in 0..LANES {
         drho[l] += fin[0][l];
     }
-    for_pairs!(I, O, {
+    each_pair!(I, O, {
         for l in 0..LANES {
             let (a, b) = (fin[I][l], fin[O][l]);
             drho[l] += a + b;
             let d = a - b;
             for k in 0..3 {
-                if C[I][k] != 0 {
-                    j[k][l] += times(C[I][k], d);
-                }
+                j[k][l] = add_times(j[k][l], CF[I][k], d);
             }
         }
     });
@@ -573,14 +531,14 @@ fn collide<const FORCED: bool>(p: &PlainParams, fin: &[[f64; LANES]; Q], fout: &
             rest += W[0] * guo * (-3.0 * uf);
         }
         fout[0][l] = rest;
-        for_pairs!(I, O, {
+        each_pair!(I, O, {
             let w = W[I];
-            let cu = dot(C[I], u);
+            let cu = cu_of(I, u);
             let even = w * (base + 4.5 * r * cu * cu);
             let odd = 3.0 * w * r * cu;
             let (mut si, mut so) = (keep * fin[I][l] + omega * (even + odd), keep * fin[O][l] + omega * (even - odd));
             if FORCED {
-                let cf = dot(C[I], force);
+                let cf = cu_of(I, force);
                 let s_even = w * guo * (9.0 * cu * cf - 3.0 * uf);
                 let s_odd = 3.0 * w * guo * cf;
                 si += s_even + s_odd;
