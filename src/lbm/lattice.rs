@@ -135,9 +135,6 @@ pub fn neq_flux(fd: &[f64; Q], rho: f64, u: [f64; 3]) -> [f64; 6] {
     p
 }
 
-/// The first of each pair of opposite directions (its partner is `i + 1`).
-pub const PAIRS: [usize; 9] = [1, 3, 5, 7, 9, 11, 13, 15, 17];
-
 /// Density, velocity and equilibrium of a node, computed by pairs of opposite directions
 /// (the shape of the kernels): rho - 1 = sum fd_i, rho u = sum_pairs c_i (fd_i - fd_opp) + F/2,
 /// and for a pair feq = w (base + 9/2 rho (c.u)^2) +- 3 w rho c.u with
