@@ -10,7 +10,9 @@
 #
 # Each of our lines is one `granflow-gpu bench` (stepping only, after 10 warm-up steps);
 # REPS repetitions, the median and the spread (min-max) are printed. lbmpy prints its own
-# median of REPS repetitions of the kernel alone (--kernel-only), FP64 and FP32.
+# median of REPS repetitions of the kernel alone (--kernel-only), FP64 and FP32, generated for
+# this processor (--target native; LBMPY_TARGET=avx512 asks for AVX-512, which fails to
+# compile where the processor lacks it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sizes=${SIZES:-"64 128 256"}
@@ -39,7 +41,7 @@ for n in $sizes; do
     ours "$n" cpu "$steps"
     if [ "${PEER:-1}" = 1 ]; then
         for dt in float64 float32; do
-            python3 "$peer/lbmpy_bench.py" --size "$n" --threads "$threads" --dtype "$dt" --steps "$steps" --reps "$reps" --kernel-only 2>/dev/null \
+            python3 "$peer/lbmpy_bench.py" --size "$n" --threads "$threads" --dtype "$dt" --steps "$steps" --reps "$reps" --kernel-only --target "${LBMPY_TARGET:-native}" 2>/dev/null \
                 | python3 -c 'import json, sys; r = json.loads(sys.stdin.readlines()[-1]); v = sorted(r["mlups"]); print("lbmpy 2.0 %s, %d^3, %d threads: %.1f MLUPS median of %d (%.1f-%.1f)" % (r["dtype"], r["size"], r["threads"], r["median"], len(v), v[0], v[-1]))'
         done
     fi
