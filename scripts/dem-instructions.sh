@@ -2,8 +2,11 @@
 # What one DEM step on the settled column costs in instructions and mispredicted branches,
 # per function, counted by valgrind's cachegrind (one thread, `granflow-gpu bench`): the
 # same count on every run, however busy the machine, where wall times here scatter by 30%
-# and more. The bench runs twice (STEPS and 2 x STEPS steps) and the difference is printed,
-# so the loading and settling of the column drop out.
+# and more. The bench runs twice (STEPS and 2 x STEPS steps) and the difference is printed:
+# the cost of steps STEPS to 2 x STEPS after the gate opens, with the loading and settling
+# of the column left out. The column loosens as it starts to move (steps 300-600 run 1.65
+# million instructions each, steps 600-1200 1.13 million), so compare binaries at the same
+# STEPS.
 #
 #   scripts/dem-instructions.sh                       # the config's setting, STEPS=500
 #   BIN=/tmp/other-build scripts/dem-instructions.sh  # another binary, to compare
