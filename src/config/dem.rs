@@ -75,6 +75,12 @@ pub struct DemConfig {
     /// corrector (`Delta` scaled by `1 / (1 + c dt Lambda)`, physics.md 1.6, `src/dem/gear.rs`)
     /// or in Verlet's second half kick (`c = 1/2`, `src/dem/verlet.rs`).
     pub implicit_damping: bool,
+    /// Steps between re-sorts of the grains by cell on the CPU path (LAMMPS's `atom_modify
+    /// sort`): at the first rebuild of the pair list after this many steps (and at the
+    /// first), the grains are renumbered in the Morton order of their cells so that grains
+    /// that touch lie near each other in memory (`src/dem/cpu/sort_grains.rs`). 0 = never.
+    /// Outputs keep the input's order.
+    pub sort_interval: u32,
 }
 
 impl Default for DemConfig {
@@ -101,6 +107,7 @@ impl Default for DemConfig {
             max_contacts: 16,
             corrector_iterations: 1,
             implicit_damping: true,
+            sort_interval: 1000,
         }
     }
 }

@@ -1,13 +1,14 @@
 //! The DEM's state in a checkpoint ([`crate::run::checkpoint`]): the grains with all six
 //! Gear values of position and angular velocity (scaled to the step), the contact table
 //! with its Cundall-Strack springs, and on the CPU path the pair list with its springs and
-//! the positions it was built at, so that a resumed run repeats the uninterrupted one bit
+//! the positions it was built at and the grains' order (`cpu::sort_grains`), so that a resumed run repeats the uninterrupted one bit
 //! for bit.
 
 use glam::DVec3;
 
 use super::cpu::contacts::{GrainTerms, PairConstants};
 use super::cpu::neighbours::PairList;
+use super::cpu::sort_grains::GrainOrder;
 use super::params::DemParams;
 use super::state::{ContactSlot, ContactTable, Grains};
 use crate::error::{Error, Result};
@@ -45,6 +46,32 @@ pub fn restore_grains(s: &Sections, g: &mut Grains) -> Result<()> {
     g.w = gear("dem.w")?;
     g.dt = dt[0];
     Ok(())
+}
+
+/// Store the grains' order (`CpuDem::order`: the input's index of the grain in each slot,
+/// the step of the last sort, the sorts so far) and the steps taken.
+pub fn save_order(s: &mut Sections, o: &GrainOrder, steps: u64, n: usize) {
+    let id: Vec<u32> = (0..n).map(|k| o.id_of(k) as u32).collect();
+    s.put("dem.order.id", &id);
+    s.put("dem.order.sorted_at", &[o.sorted_at.map_or(u64::MAX, |v| v)]);
+    s.put("dem.order.sorts", &[o.sorts]);
+    s.put("dem.steps", &[steps]);
+}
+
+/// The grains' order and the steps taken from a checkpoint of `n` grains; the order must
+/// name each grain once.
+pub fn restore_order(s: &Sections, n: usize) -> Result<(GrainOrder, u64)> {
+    let id: Vec<u32> = s.get_len("dem.order.id", n)?;
+    let mut seen = vec![false; n];
+    for &i in &id {
+        if i as usize >= n || std::mem::replace(&mut seen[i as usize], true) {
+            return Err(Error::Input(format!("checkpoint: section dem.order.id names grain {i} twice or past the {n} grains; it must name each grain once")));
+        }
+    }
+    let at = s.get_len::<u64>("dem.order.sorted_at", 1)?[0];
+    let sorts = s.get_len::<u64>("dem.order.sorts", 1)?[0];
+    let steps = s.get_len::<u64>("dem.steps", 1)?[0];
+    Ok((GrainOrder { id, sorted_at: (at != u64::MAX).then_some(at), sorts }, steps))
 }
 
 /// Store a contact table (partners and springs).

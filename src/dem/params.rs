@@ -66,6 +66,9 @@ pub struct DemParams {
     pub integrator: Integrator,
     /// Damping taken implicitly in the corrector (`dem.implicit_damping`, `gear::implicit_factor`).
     pub implicit_damping: bool,
+    /// Steps between re-sorts of the grains by cell on the CPU path (`dem.sort_interval`,
+    /// 0 = never).
+    pub sort_interval: u64,
 }
 
 impl DemParams {
@@ -109,6 +112,7 @@ impl DemParams {
             max_contacts: c.max_contacts as usize,
             corrector_iterations: c.corrector_iterations,
             implicit_damping: c.implicit_damping,
+            sort_interval: u64::from(c.sort_interval),
             integrator: c.integrator,
         }
     }

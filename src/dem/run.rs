@@ -138,6 +138,10 @@ fn check_finite(s: &Snapshot, t: f64) -> Result<()> {
     Ok(())
 }
 
+/// Settling time before the grains may count as at rest [s]: the grid starts at rest, so its
+/// kinetic energy is low in the first chunks, before the grains have fallen into contact.
+const MIN_SETTLE_S: f64 = 0.05;
+
 /// Settle the grid grains behind the gate until at rest; store the settled state at `path`
 /// and reload it from there (so that this run and later runs start from the same file).
 fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc: &Scene, path: &Path) -> Result<(Grains, f64)> {
@@ -175,15 +179,16 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
                 t0.elapsed().as_secs_f64()
             );
         }
-        let at_rest = t > 0.05 && m.kinetic() < s.settle_energy_ratio * m.potential;
+        let at_rest = t > MIN_SETTLE_S && m.kinetic() < s.settle_energy_ratio * m.potential;
         if at_rest || t >= s.settle_max_time {
             if !at_rest {
-                eprintln!(
-                    "warning: settling stopped at scene.settle_max_time = {} s before the grains came to rest: E_kin / E_pot = {:.2e}, above scene.settle_energy_ratio = {:.1e}; the run starts from this state",
-                    s.settle_max_time,
-                    m.kinetic() / m.potential,
-                    s.settle_energy_ratio
-                );
+                let ratio = m.kinetic() / m.potential;
+                let why = if ratio < s.settle_energy_ratio {
+                    format!("E_kin / E_pot = {ratio:.2e} is below scene.settle_energy_ratio = {:.1e}, but a settled state needs at least {MIN_SETTLE_S} s", s.settle_energy_ratio)
+                } else {
+                    format!("E_kin / E_pot = {ratio:.2e}, above scene.settle_energy_ratio = {:.1e}", s.settle_energy_ratio)
+                };
+                eprintln!("warning: settling stopped at scene.settle_max_time = {} s before the grains came to rest: {why}; the run starts from this state", s.settle_max_time);
             } else if !opts.quiet {
                 eprintln!("settled at t = {t:.3} s: H_i = {:.4} m, E_kin / E_pot = {:.2e}", m.height, m.kinetic() / m.potential);
             }

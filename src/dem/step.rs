@@ -11,6 +11,7 @@ use crate::config::Integrator;
 use super::geometry::Geometry;
 use super::cpu::neighbours::PairList;
 use super::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairResults};
+use super::cpu::sort_grains::{in_input_order, in_slot_order, sort_grains, GrainOrder, SortScratch};
 use super::grid::{CellBins, Grid};
 use super::params::DemParams;
 use super::state::{ContactTable, GrainForces, Grains};
@@ -76,7 +77,7 @@ pub struct CpuDem {
     pub geom: Geometry,
     /// Binning grid.
     pub grid: Grid,
-    /// Grain state.
+    /// Grain state, in the slots of `order` (the input's order until the first sort).
     pub grains: Grains,
     /// Forces of the last evaluation.
     pub forces: GrainForces,
@@ -93,6 +94,12 @@ pub struct CpuDem {
     pub pair_results: PairResults,
     /// Scratch of the serial gather.
     pub gather: GatherScratch,
+    /// The input's index of the grain in each slot, and when the grains were last sorted by
+    /// cell (`dem.sort_interval`, `cpu::sort_grains`).
+    pub order: GrainOrder,
+    /// Steps taken so far.
+    pub steps: u64,
+    sort_scratch: SortScratch,
     times: [f64; 4],
 }
 
@@ -112,6 +119,9 @@ impl CpuDem {
             pairs,
             pair_results: PairResults::default(),
             gather: GatherScratch::default(),
+            order: GrainOrder::default(),
+            steps: 0,
+            sort_scratch: SortScratch::default(),
             params,
             geom,
             grid,
@@ -136,6 +146,7 @@ impl CpuDem {
             gear_predict(&mut self.grains);
         }
         lap(0, &mut self.times);
+        self.sort_if_due(self.steps);
         let k = if verlet { 1 } else { self.params.corrector_iterations.max(1) };
         for _ in 0..k {
             self.evaluate(&mut lap);
@@ -148,6 +159,51 @@ impl CpuDem {
         }
         self.tables.swap(0, 1);
         self.pairs.springs.swap(0, 1);
+        self.steps += 1;
+    }
+
+    /// `sort_grains` at step `step` (the steps taken before it) where the step's pair list
+    /// is stale and a sort is due (`dem.sort_interval` steps since the last): the grains
+    /// renumbered by cell, the list told how, so that the build that follows carries the
+    /// springs over. Returns whether it sorted. The team of threads calls it where the
+    /// serial step does (thread 0, after the predictor or drift), so both sort at the same
+    /// steps.
+    pub fn sort_if_due(&mut self, step: u64) -> bool {
+        if !self.order.due(step, self.params.sort_interval) || !self.pairs.stale(&self.grains) {
+            return false;
+        }
+        let grid = self.pairs.grid;
+        let prev = sort_grains(&grid, &mut self.grains, &mut self.forces, &mut self.tables, &mut self.order, step, &mut self.sort_scratch);
+        self.pairs.renumber(prev);
+        true
+    }
+
+    /// The grains and their last forces in the input's order (each grain where the scene or
+    /// the particle file put it), whatever the slots' order.
+    pub fn grains_in_input_order(&self) -> (Grains, GrainForces) {
+        let (g, f, o) = (&self.grains, &self.forces, &self.order);
+        if o.is_identity() {
+            return (g.clone(), f.clone());
+        }
+        let n = g.len();
+        let grains = Grains {
+            radius: in_input_order(&g.radius, 1, o),
+            mass: in_input_order(&g.mass, 1, o),
+            inertia: in_input_order(&g.inertia, 1, o),
+            x: in_input_order(&g.x, 1, o),
+            w: in_input_order(&g.w, 1, o),
+            dt: g.dt,
+        };
+        let per = |len: usize| if n == 0 { 0 } else { len / n };
+        let forces = GrainForces {
+            force: in_input_order(&f.force, per(f.force.len()), o),
+            torque: in_input_order(&f.torque, per(f.torque.len()), o),
+            damping: in_input_order(&f.damping, per(f.damping.len()), o),
+            contacts: in_input_order(&f.contacts, per(f.contacts.len()), o),
+            overflow: in_input_order(&f.overflow, per(f.overflow.len()), o),
+            obstacle_force: in_input_order(&f.obstacle_force, per(f.obstacle_force.len()), o),
+        };
+        (grains, forces)
     }
 
     /// The force stages (bin, contacts) from the current state. `bin` rebuilds the pair
@@ -214,7 +270,8 @@ impl DemBackend for CpuDem {
         Ok(())
     }
     fn snapshot(&mut self) -> Result<Snapshot> {
-        Ok(Snapshot { grains: self.grains.clone(), forces: self.forces.clone() })
+        let (grains, forces) = self.grains_in_input_order();
+        Ok(Snapshot { grains, forces })
     }
     fn set_geometry(&mut self, geom: &Geometry) -> Result<()> {
         self.geom = geom.clone();
@@ -227,12 +284,24 @@ impl DemBackend for CpuDem {
         stages(self.params.integrator).iter().copied().zip(self.times).collect()
     }
     fn save(&mut self, s: &mut crate::run::checkpoint::Sections) -> Result<()> {
+        // in the slots' order, with the order itself: a resumed run goes on in the same slots
         super::checkpoint::save_grains(s, &self.grains);
         super::checkpoint::save_table(s, &self.tables[0]);
         self.pairs.save(s);
+        super::checkpoint::save_order(s, &self.order, self.steps, self.grains.len());
         Ok(())
     }
     fn restore(&mut self, s: &crate::run::checkpoint::Sections) -> Result<()> {
+        let n = self.grains.len();
+        let (order, steps) = super::checkpoint::restore_order(s, n)?;
+        // this solver's grains are the scene's, in the input's order: put them in the slots
+        // the checkpoint's values are in
+        let g = &mut self.grains;
+        g.radius = in_slot_order(&g.radius, 1, &order);
+        g.mass = in_slot_order(&g.mass, 1, &order);
+        g.inertia = in_slot_order(&g.inertia, 1, &order);
+        self.order = order;
+        self.steps = steps;
         super::checkpoint::restore_grains(s, &mut self.grains)?;
         self.tables[0] = super::checkpoint::restore_table(s, self.tables[0].slots.len())?;
         self.pairs.restore(s, &self.params, &self.grains)

@@ -17,9 +17,11 @@ use granflow::gpu::GpuContext;
 /// Glass beads of the reference column.
 pub const RHO: f64 = 3750.0;
 
-/// DEM parameters of the reference runs with overrides applied by `f`.
+/// DEM parameters of the reference runs with overrides applied by `f`. The grains stay in
+/// their slots (`sort_interval = 0`), since these tests name grains by slot and compare the
+/// CPU's slots with the GPU's; `tests/sort.rs` turns the sort on.
 pub fn params(gravity: [f64; 3], r: f64, f: impl FnOnce(&mut DemConfig)) -> DemParams {
-    let mut c = DemConfig::default();
+    let mut c = DemConfig { sort_interval: 0, ..DemConfig::default() };
     f(&mut c);
     DemParams::new(&c, gravity, r, 1.0)
 }

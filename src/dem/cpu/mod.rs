@@ -9,6 +9,7 @@ pub mod list_neighbours;
 pub mod neighbours;
 pub mod contact_lanes;
 pub mod pairs;
+pub mod sort_grains;
 pub mod team;
 pub mod verlet_drift;
 pub mod verlet_kick;

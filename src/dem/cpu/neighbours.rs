@@ -52,6 +52,9 @@ pub struct PairList {
     old_row_start: Vec<u32>,
     old_springs: Vec<DVec3>,
     fill: Vec<u32>,
+    /// The slot each grain held before the grains were renumbered since the last build
+    /// (empty: not renumbered), for carrying the springs over.
+    renumbered: Vec<u32>,
 }
 
 impl PairList {
@@ -75,6 +78,7 @@ impl PairList {
             old_row_start: Vec::new(),
             old_springs: Vec::new(),
             fill: Vec::new(),
+            renumbered: Vec::new(),
         }
     }
 
@@ -95,6 +99,15 @@ impl PairList {
     #[inline]
     pub fn moved(&self, i: usize, pos: DVec3) -> bool {
         (pos - self.built_at[i]).length_squared() > 0.25 * self.skin * self.skin
+    }
+
+    /// The grains were renumbered (`sort_grains`): the grain now in slot k held slot
+    /// `prev[k]`. The list is stale until the next build, which carries the springs over
+    /// from the pairs as they were numbered before.
+    pub fn renumber(&mut self, prev: &[u32]) {
+        self.renumbered.clear();
+        self.renumbered.extend_from_slice(prev);
+        self.built_at.clear();
     }
 
     /// Rebuild when stale; returns whether it rebuilt.
@@ -141,16 +154,22 @@ impl PairList {
         // springs of pairs that were listed before
         self.springs[0].clear();
         let has_old = self.old_row_start.len() == n + 1;
+        let prev = if self.renumbered.len() == n { Some(&self.renumbered) } else { None };
         for &[i, j] in &self.pairs {
             let mut eps = DVec3::ZERO;
             if has_old {
-                let (a, b) = (self.old_row_start[i as usize] as usize, self.old_row_start[i as usize + 1] as usize);
-                if let Some(k) = self.old_pairs[a..b].iter().position(|q| q[1] == j) {
-                    eps = self.old_springs.get(a + k).copied().unwrap_or(DVec3::ZERO);
+                // the pair as the old list numbered it; the spring seen from the other grain
+                // is the negated one when the renumbering swapped the pair's order
+                let (oi, oj) = prev.map_or((i, j), |m| (m[i as usize], m[j as usize]));
+                let (lo, hi, sign) = if oi < oj { (oi, oj, 1.0) } else { (oj, oi, -1.0) };
+                let (a, b) = (self.old_row_start[lo as usize] as usize, self.old_row_start[lo as usize + 1] as usize);
+                if let Some(k) = self.old_pairs[a..b].iter().position(|q| q[1] == hi) {
+                    eps = sign * self.old_springs.get(a + k).copied().unwrap_or(DVec3::ZERO);
                 }
             }
             self.springs[0].push(eps);
         }
+        self.renumbered.clear();
         self.springs[1].clear();
         self.springs[1].resize(self.pairs.len(), DVec3::ZERO);
         // adjacency in both directions (counting sort by grain)

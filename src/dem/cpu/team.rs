@@ -124,6 +124,7 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
     if tp == 1 {
         dem.tables.swap(0, 1);
     }
+    dem.steps += steps;
 }
 
 /// Bounds of `threads` ranges of grains with about equal work, in units of about 2.5 ns
@@ -209,6 +210,12 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                         // the list carries the springs of springs[0]
                         if sp == 1 {
                             (*d).pairs.springs.swap(0, 1);
+                        }
+                        // renumbered in place (the buffers stay where `Shared` points),
+                        // where and when the serial step sorts
+                        if it == 0 {
+                            let at = (*d).steps + step;
+                            (*d).sort_if_due(at);
                         }
                         (*d).pairs.build(&(*d).params, &(*d).grains);
                         (*d).pair_results.resize((*d).pairs.pairs.len());

@@ -1,0 +1,197 @@
+//! Grains re-sorted by cell for locality (the CPU path only; LAMMPS's `atom_modify sort`):
+//! every `dem.sort_interval` steps, at the next rebuild of the pair list, the grains are
+//! renumbered in the Morton (Z-order) sequence of the cells of the pair list's grid, so that
+//! grains that touch lie near each other in memory and a pair's two grains, and a grain's
+//! partners, share cache lines. A particle file in arbitrary order, or a flow that has mixed
+//! its grains, otherwise makes every pair a cache miss: on the 97,336-grain channel of
+//! `configs/large/` read from a shuffled particle file, the step took 2.8x as long as in the
+//! generator's row order (docs/validation.md, "Grains sorted by cell").
+//!
+//! The renumbering moves every per-grain array of the solver (the grains' values, the last
+//! forces, both contact tables' rows) and tells the pair list the previous slot of each grain,
+//! so that its next build carries the springs over ([`super::neighbours::PairList::renumber`]:
+//! a pair whose two grains swap order takes the negated spring, the same spring seen from
+//! the other grain). [`GrainOrder::id`] keeps each slot's grain as the input numbered it:
+//! snapshots, frames and checkpoints speak of grains by that number. The GPU path keeps the
+//! input order (its bins are rebuilt every step).
+
+use crate::dem::grid::Grid;
+use crate::dem::state::{ContactTable, GrainForces, Grains};
+
+/// The grain in each slot of the solver's arrays, as the input numbered it, and when the
+/// grains were last sorted.
+#[derive(Debug, Clone, Default)]
+pub struct GrainOrder {
+    /// `id[slot]`: the input's index of the grain in that slot (empty: the input's order).
+    pub id: Vec<u32>,
+    /// Step of the last sort (`None`: never sorted).
+    pub sorted_at: Option<u64>,
+    /// Number of sorts so far.
+    pub sorts: u64,
+}
+
+impl GrainOrder {
+    /// Whether a sort is due at step `step` with `interval` steps between sorts (0: never):
+    /// at the first chance, then `interval` steps after the last.
+    pub fn due(&self, step: u64, interval: u64) -> bool {
+        interval > 0 && self.sorted_at.is_none_or(|s| step >= s + interval)
+    }
+
+    /// Whether the slots hold the grains in the input's order.
+    pub fn is_identity(&self) -> bool {
+        self.id.is_empty() || self.id.iter().enumerate().all(|(k, &i)| k == i as usize)
+    }
+
+    /// The input's index of the grain in `slot`.
+    #[inline]
+    pub fn id_of(&self, slot: usize) -> usize {
+        if self.id.is_empty() {
+            slot
+        } else {
+            self.id[slot] as usize
+        }
+    }
+}
+
+/// Spread the low 21 bits of `v` to every third bit (Morton interleave).
+fn spread3(v: u32) -> u64 {
+    let mut x = u64::from(v) & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f_0000_0000_ffff;
+    x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Morton (Z-order) key of integer cell coordinates (21 bits per axis).
+pub fn morton_key(c: [i32; 3]) -> u64 {
+    spread3(c[0] as u32) | spread3(c[1] as u32) << 1 | spread3(c[2] as u32) << 2
+}
+
+/// The slots in their new order: `prev[new_slot]` is the slot the grain held before, sorted
+/// by the Morton key of its cell on `grid`, ties in the previous order (deterministic).
+pub fn cell_order(grid: &Grid, g: &Grains, keys: &mut Vec<(u64, u32)>, prev: &mut Vec<u32>) {
+    keys.clear();
+    keys.extend(g.x.iter().enumerate().map(|(k, x)| (morton_key(grid.coords(x[0])), k as u32)));
+    keys.sort_unstable();
+    prev.clear();
+    prev.extend(keys.iter().map(|&(_, k)| k));
+}
+
+/// Rows of `width` values, moved so that row `new` holds what row `prev[new]` held, in
+/// place (the allocation stays: the team of threads holds pointers into it).
+pub fn permute_rows<T: Copy>(v: &mut [T], width: usize, prev: &[u32], scratch: &mut Vec<T>) {
+    if width == 0 || v.is_empty() {
+        return;
+    }
+    debug_assert_eq!(v.len(), width * prev.len());
+    scratch.clear();
+    scratch.extend(prev.iter().flat_map(|&k| v[k as usize * width..(k as usize + 1) * width].iter().copied()));
+    v.copy_from_slice(scratch);
+}
+
+/// [`permute_rows`] of one value per grain.
+pub fn permute<T: Copy>(v: &mut [T], prev: &[u32], scratch: &mut Vec<T>) {
+    permute_rows(v, 1, prev, scratch);
+}
+
+/// Scratch of [`sort_grains`], kept between sorts.
+#[derive(Debug, Default)]
+pub struct SortScratch {
+    keys: Vec<(u64, u32)>,
+    /// The previous slot of each slot after the last sort.
+    pub prev: Vec<u32>,
+    f64s: Vec<f64>,
+    vectors: Vec<glam::DVec3>,
+    gear: Vec<[glam::DVec3; 6]>,
+    pairs_of_f64: Vec<[f64; 2]>,
+    u32s: Vec<u32>,
+    slots: Vec<crate::dem::state::ContactSlot>,
+}
+
+/// `sort_grains`: renumber the grains in the Morton order of their cells on `grid`, moving
+/// the grains' values, their last forces and the rows of both contact tables, and
+/// recording each grain's input index in `order`. Returns the previous slot of each slot
+/// (`scratch.prev`) for the pair list's next build.
+pub fn sort_grains<'a>(grid: &Grid, g: &mut Grains, f: &mut GrainForces, tables: &mut [ContactTable; 2], order: &mut GrainOrder, step: u64, scratch: &'a mut SortScratch) -> &'a [u32] {
+    let n = g.len();
+    cell_order(grid, g, &mut scratch.keys, &mut scratch.prev);
+    let prev = &scratch.prev;
+    if order.id.len() != n {
+        order.id = (0..n as u32).collect();
+    }
+    permute(&mut order.id, prev, &mut scratch.u32s);
+    permute(&mut g.radius, prev, &mut scratch.f64s);
+    permute(&mut g.mass, prev, &mut scratch.f64s);
+    permute(&mut g.inertia, prev, &mut scratch.f64s);
+    permute(&mut g.x, prev, &mut scratch.gear);
+    permute(&mut g.w, prev, &mut scratch.gear);
+    if f.force.len() == n {
+        permute(&mut f.force, prev, &mut scratch.vectors);
+        permute(&mut f.torque, prev, &mut scratch.vectors);
+        permute(&mut f.damping, prev, &mut scratch.pairs_of_f64);
+        permute(&mut f.contacts, prev, &mut scratch.u32s);
+        permute(&mut f.overflow, prev, &mut scratch.u32s);
+        let width = f.obstacle_force.len() / n.max(1);
+        permute_rows(&mut f.obstacle_force, width, prev, &mut scratch.vectors);
+    }
+    for t in tables.iter_mut() {
+        let mc = t.max_contacts;
+        if t.slots.len() == n * mc {
+            permute_rows(&mut t.slots, mc, prev, &mut scratch.slots);
+        }
+    }
+    order.sorted_at = Some(step);
+    order.sorts += 1;
+    &scratch.prev
+}
+
+/// Values kept per slot, put back in the input's order: `out[order.id[k]] = v[k]`.
+pub fn in_input_order<T: Copy + Default>(v: &[T], width: usize, order: &GrainOrder) -> Vec<T> {
+    if order.is_identity() || width == 0 {
+        return v.to_vec();
+    }
+    let mut out = vec![T::default(); v.len()];
+    for (k, &id) in order.id.iter().enumerate() {
+        let id = id as usize;
+        out[id * width..(id + 1) * width].copy_from_slice(&v[k * width..(k + 1) * width]);
+    }
+    out
+}
+
+/// Values given in the input's order, put in the slots of `order`: `out[k] = v[order.id[k]]`.
+pub fn in_slot_order<T: Copy>(v: &[T], width: usize, order: &GrainOrder) -> Vec<T> {
+    if order.is_identity() || width == 0 {
+        return v.to_vec();
+    }
+    order.id.iter().flat_map(|&id| v[id as usize * width..(id as usize + 1) * width].iter().copied()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_keys_interleave_the_axes() {
+        assert_eq!(morton_key([0, 0, 0]), 0);
+        assert_eq!(morton_key([1, 0, 0]), 1);
+        assert_eq!(morton_key([0, 1, 0]), 2);
+        assert_eq!(morton_key([0, 0, 1]), 4);
+        assert_eq!(morton_key([3, 3, 3]), 63);
+        assert_eq!(morton_key([(1 << 21) - 1, 0, 0]), 0x1249_2492_4924_9249);
+    }
+
+    #[test]
+    fn rows_move_in_place_and_back() {
+        let prev = [2u32, 0, 3, 1];
+        let mut v: Vec<u32> = (0..8).collect();
+        let ptr = v.as_ptr();
+        permute_rows(&mut v, 2, &prev, &mut Vec::new());
+        assert_eq!(v, [4, 5, 0, 1, 6, 7, 2, 3]);
+        assert_eq!(ptr, v.as_ptr());
+        let order = GrainOrder { id: prev.to_vec(), sorted_at: Some(0), sorts: 1 };
+        assert_eq!(in_input_order(&v, 2, &order), (0..8).collect::<Vec<u32>>());
+        assert_eq!(in_slot_order(&in_input_order(&v, 2, &order), 2, &order), v);
+    }
+}
