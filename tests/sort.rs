@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use granflow::dem::cpu::sort_grains::morton_key;
+use granflow::dem::cpu::sort_grains::cell_key;
 use granflow::dem::grid::Grid;
 use granflow::dem::state::Grains;
 use granflow::dem::step::{CpuDem, DemBackend};
@@ -50,7 +50,7 @@ fn bits(v: &[[DVec3; 6]]) -> Vec<[u64; 18]> {
 /// 40 steps follows the same pile never sorted, grain by grain in the input's order, to
 /// round-off (the sums over a grain's contacts change order; 300 steps of a loose pile
 /// falling onto its floor keep the difference below 1e-12 m), and the slots end in the
-/// Morton order of their cells.
+/// order of their cells.
 #[test]
 fn sorted_grains_follow_the_unsorted_run() {
     use granflow::config::Integrator;
@@ -79,7 +79,7 @@ fn sorted_grains_follow_the_unsorted_run() {
         assert!(a.forces.contacts.iter().sum::<u32>() > 200, "the pile must be in contact");
         // the last sort left the slots in cell order; the grains have moved a little since
         let grid = sorted.pairs.grid;
-        let keys: Vec<u64> = (0..sorted.grains.len()).map(|k| morton_key(grid.coords(sorted.pairs.built_at[k]))).collect();
+        let keys: Vec<u64> = (0..sorted.grains.len()).map(|k| cell_key(&grid, grid.coords(sorted.pairs.built_at[k]))).collect();
         let out_of_order = keys.windows(2).filter(|w| w[0] > w[1]).count();
         assert!(out_of_order * 10 < keys.len(), "{integrator:?}: {out_of_order} of {} slots out of cell order", keys.len());
     }

@@ -77,7 +77,7 @@ pub struct DemConfig {
     pub implicit_damping: bool,
     /// Steps between re-sorts of the grains by cell on the CPU path (LAMMPS's `atom_modify
     /// sort`): at the first rebuild of the pair list after this many steps (and at the
-    /// first), the grains are renumbered in the Morton order of their cells so that grains
+    /// first), the grains are renumbered in the order of their cells (x fastest) so that grains
     /// that touch lie near each other in memory (`src/dem/cpu/sort_grains.rs`). 0 = never.
     /// Outputs keep the input's order.
     pub sort_interval: u32,

@@ -1,11 +1,12 @@
 //! Grains re-sorted by cell for locality (the CPU path only; LAMMPS's `atom_modify sort`):
 //! every `dem.sort_interval` steps, at the next rebuild of the pair list, the grains are
-//! renumbered in the Morton (Z-order) sequence of the cells of the pair list's grid, so that
-//! grains that touch lie near each other in memory and a pair's two grains, and a grain's
-//! partners, share cache lines. A particle file in arbitrary order, or a flow that has mixed
-//! its grains, otherwise makes every pair a cache miss: on the 97,336-grain channel of
-//! `configs/large/` read from a shuffled particle file, the step took 2.8x as long as in the
-//! generator's row order (docs/validation.md, "Grains sorted by cell").
+//! renumbered in the order of the cells of the pair list's grid (x fastest, then y, then z),
+//! so that grains that touch lie near each other in memory and the grains of neighbouring
+//! cells are read as a few streams that the processor's prefetchers follow. A particle file
+//! in arbitrary order, or a flow that has mixed its grains, otherwise makes every pair a
+//! cache miss: on the 97,336-grain channel of `configs/large/` read from a shuffled particle
+//! file, the step took 2.4-2.8x as long as in the generator's row order (docs/validation.md,
+//! "Grains sorted by cell", where the Morton order, tried, was 20% slower than this one).
 //!
 //! The renumbering moves every per-grain array of the solver (the grains' values, the last
 //! forces, both contact tables' rows) and tells the pair list the previous slot of each grain,
@@ -53,27 +54,18 @@ impl GrainOrder {
     }
 }
 
-/// Spread the low 21 bits of `v` to every third bit (Morton interleave).
-fn spread3(v: u32) -> u64 {
-    let mut x = u64::from(v) & 0x1f_ffff;
-    x = (x | x << 32) & 0x1f_0000_0000_ffff;
-    x = (x | x << 16) & 0x1f_0000_ff00_00ff;
-    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-    x = (x | x << 2) & 0x1249_2492_4924_9249;
-    x
-}
-
-/// Morton (Z-order) key of integer cell coordinates (21 bits per axis).
-pub fn morton_key(c: [i32; 3]) -> u64 {
-    spread3(c[0] as u32) | spread3(c[1] as u32) << 1 | spread3(c[2] as u32) << 2
+/// Sort key of integer cell coordinates: the linear cell index, x fastest, then y, then z
+/// (in 64 bits, so that no grid overflows it).
+pub fn cell_key(grid: &Grid, c: [i32; 3]) -> u64 {
+    c[0] as u64 + grid.dims[0] as u64 * (c[1] as u64 + grid.dims[1] as u64 * c[2] as u64)
 }
 
 /// The slots in their new order: `prev[new_slot]` is the slot the grain held before, sorted
-/// by the Morton key of its cell on `grid`, ties in the previous order (deterministic).
+/// by the linear index of its cell on `grid` ([`cell_key`]), ties in the previous order
+/// (deterministic).
 pub fn cell_order(grid: &Grid, g: &Grains, keys: &mut Vec<(u64, u32)>, prev: &mut Vec<u32>) {
     keys.clear();
-    keys.extend(g.x.iter().enumerate().map(|(k, x)| (morton_key(grid.coords(x[0])), k as u32)));
+    keys.extend(g.x.iter().enumerate().map(|(k, x)| (cell_key(grid, grid.coords(x[0])), k as u32)));
     keys.sort_unstable();
     prev.clear();
     prev.extend(keys.iter().map(|&(_, k)| k));
@@ -110,7 +102,7 @@ pub struct SortScratch {
     slots: Vec<crate::dem::state::ContactSlot>,
 }
 
-/// `sort_grains`: renumber the grains in the Morton order of their cells on `grid`, moving
+/// `sort_grains`: renumber the grains in the order of their cells on `grid`, moving
 /// the grains' values, their last forces and the rows of both contact tables, and
 /// recording each grain's input index in `order`. Returns the previous slot of each slot
 /// (`scratch.prev`) for the pair list's next build.
@@ -171,16 +163,6 @@ pub fn in_slot_order<T: Copy>(v: &[T], width: usize, order: &GrainOrder) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn morton_keys_interleave_the_axes() {
-        assert_eq!(morton_key([0, 0, 0]), 0);
-        assert_eq!(morton_key([1, 0, 0]), 1);
-        assert_eq!(morton_key([0, 1, 0]), 2);
-        assert_eq!(morton_key([0, 0, 1]), 4);
-        assert_eq!(morton_key([3, 3, 3]), 63);
-        assert_eq!(morton_key([(1 << 21) - 1, 0, 0]), 0x1249_2492_4924_9249);
-    }
 
     #[test]
     fn rows_move_in_place_and_back() {
