@@ -133,13 +133,15 @@ impl DemParams {
 /// allocation): the grain state and its forces three times (solver, last good sample, the
 /// sample being taken), two contact tables of `max_contacts` slots (partner and spring),
 /// its share of the pair list (about 8 pairs with springs and adjacency) and of a frame
-/// (about 64 B of f32 fields). Measured against the peak of a 1e6-grain run in
-/// docs/large.md.
+/// (about 64 B of f32 fields), and the grains' order with the scratch of a sort by cell
+/// (`cpu::sort_grains`: 4 B of order, 21 B while sorting, 8 B of slot maps). Measured
+/// against the peak of a 1e6-grain run in docs/large.md.
 pub fn host_bytes_per_grain(max_contacts: u32) -> u64 {
     let grain = 3 * 8 + 2 * 6 * 24;
     let forces = 2 * 24 + 16 + 8 + super::geometry::MAX_OBSTACLES as u64 * 24;
     let slot = 32;
-    3 * grain + 3 * forces + 2 * max_contacts as u64 * slot + 8 * (8 + 2 * 24 + 8) + 24 + 64
+    let order = 4 + 21 + 8;
+    3 * grain + 3 * forces + 2 * max_contacts as u64 * slot + 8 * (8 + 2 * 24 + 8) + 24 + 64 + order
 }
 
 /// The DEM's checks of a config beyond its value ranges: the column's grains fit the

@@ -72,34 +72,51 @@ pub fn cell_order(grid: &Grid, g: &Grains, keys: &mut Vec<(u64, u32)>, prev: &mu
 }
 
 /// Rows of `width` values, moved so that row `new` holds what row `prev[new]` held, in
-/// place (the allocation stays: the team of threads holds pointers into it).
-pub fn permute_rows<T: Copy>(v: &mut [T], width: usize, prev: &[u32], scratch: &mut Vec<T>) {
+/// place by following the permutation's cycles (the allocation stays, as the team of
+/// threads holds pointers into it, and no copy of the array is made: a sort of 1e6 grains
+/// needs a bit per grain beside the arrays, not a second table of contacts). `seen` is
+/// scratch of one flag per row.
+pub fn permute_rows<T: Copy>(v: &mut [T], width: usize, prev: &[u32], seen: &mut Vec<bool>) {
     if width == 0 || v.is_empty() {
         return;
     }
     debug_assert_eq!(v.len(), width * prev.len());
-    scratch.clear();
-    scratch.extend(prev.iter().flat_map(|&k| v[k as usize * width..(k as usize + 1) * width].iter().copied()));
-    v.copy_from_slice(scratch);
+    seen.clear();
+    seen.resize(prev.len(), false);
+    let mut held: Vec<T> = Vec::with_capacity(width);
+    for start in 0..prev.len() {
+        if seen[start] || prev[start] as usize == start {
+            continue;
+        }
+        // the cycle start <- prev[start] <- prev[prev[start]] ... <- start
+        held.clear();
+        held.extend_from_slice(&v[start * width..(start + 1) * width]);
+        let mut j = start;
+        loop {
+            seen[j] = true;
+            let src = prev[j] as usize;
+            if src == start {
+                v[j * width..(j + 1) * width].copy_from_slice(&held);
+                break;
+            }
+            v.copy_within(src * width..(src + 1) * width, j * width);
+            j = src;
+        }
+    }
 }
 
 /// [`permute_rows`] of one value per grain.
-pub fn permute<T: Copy>(v: &mut [T], prev: &[u32], scratch: &mut Vec<T>) {
-    permute_rows(v, 1, prev, scratch);
+pub fn permute<T: Copy>(v: &mut [T], prev: &[u32], seen: &mut Vec<bool>) {
+    permute_rows(v, 1, prev, seen);
 }
 
-/// Scratch of [`sort_grains`], kept between sorts.
+/// Scratch of [`sort_grains`], kept between sorts (21 bytes per grain).
 #[derive(Debug, Default)]
 pub struct SortScratch {
     keys: Vec<(u64, u32)>,
     /// The previous slot of each slot after the last sort.
     pub prev: Vec<u32>,
-    f64s: Vec<f64>,
-    vectors: Vec<glam::DVec3>,
-    gear: Vec<[glam::DVec3; 6]>,
-    pairs_of_f64: Vec<[f64; 2]>,
-    u32s: Vec<u32>,
-    slots: Vec<crate::dem::state::ContactSlot>,
+    seen: Vec<bool>,
 }
 
 /// `sort_grains`: renumber the grains in the order of their cells on `grid`, moving
@@ -109,31 +126,32 @@ pub struct SortScratch {
 pub fn sort_grains<'a>(grid: &Grid, g: &mut Grains, f: &mut GrainForces, tables: &mut [ContactTable; 2], order: &mut GrainOrder, step: u64, scratch: &'a mut SortScratch) -> &'a [u32] {
     let n = g.len();
     cell_order(grid, g, &mut scratch.keys, &mut scratch.prev);
-    let prev = &scratch.prev;
+    let (prev, seen) = (&scratch.prev, &mut scratch.seen);
     if order.id.len() != n {
         order.id = (0..n as u32).collect();
     }
-    permute(&mut order.id, prev, &mut scratch.u32s);
-    permute(&mut g.radius, prev, &mut scratch.f64s);
-    permute(&mut g.mass, prev, &mut scratch.f64s);
-    permute(&mut g.inertia, prev, &mut scratch.f64s);
-    permute(&mut g.x, prev, &mut scratch.gear);
-    permute(&mut g.w, prev, &mut scratch.gear);
+    permute(&mut order.id, prev, seen);
+    permute(&mut g.radius, prev, seen);
+    permute(&mut g.mass, prev, seen);
+    permute(&mut g.inertia, prev, seen);
+    permute(&mut g.x, prev, seen);
+    permute(&mut g.w, prev, seen);
     if f.force.len() == n {
-        permute(&mut f.force, prev, &mut scratch.vectors);
-        permute(&mut f.torque, prev, &mut scratch.vectors);
-        permute(&mut f.damping, prev, &mut scratch.pairs_of_f64);
-        permute(&mut f.contacts, prev, &mut scratch.u32s);
-        permute(&mut f.overflow, prev, &mut scratch.u32s);
+        permute(&mut f.force, prev, seen);
+        permute(&mut f.torque, prev, seen);
+        permute(&mut f.damping, prev, seen);
+        permute(&mut f.contacts, prev, seen);
+        permute(&mut f.overflow, prev, seen);
         let width = f.obstacle_force.len() / n.max(1);
-        permute_rows(&mut f.obstacle_force, width, prev, &mut scratch.vectors);
+        permute_rows(&mut f.obstacle_force, width, prev, seen);
     }
     for t in tables.iter_mut() {
         let mc = t.max_contacts;
         if t.slots.len() == n * mc {
-            permute_rows(&mut t.slots, mc, prev, &mut scratch.slots);
+            permute_rows(&mut t.slots, mc, prev, seen);
         }
     }
+    scratch.keys = Vec::new();
     order.sorted_at = Some(step);
     order.sorts += 1;
     &scratch.prev
@@ -170,6 +188,11 @@ mod tests {
         let mut v: Vec<u32> = (0..8).collect();
         let ptr = v.as_ptr();
         permute_rows(&mut v, 2, &prev, &mut Vec::new());
+        // a longer cycle, a fixed point and a swap
+        let prev3 = [3u32, 1, 4, 0, 2, 6, 5];
+        let mut w: Vec<u32> = (0..7).collect();
+        permute(&mut w, &prev3, &mut Vec::new());
+        assert_eq!(w, prev3);
         assert_eq!(v, [4, 5, 0, 1, 6, 7, 2, 3]);
         assert_eq!(ptr, v.as_ptr());
         let order = GrainOrder { id: prev.to_vec(), sorted_at: Some(0), sorts: 1 };
