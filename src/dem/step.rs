@@ -194,7 +194,7 @@ impl CpuDem {
             w: in_input_order(&g.w, 1, o),
             dt: g.dt,
         };
-        let per = |len: usize| if n == 0 { 0 } else { len / n };
+        let per = |len: usize| len.checked_div(n).unwrap_or(0);
         let forces = GrainForces {
             force: in_input_order(&f.force, per(f.force.len()), o),
             torque: in_input_order(&f.torque, per(f.torque.len()), o),
