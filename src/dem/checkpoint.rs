@@ -1,8 +1,8 @@
 //! The DEM's state in a checkpoint ([`crate::run::checkpoint`]): the grains with all six
 //! Gear values of position and angular velocity (scaled to the step), the contact table
-//! with its Cundall-Strack springs, and on the CPU path the pair list with its springs and
-//! the positions it was built at and the grains' order (`cpu::sort_grains`), so that a resumed run repeats the uninterrupted one bit
-//! for bit.
+//! with its Cundall-Strack springs, and on the CPU path the pair list with its springs, the
+//! positions it was built at and the grains' order (`cpu::sort_grains`), so that a resumed
+//! run repeats the uninterrupted one bit for bit.
 
 use glam::DVec3;
 

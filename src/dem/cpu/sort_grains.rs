@@ -110,7 +110,8 @@ pub fn permute<T: Copy>(v: &mut [T], prev: &[u32], seen: &mut Vec<bool>) {
     permute_rows(v, 1, prev, seen);
 }
 
-/// Scratch of [`sort_grains`], kept between sorts (21 bytes per grain).
+/// Scratch of [`sort_grains`]: 21 bytes per grain while sorting, of which the slot map and
+/// the flags (5 bytes) are kept between sorts and the keys are released.
 #[derive(Debug, Default)]
 pub struct SortScratch {
     keys: Vec<(u64, u32)>,
@@ -188,13 +189,13 @@ mod tests {
         let mut v: Vec<u32> = (0..8).collect();
         let ptr = v.as_ptr();
         permute_rows(&mut v, 2, &prev, &mut Vec::new());
+        assert_eq!(v, [4, 5, 0, 1, 6, 7, 2, 3]);
+        assert_eq!(ptr, v.as_ptr());
         // a longer cycle, a fixed point and a swap
         let prev3 = [3u32, 1, 4, 0, 2, 6, 5];
         let mut w: Vec<u32> = (0..7).collect();
         permute(&mut w, &prev3, &mut Vec::new());
         assert_eq!(w, prev3);
-        assert_eq!(v, [4, 5, 0, 1, 6, 7, 2, 3]);
-        assert_eq!(ptr, v.as_ptr());
         let order = GrainOrder { id: prev.to_vec(), sorted_at: Some(0), sorts: 1 };
         assert_eq!(in_input_order(&v, 2, &order), (0..8).collect::<Vec<u32>>());
         assert_eq!(in_slot_order(&in_input_order(&v, 2, &order), 2, &order), v);
