@@ -280,3 +280,67 @@ fn a_pile_at_rest_keeps_its_mass_on_the_gpu() {
     eprintln!("1 s of the 4.8 mm column on the GPU: mass changed by {dm:.2e}");
     assert!(dm.abs() < 2e-5, "the GPU changed the mass by {dm}");
 }
+
+/// One population copy in the AA pattern (the GPU's default for f32 storage without slip
+/// faces, `shaders/lbm/populations_one.wgsl`) reads and writes every population where it
+/// belongs: on each variant of the general pass without slip faces (walls, periodic faces,
+/// obstacles, the free surface with its tiles), with every population of every node offset
+/// by its own pseudo-random amount of up to 5e-4 (a population taken from the wrong node or
+/// direction would be off by about that), three steps (both layouts) of one copy and of two
+/// copies each stay within f32 round-off of the f64 CPU path; the fields the host computes
+/// from the node state with one copy are the GPU `macroscopic` pass's with two. One copy
+/// is refused with slip faces. (One copy and two do not agree to the bit: the shader
+/// compiler may fuse different multiply-adds in the two.)
+#[test]
+fn one_population_copy_puts_every_population_where_it_belongs() {
+    use granflow::lbm::features::{Features, Kernel};
+    let Some(ctx) = common::gpu() else { return };
+    let mut compared = 0;
+    for (text, parts) in variant_cases() {
+        let mut base = cpu(&config(&text));
+        base.advance(50).unwrap();
+        let (p, mut st) = (base.params.clone(), base.state.clone());
+        let Kernel::General { one_copy, .. } = Features::of(&p).kernel() else { panic!("{parts:?}: not the general pass") };
+        if Features::of(&p).slip_faces {
+            assert!(!one_copy, "{parts:?}: one copy chosen with slip faces");
+            assert!(GpuLbm::with_layout(ctx.clone(), p, st, 10, false, true).is_err(), "{parts:?}: one copy accepted with slip faces");
+            continue;
+        }
+        assert!(one_copy, "{parts:?}: two copies chosen without slip faces");
+        let mut h: u64 = 12345;
+        for v in st.f.iter_mut().flatten() {
+            h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            *v += ((h >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 1e-3;
+        }
+        let tiles = p.free_surface;
+        let mut c = CpuLbm::new(p.clone(), st.clone());
+        let mut one = GpuLbm::with_layout(ctx.clone(), p.clone(), st.clone(), 10, tiles, true).unwrap();
+        let mut two = GpuLbm::with_layout(ctx.clone(), p.clone(), st.clone(), 10, tiles, false).unwrap();
+        for step in 1..=3 {
+            c.advance(1).unwrap();
+            one.advance(1).unwrap();
+            two.advance(1).unwrap();
+            let (lc, la, lb) = (c.lattice().unwrap(), one.lattice().unwrap(), two.lattice().unwrap());
+            let fluid: Vec<usize> = (0..lc.f.len()).filter(|&i| matches!(lc.flags[i] & 3, 1 | 2)).collect();
+            for (name, l) in [("one copy", &la), ("two copies", &lb)] {
+                let df = fluid.iter().flat_map(|&i| (0..19).map(move |q| (i, q))).map(|(i, q)| (lc.f[i][q] - l.f[i][q]).abs()).fold(0.0, f64::max);
+                assert!(df < 1e-7, "{parts:?}, {name}, step {step}: populations differ from the CPU's by {df}");
+                let dm = fluid.iter().map(|&i| (lc.cell[i].mass - l.cell[i].mass).abs()).fold(0.0, f64::max);
+                assert!(dm < 1e-6, "{parts:?}, {name}, step {step}: masses differ from the CPU's by {dm}");
+                assert_eq!(lc.flags, l.flags, "{parts:?}, {name}, step {step}: types differ");
+            }
+        }
+        let (fa, fb) = (one.fields().unwrap(), two.fields().unwrap());
+        // each field within 1e-5 of its largest magnitude (the two runs differ at f32 round-off)
+        let fields: [fn(&granflow::lbm::cpu::macroscopic::NodeFields) -> f64; 7] =
+            [|x| x.velocity[0], |x| x.velocity[1], |x| x.velocity[2], |x| x.pressure, |x| x.viscosity, |x| x.fill, |x| x.mass];
+        for (k, get) in fields.iter().enumerate() {
+            let top = fb.iter().map(|y| get(y).abs()).fold(0.0, f64::max);
+            let d = fa.iter().zip(&fb).map(|(x, y)| (get(x) - get(y)).abs()).fold(0.0, f64::max);
+            assert!(d <= 1e-5 * top, "{parts:?}: field {k} differs by {d} of {top}");
+        }
+        assert!(fa.iter().zip(&fb).all(|(x, y)| x.cell_type == y.cell_type), "{parts:?}: field types differ");
+        compared += 1;
+    }
+    assert!(compared >= 6, "only {compared} scenes compared");
+}

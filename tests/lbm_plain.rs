@@ -86,7 +86,7 @@ fn the_scene_switches_choose_the_kernel() {
     let mut half = plain_box(FACES[0], false);
     half.config.lbm.population_storage = granflow::config::PopulationStorage::F16;
     let ph = granflow::lbm::params::LbmParams::new(&half.config);
-    assert_eq!(Features::of(&ph).kernel(), Kernel::General { storage: granflow::config::PopulationStorage::F16 });
+    assert_eq!(Features::of(&ph).kernel(), Kernel::General { storage: granflow::config::PopulationStorage::F16, one_copy: false });
     let report = granflow::lbm::run::check_report(&half).join("\n");
     assert!(report.contains("note: with lbm.population_storage = \"f32\" this scene would run the plain kernel in 76 B"), "{report}");
 }

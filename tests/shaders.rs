@@ -3,7 +3,7 @@
 
 use granflow::dem::gpu::layout::{GpuForce, GpuGrain, GpuSlot, GpuSphere, ParamsU};
 use granflow::config::PopulationStorage;
-use granflow::gpu::shaders::{dem_source, lbm_source, validate, DEM_PASSES, LBM_PASSES, MOVES_GRAINS};
+use granflow::gpu::shaders::{dem_source, lbm_has_pass, lbm_source, validate, DEM_PASSES, LBM_PASSES, MOVES_GRAINS};
 
 #[test]
 fn every_dem_shader_validates_with_naga() {
@@ -18,11 +18,15 @@ fn every_dem_shader_validates_with_naga() {
 
 #[test]
 fn every_lbm_shader_validates_with_naga() {
-    // each pass with each population storage (shaders/lbm/populations_*.wgsl)
-    for storage in [PopulationStorage::F32, PopulationStorage::F16] {
+    // each pass with each population storage (shaders/lbm/populations_*.wgsl): two copies
+    // of f32 or f16, one copy of f32 (which has no `macroscopic` pass)
+    for (storage, one_copy) in [(PopulationStorage::F32, false), (PopulationStorage::F16, false), (PopulationStorage::F32, true)] {
         for (pass, entries) in LBM_PASSES {
-            let src = lbm_source(pass, storage);
-            let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl with {storage:?} populations: {e}"));
+            if !lbm_has_pass(pass, one_copy) {
+                continue;
+            }
+            let src = lbm_source(pass, storage, one_copy);
+            let (module, _) = validate(&src).unwrap_or_else(|e| panic!("{pass}.wgsl with {storage:?} populations (one copy: {one_copy}): {e}"));
             for e in entries {
                 assert!(module.entry_points.iter().any(|ep| ep.name == *e), "{pass}.wgsl lacks entry point {e}");
             }
@@ -59,14 +63,14 @@ fn every_lbm_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".wgsl");
-        let storage = ["populations_f32", "populations_f16"].contains(&stem);
+        let storage = ["populations_f32", "populations_f16", "populations_one"].contains(&stem);
         assert!(stem == "common" || storage || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
     }
 }
 
 #[test]
 fn lbm_params_layout_matches_wgsl() {
-    let (module, _) = validate(&lbm_source("stream_collide", PopulationStorage::F32)).unwrap();
+    let (module, _) = validate(&lbm_source("stream_collide", PopulationStorage::F32, false)).unwrap();
     assert_eq!(wgsl_size(&module, "Params") as usize, std::mem::size_of::<granflow::lbm::gpu::LbmParamsU>());
 }
 

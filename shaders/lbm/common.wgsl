@@ -192,6 +192,26 @@ fn inner(p: vec3<i32>) -> bool {
     return all(((p >= vec3<i32>(1)) & (p <= dims - vec3<i32>(2))) | one_wide_periodic());
 }
 
+// The direction opposite to k (D3Q19 pairs (2j - 1, 2j), src/lbm/lattice.rs opp).
+fn opposite(k: u32) -> u32 {
+    if (k == 0u) {
+        return 0u;
+    }
+    return select(k + 1u, k - 1u, (k & 1u) == 0u);
+}
+
+// The cell beside a slip face whose population streams into node p with velocity c after
+// the specular reflection, and that population's direction: the step -c with the crossed
+// axes (bits 0..2 of the step's code, step_to) left out, and c with those axes negated.
+// x: the node (negative when there is none), y: the direction.
+fn slip_source(p: vec3<i32>, c: vec3<i32>, code: u32) -> vec2<i32> {
+    let flip = vec3<bool>((code & 1u) != 0u, (code & 2u) != 0u, (code & 4u) != 0u);
+    let d = select(-c, vec3<i32>(0), flip);
+    let cr = select(c, -c, flip);
+    let code27 = u32((cr.x + 1) + 3 * (cr.y + 1) + 9 * (cr.z + 1));
+    return vec2<i32>(step_to(p, d), i32(P.dir_of[code27 / 4u][code27 % 4u]));
+}
+
 fn dir(i: u32) -> vec3<i32> {
     return P.dirs[i].xyz;
 }

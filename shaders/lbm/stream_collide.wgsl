@@ -1,7 +1,9 @@
 // stream_collide: pull streaming (bounce-back at walls and obstacles, specular reflection
-// at slip faces, populations from gas rebuilt from the gas pressure), interface mass
-// exchange, excess mass gathered from converted neighbours, tau from the rheology, BGK
-// collision with Guo forcing. CPU twin: src/lbm/cpu/stream_collide.rs.
+// at slip faces, populations from gas rebuilt from the gas pressure), excess mass gathered
+// from converted neighbours, tau from the rheology, BGK collision with Guo forcing. The
+// interface mass exchange is the pass before (surface_exchange in surface.wgsl). The
+// populations are read and written through f_post / f_put (shaders/lbm/populations_*.wgsl),
+// with one copy or two. CPU twin: src/lbm/cpu/stream_collide.rs.
 // The 19 directions are written out (no dynamic indexing of private arrays).
 
 // The parts of the model this pipeline is built with (src/lbm/features.rs, Switches), set
@@ -13,7 +15,6 @@ override BODY_FORCE: bool = true;
 override OBSTACLES: bool = true;
 override REGULARIZED: bool = true;
 
-var<private> acc_dm: f32;
 var<private> acc_ex: f32;
 var<private> acc_force: vec3<f32>;
 var<private> acc_links: u32;
@@ -29,22 +30,11 @@ var<private> self_pos: vec3<i32>;
 var<private> self_inner: bool;
 var<private> self_strides: vec3<i32>;
 
-// Weight of an interface cell's mass exchange with a neighbour of type st: 1 for liquid,
-// the mean fill for interface (src/lbm/cpu/stream_collide.rs exchange_share).
-fn exchange_share(st: u32, fill_neighbour: f32) -> f32 {
-    return select(0.5 * (self_fill + fill_neighbour), 1.0, st == LIQUID);
-}
-
 // The population of direction i (velocity c, weight w, opposite o) arriving at this node.
 fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
-    let N = P.dims.w;
-    let own_o = f_load(o, self_n);
-    var s: i32;
-    if (self_inner) {
-        s = i32(self_n) - dot(c, self_strides);
-    } else {
-        s = step_to(self_pos, -c);
-    }
+    let s = toward(-c);
+    // what this node sent towards its source in the last step (towards s = n + c_o)
+    let own_o = f_post(o, self_n, s);
     if (s >= 0) {
         let su = u32(s);
         var st = LIQUID;
@@ -71,11 +61,7 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
             let cu = dot(vec3<f32>(c), self_u);
             return 2.0 * w * (4.5 * cu * cu - 1.5 * dot(self_u, self_u)) - own_o;
         }
-        let fin = f_load(i, su);
-        if (FREE_SURFACE && self_type == INTERFACE) {
-            acc_dm += exchange_share(st, nb.y) * (fin - own_o);
-        }
-        return fin;
+        return f_post(i, su, i32(self_n));
     }
     let code = u32(-1 - s);
     if ((code & 8u) != 0u && P.gravity.w > 0.0) {
@@ -86,30 +72,31 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
 
 // Partial slip at a slip face: (1 - s) bounce-back + s the mirrored population of the node
 // beside (the reflected velocity has the components of the crossed axes negated).
+// (Two population copies only: with one copy the cell beside rewrites that population in
+// this pass, and a scene with slip faces keeps two, src/lbm/features.rs.)
 fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
-    let N = P.dims.w;
     let sc = P.gravity.w;
-    let flip = vec3<bool>((code & 1u) != 0u, (code & 2u) != 0u, (code & 4u) != 0u);
-    let d = select(-c, vec3<i32>(0), flip);
-    let cr = select(c, -c, flip);
-    let s2 = step_to(self_pos, d);
-    if (s2 >= 0) {
-        let su = u32(s2);
+    let src = slip_source(self_pos, c, code);
+    if (src.x >= 0) {
+        let su = u32(src.x);
         var st = LIQUID;
         if (FREE_SURFACE || OBSTACLES) {
             st = flags_src[su] & TYPE_MASK;
         }
         if (st == LIQUID || st == INTERFACE) {
-            let code27 = u32((cr.x + 1) + 3 * (cr.y + 1) + 9 * (cr.z + 1));
-            let k = P.dir_of[code27 / 4u][code27 % 4u];
-            let fk = f_load(k, su);
-            if (FREE_SURFACE && self_type == INTERFACE) {
-                acc_dm += exchange_share(st, cell[su].y) * sc * (fk - own_o);
-            }
+            let fk = f_post(u32(src.y), su, -1);
             return (1.0 - sc) * own_o + sc * fk;
         }
     }
     return own_o;
+}
+
+// The node n + c of this node, or the negative code of the face the step leaves through.
+fn toward(c: vec3<i32>) -> i32 {
+    if (self_inner) {
+        return i32(self_n) + dot(c, self_strides);
+    }
+    return step_to(self_pos, c);
 }
 
 var<private> pi_d: vec3<f32>;
@@ -214,7 +201,6 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (FREE_SURFACE) {
         self_u = rho_u[n].xyz;
     }
-    acc_dm = 0.0;
     acc_ex = 0.0;
     acc_force = vec3<f32>(0.0);
     acc_links = 0u;
@@ -222,7 +208,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     neighbour_fill = 0.0;
     interface_links = 0.0;
 
-    let f0 = f_load(0u, n);
+    let f0 = f_post(0u, n, i32(n));
     let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
     let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0));
     let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0));
@@ -242,8 +228,9 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let f17 = pull(17u, 18u, WE, vec3<i32>(1, 0, -1));
     let f18 = pull(18u, 17u, WE, vec3<i32>(-1, 0, 1));
 
-    // excess mass of the neighbours goes into the mass, never the populations (CPU twin)
-    let mass = cl.x + acc_dm + acc_ex;
+    // excess mass of the neighbours goes into the mass, never the populations (CPU twin);
+    // an interface cell's mass holds this step's exchange already (surface_exchange)
+    let mass = cl.x + acc_ex;
     if (FREE_SURFACE && P.model.z != 0u && ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links) {
         // the core of a fragment (src/lbm/state.rs FRAGMENT_CORE)
         atomicOr(&mark[n], FRAGMENT_CORE);
@@ -308,32 +295,32 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let it = 1.0 / tau;
     inv_tau_b = select(it, 1.0 / P.misc2.w, P.misc2.w > 0.0);
-    f_store_rest(n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
-    f_store_pair(1u, n,
+    f_put_rest(n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
+    f_put_pair(1u, n, toward(vec3<i32>(1, 0, 0)), toward(vec3<i32>(-1, 0, 0)),
         collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr),
         collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr));
-    f_store_pair(3u, n,
+    f_put_pair(3u, n, toward(vec3<i32>(0, 1, 0)), toward(vec3<i32>(0, -1, 0)),
         collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr),
         collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr));
-    f_store_pair(5u, n,
+    f_put_pair(5u, n, toward(vec3<i32>(0, 0, 1)), toward(vec3<i32>(0, 0, -1)),
         collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr),
         collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr));
-    f_store_pair(7u, n,
+    f_put_pair(7u, n, toward(vec3<i32>(1, 1, 0)), toward(vec3<i32>(-1, -1, 0)),
         collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr),
         collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr));
-    f_store_pair(9u, n,
+    f_put_pair(9u, n, toward(vec3<i32>(1, -1, 0)), toward(vec3<i32>(-1, 1, 0)),
         collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr),
         collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr));
-    f_store_pair(11u, n,
+    f_put_pair(11u, n, toward(vec3<i32>(0, 1, 1)), toward(vec3<i32>(0, -1, -1)),
         collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr),
         collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr));
-    f_store_pair(13u, n,
+    f_put_pair(13u, n, toward(vec3<i32>(0, 1, -1)), toward(vec3<i32>(0, -1, 1)),
         collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr),
         collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr));
-    f_store_pair(15u, n,
+    f_put_pair(15u, n, toward(vec3<i32>(1, 0, 1)), toward(vec3<i32>(-1, 0, -1)),
         collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr),
         collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr));
-    f_store_pair(17u, n,
+    f_put_pair(17u, n, toward(vec3<i32>(1, 0, -1)), toward(vec3<i32>(-1, 0, 1)),
         collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr),
         collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
 

@@ -1,5 +1,6 @@
-// Free surface (mass tracking, physics.md 2.4): surface_mark, surface_convert,
-// surface_finalize. CPU twins: src/lbm/cpu/surface_{mark,convert,finalize}.rs.
+// Free surface (mass tracking, physics.md 2.4): surface_exchange (before stream_collide),
+// surface_mark, surface_convert, surface_finalize. CPU twins:
+// src/lbm/cpu/surface_{exchange,mark,convert,finalize}.rs.
 // Neighbour loops run over the 18 moving directions; only cells at the surface do work.
 
 // Fill below which an interface cell without a liquid neighbour empties
@@ -13,6 +14,54 @@ fn neighbour(n: u32, p: vec3<i32>, i: u32) -> i32 {
         return i32(n) + dot(dir(i), strides());
     }
     return step_to(p, dir(i));
+}
+
+// The mass an interface cell exchanges with its liquid and interface neighbours in this
+// step, sum_i s_i (f_i(x - c_i) - f_opp(i)(x)) over the last step's post-collision
+// populations, added to its mass (s_i: 1 towards liquid, the mean fill towards interface;
+// at a slip face the mirrored cell's population times the slip coefficient). It only reads
+// populations, both those a node receives and those it sent, which stream_collide
+// rewrites in place with one population copy.
+@compute @workgroup_size(64)
+fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let n = visited_node(gid);
+    if (n >= P.dims.w) {
+        return;
+    }
+    if ((flags_src[n] & TYPE_MASK) != INTERFACE) {
+        return;
+    }
+    let pos = coords(n);
+    let fill = cell[n].y;
+    var dm = 0.0;
+    for (var i = 1u; i < 19u; i++) {
+        let o = opposite(i);
+        // the source n - c_i = n + c_o, where this node sent f_o
+        let s = neighbour(n, pos, o);
+        let own_o = f_post(o, n, s);
+        if (s >= 0) {
+            let su = u32(s);
+            let st = flags_src[su] & TYPE_MASK;
+            if (st == LIQUID || st == INTERFACE) {
+                let share = select(0.5 * (fill + cell[su].y), 1.0, st == LIQUID);
+                dm += share * (f_post(i, su, i32(n)) - own_o);
+            }
+        } else {
+            let code = u32(-1 - s);
+            if ((code & 8u) != 0u && P.gravity.w > 0.0) {
+                let src = slip_source(pos, dir(i), code);
+                if (src.x >= 0) {
+                    let su = u32(src.x);
+                    let st = flags_src[su] & TYPE_MASK;
+                    if (st == LIQUID || st == INTERFACE) {
+                        let share = select(0.5 * (fill + cell[su].y), 1.0, st == LIQUID);
+                        dm += share * P.gravity.w * (f_post(u32(src.y), su, -1) - own_o);
+                    }
+                }
+            }
+        }
+    }
+    cell[n].x = cell[n].x + dm;
 }
 
 // Mark interface cells that fill or empty; tell the 18 neighbours (atomic OR).
@@ -125,10 +174,11 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         drho /= k;
         u /= k;
         tau /= k;
-        f_store_rest(n, feq_dev(W0, vec3<f32>(0.0), drho, u));
+        // as this step's post-collision populations (in the layout stream_collide wrote)
+        f_put_rest(n, feq_dev(W0, vec3<f32>(0.0), drho, u));
         for (var i = 1u; i < 19u; i += 2u) {
             let wi = select(WE, WF, i < 7u);
-            f_store_pair(i, n, feq_dev(wi, vec3<f32>(dir(i)), drho, u), feq_dev(wi, vec3<f32>(dir(i + 1u)), drho, u));
+            f_put_pair(i, n, neighbour(n, pos, i), neighbour(n, pos, i + 1u), feq_dev(wi, vec3<f32>(dir(i)), drho, u), feq_dev(wi, vec3<f32>(dir(i + 1u)), drho, u));
         }
         rho_u[n] = vec4<f32>(u, drho);
         // cell[n].x keeps the mass a lone droplet may have left in this gas cell

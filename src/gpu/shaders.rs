@@ -40,24 +40,33 @@ pub fn dem_source(pass: &str) -> String {
 pub const LBM_PASSES: [(&str, &[&str]); 5] = [
     ("overburden", &["overburden"]),
     ("stream_collide", &["stream_collide"]),
-    ("surface", &["surface_mark", "surface_convert", "surface_finalize"]),
+    ("surface", &["surface_exchange", "surface_mark", "surface_convert", "surface_finalize"]),
     ("macroscopic", &["macroscopic"]),
     ("tiles", &["tiles_rebuild", "tiles_args"]),
 ];
 
 const LBM_COMMON: &str = include_str!("../../shaders/lbm/common.wgsl");
 
-/// The population storage of the LBM passes ([`crate::lbm::storage`]).
-pub fn lbm_populations(s: PopulationStorage) -> &'static str {
-    match s {
-        PopulationStorage::F32 => include_str!("../../shaders/lbm/populations_f32.wgsl"),
-        PopulationStorage::F16 => include_str!("../../shaders/lbm/populations_f16.wgsl"),
+/// The population storage of the LBM passes ([`crate::lbm::storage`]): two copies of
+/// f32 or f16 values, or one copy of f32 values in the AA pattern (`one_copy`,
+/// `shaders/lbm/populations_one.wgsl`; f32 only).
+pub fn lbm_populations(s: PopulationStorage, one_copy: bool) -> &'static str {
+    match (s, one_copy) {
+        (PopulationStorage::F32, true) => include_str!("../../shaders/lbm/populations_one.wgsl"),
+        (PopulationStorage::F32, false) => include_str!("../../shaders/lbm/populations_f32.wgsl"),
+        (PopulationStorage::F16, _) => include_str!("../../shaders/lbm/populations_f16.wgsl"),
     }
 }
 
+/// The LBM passes that a population layout has: with one copy `macroscopic` has no free copy
+/// to write its fields into, and the host computes them from the node state instead.
+pub fn lbm_has_pass(pass: &str, one_copy: bool) -> bool {
+    !(one_copy && pass == "macroscopic")
+}
+
 /// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl`, the population storage
-/// `s` ([`lbm_populations`]), then the pass file.
-pub fn lbm_source(pass: &str, s: PopulationStorage) -> String {
+/// ([`lbm_populations`]), then the pass file.
+pub fn lbm_source(pass: &str, s: PopulationStorage, one_copy: bool) -> String {
     let body = match pass {
         "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
         "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
@@ -66,7 +75,7 @@ pub fn lbm_source(pass: &str, s: PopulationStorage) -> String {
         "tiles" => include_str!("../../shaders/lbm/tiles.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
-    format!("{LBM_COMMON}\n{}\n{body}", lbm_populations(s))
+    format!("{LBM_COMMON}\n{}\n{body}", lbm_populations(s, one_copy))
 }
 
 /// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.

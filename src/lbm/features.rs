@@ -92,11 +92,16 @@ pub enum Kernel {
         /// Guo's forcing on.
         forced: bool,
     },
-    /// Everything else, and every scene with f16 storage: the general pass with two
-    /// population copies ([`super::cpu::stream_collide`]).
+    /// Everything else, and every scene with f16 storage: the general pass
+    /// ([`super::cpu::stream_collide`]), on the GPU with one population copy in the AA
+    /// pattern where it can (`shaders/lbm/populations_one.wgsl`), else two.
     General {
         /// How the GPU stores the populations ([`super::storage`]).
         storage: PopulationStorage,
+        /// The GPU keeps one copy of the populations: f32 storage without slip faces (the
+        /// partial slip reads a population that the cell beside rewrites in the same pass,
+        /// and an f16 word holds two populations that two cells write).
+        one_copy: bool,
     },
 }
 
@@ -117,7 +122,10 @@ impl Features {
     /// The kernel that runs these parts and nothing else.
     pub fn kernel(&self) -> Kernel {
         if self.free_surface || self.rheology || self.obstacles || self.slip_faces || self.regularized || self.f16_storage {
-            Kernel::General { storage: if self.f16_storage { PopulationStorage::F16 } else { PopulationStorage::F32 } }
+            Kernel::General {
+                storage: if self.f16_storage { PopulationStorage::F16 } else { PopulationStorage::F32 },
+                one_copy: !self.f16_storage && !self.slip_faces,
+            }
         } else {
             Kernel::Plain { forced: self.body_force }
         }
@@ -151,13 +159,13 @@ impl Features {
 }
 
 impl Kernel {
-    /// GPU memory per node [bytes]: one f32 copy of the 19 populations (plain), or two
-    /// copies with the types, marks, node state and, with `obstacles`, the link forces
+    /// GPU memory per node [bytes]: one f32 copy of the 19 populations (plain), or one or
+    /// two copies with the types, marks, node state and, with `obstacles`, the link forces
     /// (general, [`super::gpu::general_bytes_per_node`]).
     pub fn gpu_bytes_per_node(&self, obstacles: bool) -> u64 {
         match self {
             Kernel::Plain { .. } => super::gpu::plain::PLAIN_BYTES_PER_NODE,
-            Kernel::General { storage } => super::gpu::general_bytes_per_node(obstacles, *storage),
+            Kernel::General { storage, one_copy } => super::gpu::general_bytes_per_node(obstacles, *storage, *one_copy),
         }
     }
 
@@ -181,9 +189,13 @@ impl Kernel {
                 "stream_collide_plain (BGK, constant tau, one population copy in the AA pattern{})",
                 if *forced { ", Guo forcing" } else { "" }
             ),
-            Kernel::General { storage } => format!(
-                "stream_collide (general, two population copies{}; a variant compiled with the switched-on parts only)",
-                if *storage == PopulationStorage::F16 { " of f16 pairs on the GPU" } else { "" }
+            Kernel::General { storage, one_copy } => format!(
+                "stream_collide (general, {}; a variant compiled with the switched-on parts only)",
+                match (storage, one_copy) {
+                    (PopulationStorage::F16, _) => "two population copies, of f16 pairs on the GPU",
+                    (_, true) => "two population copies on the CPU, one in the AA pattern on the GPU",
+                    (_, false) => "two population copies (slip faces)",
+                }
             ),
         }
     }

@@ -238,5 +238,5 @@ pub fn validate(c: &Config) -> Result<(), String> {
 /// kernel: the general kernel's state plus the output fields of two samples (the last good
 /// one and the new one).
 pub fn host_bytes_per_node() -> u64 {
-    super::features::Kernel::General { storage: crate::config::PopulationStorage::F32 }.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64
+    super::features::Kernel::General { storage: crate::config::PopulationStorage::F32, one_copy: false }.host_bytes_per_node() + 2 * std::mem::size_of::<super::cpu::macroscopic::NodeFields>() as u64
 }

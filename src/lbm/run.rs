@@ -132,7 +132,7 @@ fn adapter_fit(p: &LbmParams) -> Vec<String> {
             let binding = lim.max_storage_buffer_binding_size;
             let largest = match kernel {
                 Kernel::Plain { .. } => binding.min(1 << 33) / 4,
-                Kernel::General { storage } => binding / super::gpu::largest_binding_bytes_per_node(p.obstacles, storage),
+                Kernel::General { storage, .. } => binding / super::gpu::largest_binding_bytes_per_node(p.obstacles, storage),
             };
             let fits = if (p.nodes() as u64) <= largest { "fits" } else { "does NOT fit" };
             format!(

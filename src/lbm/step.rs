@@ -8,6 +8,7 @@ use super::cpu::overburden::{self, overburden};
 use super::cpu::stream_collide::{stream_collide, StreamInput};
 use super::cpu::stream_collide_plain::{stream_collide_plain, stream_collide_plain_twice, PlainLattice, PlainParams, Sweep};
 use super::cpu::surface_convert::surface_convert;
+use super::cpu::surface_exchange::surface_exchange;
 use super::cpu::surface_finalize::surface_finalize;
 use super::cpu::surface_mark::surface_mark;
 use super::features::{Features, Kernel};
@@ -20,6 +21,11 @@ use crate::error::Result;
 /// The passes of one step, in order. Without a free surface only `stream_collide` runs.
 pub const STAGES: [&str; 4] = ["stream_collide", "surface_mark", "surface_convert", "surface_finalize"];
 
+/// The pass that runs before `stream_collide` with a free surface: the interface mass
+/// exchange, which reads the populations before `stream_collide` writes them
+/// ([`surface_exchange`]).
+pub const EXCHANGE: &str = "surface_exchange";
+
 /// The pass that runs before [`STAGES`] when the rheology reads the overburden pressure
 /// ([`overburden::runs`]).
 pub const OVERBURDEN: &str = "overburden";
@@ -31,6 +37,7 @@ pub fn passes(p: &LbmParams) -> Vec<&'static str> {
     }
     let mut v = if overburden::runs(p) { vec![OVERBURDEN] } else { vec![] };
     if p.free_surface {
+        v.push(EXCHANGE);
         v.extend(STAGES);
     } else {
         v.push(STAGES[0]);
@@ -90,7 +97,7 @@ pub struct CpuLbm {
     /// Whether the last `surface_convert` changed a node's type (else the active tiles and
     /// the type array stay as they are).
     types_changed: bool,
-    seconds: [f64; 5],
+    seconds: [f64; 6],
 }
 
 impl CpuLbm {
@@ -112,11 +119,11 @@ impl CpuLbm {
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, seconds: [0.0; 5] }
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, seconds: [0.0; 6] }
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
-    /// `overburden` first where it runs (with `stream_collide`),
+    /// `overburden` and `surface_exchange` first where they run (with `stream_collide`),
     /// without swapping the buffers. Returns the mark words as `surface_mark` left them
     /// (before `surface_finalize` clears them) when `keep_marks`, else an empty vector.
     fn run_stages(&mut self, k: usize, keep_marks: bool) -> Vec<u32> {
@@ -133,6 +140,9 @@ impl CpuLbm {
         let nodes = self.tiles.nodes();
         if k >= 1 && !pressure.is_empty() {
             timed(4, &mut || overburden(p, &topo, &s.flags, &s.surface, pressure));
+        }
+        if k >= 1 && p.free_surface {
+            timed(5, &mut || surface_exchange(p, &topo, &s.f, &s.flags, &s.surface, nodes, &mut s.cell));
         }
         if k >= 1 {
             let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
@@ -239,6 +249,9 @@ impl LbmBackend for CpuLbm {
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         let n = if self.params.free_surface { 4 } else { 1 };
         let mut v: Vec<(&'static str, f64)> = STAGES.iter().copied().zip(self.seconds).take(n).collect();
+        if self.params.free_surface {
+            v.insert(0, (EXCHANGE, self.seconds[5]));
+        }
         if !self.pressure.is_empty() {
             v.insert(0, (OVERBURDEN, self.seconds[4]));
         }

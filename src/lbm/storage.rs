@@ -5,6 +5,8 @@
 //!
 //! - `f32`: direction-major, `f[i * N + node]`, directions 0..10 in the first buffer of a
 //!   copy and 10..19 in the second (no binding holds all 19).
+//! - `f32`, one copy (the general pass on the GPU where it can, [`encode_one_copy`]): the
+//!   same buffers once, in the AA pattern's local or streamed layout.
 //! - `f16`: the deviation f_i - w_i times [`F16_SCALE`] as IEEE binary16 (FluidX3D's FP16S),
 //!   two directions per 32-bit word: word 0 holds direction 0 (low half), word k = 1..9 the
 //!   pair of opposite directions (2k - 1, 2k) (low, high half), which one node writes
@@ -14,7 +16,8 @@
 
 use crate::config::PopulationStorage;
 
-use super::lattice::Q;
+use super::lattice::{opp, C, Q};
+use super::state::{Source, Topology};
 
 /// Scale of the deviations before rounding to binary16 (2^15, as FluidX3D's FP16S).
 pub const F16_SCALE: f64 = 32768.0;
@@ -113,6 +116,38 @@ pub fn decode(s: PopulationStorage, lo: &[u32], hi: &[u32], n: usize) -> Vec<[f6
             })
             .collect(),
     }
+}
+
+/// The node `m + c_k` (across periodic faces), or None where the step leaves the lattice:
+/// where node m's post-collision population k lies in the streamed layout of one copy.
+fn one_copy_dest(topo: &Topology, m: usize, k: usize) -> Option<usize> {
+    match topo.around(m).step(topo, C[k]) {
+        Source::Node(d) => Some(d),
+        Source::Face { .. } => None,
+    }
+}
+
+/// One f32 copy of the populations in the AA pattern's local layout
+/// (`shaders/lbm/populations_one.wgsl`): node m's post-collision population k in slot
+/// (opp(k), m), slot (k, x) at `k * N + x` of the first (k < 10) or second buffer.
+pub fn encode_one_copy(f: &[[f64; Q]]) -> (Vec<u32>, Vec<u32>) {
+    let local: Vec<[f64; Q]> = f.iter().map(|fi| std::array::from_fn(|k| fi[opp(k)])).collect();
+    encode(PopulationStorage::F32, &local)
+}
+
+/// The post-collision populations of every node from one f32 copy in the AA pattern,
+/// in the local layout or (`streamed`) the streamed one: node m's population k in slot
+/// (k, m + c_k), or in slot (opp(k), m) where m + c_k is outside the lattice.
+pub fn decode_one_copy(lo: &[u32], hi: &[u32], topo: &Topology, streamed: bool) -> Vec<[f64; Q]> {
+    let slots = decode(PopulationStorage::F32, lo, hi, topo.len());
+    (0..topo.len())
+        .map(|m| {
+            std::array::from_fn(|k| match (streamed, one_copy_dest(topo, m, k)) {
+                (true, Some(d)) => slots[d][k],
+                _ => slots[m][opp(k)],
+            })
+        })
+        .collect()
 }
 
 /// Where the eight output fields of node `k` lie in the population copy they borrow

@@ -1,6 +1,7 @@
 //! CPU twin of `shaders/lbm/stream_collide.wgsl`: pull streaming with bounce-back, slip
-//! and gas reconstruction, interface mass exchange, excess-mass gathering, the per-node
-//! relaxation time, and the BGK collision with Guo forcing (physics.md 2.2-2.5).
+//! and gas reconstruction, excess-mass gathering, the per-node relaxation time, and the
+//! BGK collision with Guo forcing (physics.md 2.2-2.5). The interface mass exchange is the
+//! pass before it ([`super::surface_exchange`]).
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -101,18 +102,6 @@ fn stream_group<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput
 /// Nodes that [`stream_collide`] collides together.
 pub const LANES: usize = 4;
 
-/// Weight of the mass exchange of an interface cell with a neighbour of type `st`
-/// (physics.md 2.4): 1 for liquid, the mean fill (eps_self + eps_neighbour) / 2 for
-/// interface.
-#[inline]
-fn exchange_share(st: u32, fill_self: f64, fill_neighbour: f64) -> f64 {
-    if st == LIQUID {
-        1.0
-    } else {
-        0.5 * (fill_self + fill_neighbour)
-    }
-}
-
 /// The work of one node with every part compiled in ([`AllParts`]): the reference of the
 /// grouped pass and of its variants (tests).
 pub fn stream_collide_node(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, fo: &mut [f64; Q], c: &mut CellState, fl: &mut [f64; 6]) {
@@ -137,8 +126,6 @@ fn stream_collide_node_with<S: Switches>(p: &LbmParams, topo: &Topology, input: 
 pub struct Pulled {
     /// Streamed population deviations.
     pub fd: [f64; Q],
-    /// Mass exchanged with the neighbours (interface cells) [lattice].
-    pub dm: f64,
     /// Excess mass handed on by the neighbours [lattice].
     pub excess: f64,
     /// Momentum exchange with obstacle nodes (sum of 2 f_opp c_opp) [lattice].
@@ -155,19 +142,16 @@ pub struct Pulled {
 
 /// Pull streaming of node `n` (liquid or interface), with bounce-back at walls and
 /// obstacles, specular reflection at slip faces, populations from gas rebuilt from the gas
-/// pressure at the node's velocity `u_old` of the last step, the interface mass exchange
-/// and the excess mass of the neighbours.
+/// pressure at the node's velocity `u_old` of the last step, and the excess mass of the
+/// neighbours (the interface mass exchange is [`super::surface_exchange`]'s).
 #[inline(always)]
 pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], out: &mut Pulled) {
     // without a free surface or obstacles every node is liquid, and nothing but the
     // populations is read
     let typed = S::FREE_SURFACE || S::OBSTACLES;
-    let ty = if typed { input.flags[n] & TYPE_MASK } else { LIQUID };
     let here = topo.around(n);
     let own = &input.f[n];
-    let fill_self = if S::FREE_SURFACE { input.surface[n].fill } else { 1.0 };
     let fd = &mut out.fd;
-    let mut dm = 0.0;
     let mut excess = 0.0;
     let mut fx = [0.0; 3];
     let mut links = 0;
@@ -202,12 +186,7 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
                         // rebuilt from the gas pressure rho_gas = 1 (physics.md 2.4)
                         fd[i] = feq_dev(i, 1.0, u_old) + feq_dev(o, 1.0, u_old) - own[o];
                     }
-                    _ => {
-                        fd[i] = input.f[s][i];
-                        if S::FREE_SURFACE && ty == INTERFACE {
-                            dm += exchange_share(st, fill_self, input.surface[s].fill) * (input.f[s][i] - own[o]);
-                        }
-                    }
+                    _ => fd[i] = input.f[s][i],
                 }
             }
             Source::Face { out, slip } => {
@@ -227,22 +206,19 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
                         if st == LIQUID || st == INTERFACE {
                             let sc = p.slip_coefficient;
                             fd[i] = (1.0 - sc) * bounce + sc * input.f[s][k];
-                            if S::FREE_SURFACE && ty == INTERFACE {
-                                dm += exchange_share(st, fill_self, input.surface[s].fill) * sc * (input.f[s][k] - own[o]);
-                            }
                         }
                     }
                 }
             }
         }
     });
-    (out.dm, out.excess, out.fx, out.links) = (dm, excess, fx, links);
+    (out.excess, out.fx, out.links) = (excess, fx, links);
     (out.saw_liquid, out.neighbour_fill, out.interface_links) = (saw_liquid, neighbour_fill, interface_links);
 }
 
 /// [`pull`] of `L` liquid nodes in the bulk, lane by lane in each direction: when every
 /// node lies away from the faces and every source is a liquid or interface node (no
-/// bounce-back, no gas, no exchange of an interface cell), the populations are the sources'
+/// bounce-back, no gas), the populations are the sources'
 /// and the sums run over the directions in the same order as [`pull`]. Returns false when
 /// the nodes are not such, with `out` partly written (for [`pull`] to write again).
 #[inline(always)]
@@ -298,8 +274,9 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
     // excess mass handed on by the neighbours goes into the node's mass, never into its
     // populations: an interface cell keeps it, a liquid cell hands it on again in
     // `surface_finalize`, so that it travels through the liquid to the surface without
-    // changing any density (the pressure the frictional laws read)
-    let mass: [f64; L] = std::array::from_fn(|l| c[l].mass + pulled[l].dm + pulled[l].excess);
+    // changing any density (the pressure the frictional laws read); an interface cell's
+    // mass already holds this step's exchange (`surface_exchange`)
+    let mass: [f64; L] = std::array::from_fn(|l| c[l].mass + pulled[l].excess);
     if let (true, Some(mark)) = (S::FREE_SURFACE, input.mark) {
         for l in 0..L {
             let q = &pulled[l];

@@ -1,6 +1,7 @@
-//! GPU driver of the LBM: buffers, one explicit bind group layout for all passes, two bind
-//! groups for the ping-pong of populations and cell types, many steps per submission,
-//! readback only for output and measurements.
+//! GPU driver of the LBM: buffers, one explicit bind group layout for all passes, one
+//! population copy in the AA pattern (two pipelines of each pass that touches the
+//! populations, one per layout) or two copies in ping-pong (two bind groups), many steps per
+//! submission, readback only for output and measurements.
 
 pub mod plain;
 
@@ -129,12 +130,15 @@ pub fn needs(p: &LbmParams) -> Needs {
     Needs { max_binding_bytes: n * largest_binding_bytes_per_node(p.obstacles, p.population_storage), storage_buffers_per_stage: STORAGE_BUFFERS, what: "the LBM lattice" }
 }
 
-/// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): two population copies (2 x 19
-/// f32, or 2 x 10 words of f16 pairs), the two type words and the mark word, cell and rho_u
-/// (vec4 each), and the link forces (2 x vec4) where there are obstacles. The output fields
-/// use the population copy that the next step writes; the active tiles add 8 B per tile.
-pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage) -> u64 {
-    2 * storage::copy_bytes_per_node(s) + 3 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
+/// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): one population copy (19 f32,
+/// `one_copy`) or two (2 x 19 f32, or 2 x 10 words of f16 pairs), the two type words and
+/// the mark word, cell and rho_u (vec4 each), and the link forces (2 x vec4) where there
+/// are obstacles. With two copies the output fields use the copy that the next step
+/// writes; with one the host computes them from the node state. The active tiles add 8 B
+/// per tile.
+pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: bool) -> u64 {
+    let copies = if one_copy { 1 } else { 2 };
+    copies * storage::copy_bytes_per_node(s) + 3 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
 }
 
 /// A pass of one LBM step, for running passes one at a time in tests.
@@ -142,6 +146,8 @@ pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage) -> u64 {
 pub enum LbmPass {
     /// `overburden.wgsl` (only with `rheology.pressure = "overburden"`).
     Overburden,
+    /// `surface_exchange` of `surface.wgsl` (free surface; before `stream_collide`).
+    SurfaceExchange,
     /// `stream_collide.wgsl`.
     StreamCollide,
     /// `surface_mark` of `surface.wgsl`.
@@ -162,8 +168,11 @@ pub struct GpuLbm {
     params: LbmParams,
     like: Lattice,
     n: usize,
-    /// Ping-pong copies, each as (directions 0..10, directions 10..19).
+    /// Ping-pong copies, each as (directions 0..10, directions 10..19); with one copy
+    /// (`one_copy`) the second pair is 16 bytes each, bound where a shader does not read it.
     f: [[wgpu::Buffer; 2]; 2],
+    /// One population copy in the AA pattern (`shaders/lbm/populations_one.wgsl`).
+    one_copy: bool,
     /// Types of the step and the new types (`surface_finalize` copies the second over the
     /// first at the nodes it visits).
     flags: [wgpu::Buffer; 2],
@@ -189,11 +198,18 @@ pub struct GpuLbm {
     links: bool,
     pressure: wgpu::Buffer,
     bind: [wgpu::BindGroup; 2],
-    p_stream: wgpu::ComputePipeline,
+    /// `stream_collide`, `surface_exchange` and `surface_convert`, one pipeline per layout the
+    /// step starts from with one copy (local, streamed), else one.
+    p_stream: Vec<wgpu::ComputePipeline>,
+    p_exchange: Vec<wgpu::ComputePipeline>,
+    p_convert: Vec<wgpu::ComputePipeline>,
+    /// `surface_mark`, `surface_finalize`.
     p_surface: Vec<wgpu::ComputePipeline>,
-    p_macro: wgpu::ComputePipeline,
+    /// None with one copy (no free copy to write the fields into).
+    p_macro: Option<wgpu::ComputePipeline>,
     p_overburden: wgpu::ComputePipeline,
-    /// 0: f[0] holds the current populations.
+    /// Two copies: 0 when f[0] holds the current populations. One copy: 0 when they are in
+    /// the local layout, 1 in the streamed one.
     parity: usize,
     steps_per_submit: u64,
     seconds: f64,
@@ -214,7 +230,17 @@ impl GpuLbm {
     }
 
     fn with_tiles(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32, tiles_on: bool) -> Result<Self> {
+        let one_copy = matches!(crate::lbm::features::Features::of(&params).kernel(), crate::lbm::features::Kernel::General { one_copy: true, .. });
+        Self::with_layout(ctx, params, lattice, steps_per_submit, tiles_on, one_copy)
+    }
+
+    /// A GPU solver with one population copy or two (`one_copy`: f32 storage and no slip
+    /// faces, else an error): the two layouts give the same numbers, which the tests check.
+    pub fn with_layout(ctx: Arc<GpuContext>, params: LbmParams, lattice: Lattice, steps_per_submit: u32, tiles_on: bool, one_copy: bool) -> Result<Self> {
         let d = &ctx.device;
+        if one_copy && (params.population_storage != PopulationStorage::F32 || crate::lbm::features::Features::of(&params).slip_faces) {
+            return Err(Error::Gpu("one population copy needs f32 storage and no slip faces".into()));
+        }
         let n = lattice.topo.len();
         if params.population_storage == PopulationStorage::F16 && !ctx.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::SHADER_F16_IN_F32) {
             return Err(Error::Gpu(format!(
@@ -231,9 +257,10 @@ impl GpuLbm {
             mapped_at_creation: false,
         });
         ctx.queue.write_buffer(&buf_params, 0, bytemuck::bytes_of(&pu));
-        let (lo, hi) = storage::encode(params.population_storage, &lattice.f);
+        let (lo, hi) = if one_copy { storage::encode_one_copy(&lattice.f) } else { storage::encode(params.population_storage, &lattice.f) };
         let halves = |k: usize| [storage(d, &format!("f{k} lo"), bytemuck::cast_slice(&lo)), storage(d, &format!("f{k} hi"), bytemuck::cast_slice(&hi))];
-        let f = [halves(0), halves(1)];
+        let unused = || [storage(d, "f1 lo (unused)", &[0u8; 16]), storage(d, "f1 hi (unused)", &[0u8; 16])];
+        let f = if one_copy { [halves(0), unused()] } else { [halves(0), halves(1)] };
         let flags = [storage(d, "flags0", bytemuck::cast_slice(&lattice.flags)), storage(d, "flags1", bytemuck::cast_slice(&lattice.flags))];
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
@@ -274,8 +301,11 @@ impl GpuLbm {
             })
         };
         use BindKind::*;
-        let layout = bind_layout(d, "lbm", &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, Read, ReadWrite]);
-        let bind = [0, 1].map(|k| {
+        // one copy: bindings 1 and 10 are read and written in place
+        let src_kind = if one_copy { ReadWrite } else { Read };
+        let layout = bind_layout(d, "lbm", &[Uniform, src_kind, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, ReadWrite, src_kind, ReadWrite]);
+        let bind = [0, 1].map(|parity| {
+            let k = if one_copy { 0 } else { parity };
             bind_group(
                 d,
                 &layout,
@@ -289,13 +319,30 @@ impl GpuLbm {
         let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
         let stored = params.population_storage;
         let geometry = geometry_constants(&pu);
-        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_overriding(d, pass, lbm_source(pass, stored), layouts, entries, &geometry);
+        let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_overriding(d, pass, lbm_source(pass, stored, one_copy), layouts, entries, &geometry);
         let nodes = [&layout, &layout_nodes];
         // the variant with the scene's parts only (src/lbm/features.rs)
         let parts = [geometry.as_slice(), &crate::lbm::features::Features::of(&params).pipeline_constants()].concat();
-        let p_stream = pipelines_overriding(d, "stream_collide", lbm_source("stream_collide", stored), &nodes, &["stream_collide"], &parts).remove(0);
-        let p_surface = make("surface", &nodes, &["surface_mark", "surface_convert", "surface_finalize"]);
-        let p_macro = make("macroscopic", &nodes, &["macroscopic"]).remove(0);
+        // with one copy, one pipeline per layout a step starts from (STREAMED 0, 1)
+        let layouts_of = |constants: &[(&'static str, f64)]| -> Vec<Vec<(&'static str, f64)>> {
+            if one_copy {
+                (0..2).map(|v| [constants, &[("STREAMED", v as f64)]].concat()).collect()
+            } else {
+                vec![constants.to_vec()]
+            }
+        };
+        let p_stream = layouts_of(&parts)
+            .iter()
+            .map(|c| pipelines_overriding(d, "stream_collide", lbm_source("stream_collide", stored, one_copy), &nodes, &["stream_collide"], c).remove(0))
+            .collect();
+        let (mut p_exchange, mut p_convert) = (Vec::new(), Vec::new());
+        for c in layouts_of(&geometry) {
+            let mut v = pipelines_overriding(d, "surface", lbm_source("surface", stored, one_copy), &nodes, &["surface_exchange", "surface_convert"], &c);
+            p_convert.push(v.remove(1));
+            p_exchange.push(v.remove(0));
+        }
+        let p_surface = make("surface", &nodes, &["surface_mark", "surface_finalize"]);
+        let p_macro = crate::gpu::shaders::lbm_has_pass("macroscopic", one_copy).then(|| make("macroscopic", &nodes, &["macroscopic"]).remove(0));
         let p_overburden = make("overburden", &nodes, &["overburden"]).remove(0);
         let p_tiles = make("tiles", &[&layout, &layout_list], &["tiles_rebuild", "tiles_args"]);
         Ok(Self {
@@ -304,6 +351,7 @@ impl GpuLbm {
             like: lattice,
             n,
             f,
+            one_copy,
             flags,
             tiles_on,
             tile_count,
@@ -320,6 +368,8 @@ impl GpuLbm {
             pressure,
             bind,
             p_stream,
+            p_exchange,
+            p_convert,
             p_surface,
             p_macro,
             p_overburden,
@@ -333,12 +383,15 @@ impl GpuLbm {
         cp.set_bind_group(0, &self.bind[parity], &[]);
         let tile_pass = matches!(pass, LbmPass::TilesRebuild | LbmPass::TilesArgs);
         cp.set_bind_group(1, &self.bind_tiles[usize::from(tile_pass)], &[]);
+        // with one copy, the pipeline of the layout the step starts from
+        let v = if self.one_copy { parity } else { 0 };
         let pl = match pass {
             LbmPass::Overburden => &self.p_overburden,
-            LbmPass::StreamCollide => &self.p_stream,
+            LbmPass::SurfaceExchange => &self.p_exchange[v],
+            LbmPass::StreamCollide => &self.p_stream[v],
             LbmPass::SurfaceMark => &self.p_surface[0],
-            LbmPass::SurfaceConvert => &self.p_surface[1],
-            LbmPass::SurfaceFinalize => &self.p_surface[2],
+            LbmPass::SurfaceConvert => &self.p_convert[v],
+            LbmPass::SurfaceFinalize => &self.p_surface[1],
             LbmPass::TilesRebuild => &self.p_tiles[0],
             LbmPass::TilesArgs => &self.p_tiles[1],
         };
@@ -369,7 +422,7 @@ impl GpuLbm {
     pub fn step_passes(&self) -> Vec<LbmPass> {
         let mut v = if super::cpu::overburden::runs(&self.params) { vec![LbmPass::Overburden] } else { vec![] };
         if self.params.free_surface {
-            v.extend([LbmPass::StreamCollide, LbmPass::SurfaceMark, LbmPass::SurfaceConvert, LbmPass::SurfaceFinalize]);
+            v.extend([LbmPass::SurfaceExchange, LbmPass::StreamCollide, LbmPass::SurfaceMark, LbmPass::SurfaceConvert, LbmPass::SurfaceFinalize]);
         } else {
             v.push(LbmPass::StreamCollide);
         }
@@ -402,14 +455,16 @@ impl GpuLbm {
     }
 
     /// Run the first `k` passes of one step without swapping the buffers, and return what
-    /// they wrote (for the per-pass comparison with the CPU twins).
+    /// they wrote (for the per-pass comparison with the CPU twins). With one population copy
+    /// the step has rewritten the populations in place: the solver is for reading only
+    /// afterwards.
     pub fn partial_step(&mut self, k: usize) -> Result<super::step::StepProbe> {
         let passes = self.step_passes();
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lbm partial") });
         {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("lbm partial"), timestamp_writes: None });
-            // `overburden` goes with `stream_collide`, as in the CPU path
-            let extra = usize::from(k >= 1 && passes.first() == Some(&LbmPass::Overburden));
+            // `overburden` and `surface_exchange` go with `stream_collide`, as in the CPU path
+            let extra = if k >= 1 { passes.iter().take_while(|p| **p != LbmPass::StreamCollide).count() } else { 0 };
             for &p in passes.iter().take(k + extra) {
                 self.encode(&mut cp, p, self.parity);
             }
@@ -430,8 +485,13 @@ impl GpuLbm {
         Ok((lo, hi))
     }
 
-    /// Copy `k` of the populations, decoded ([`storage::decode`]).
+    /// The post-collision populations of every node: copy `k`, decoded ([`storage::decode`]),
+    /// or with one copy the copy in layout `k` (0 local, 1 streamed, [`storage::decode_one_copy`]).
     fn read_populations(&self, k: usize) -> Result<Vec<[f64; Q]>> {
+        if self.one_copy {
+            let (lo, hi) = self.read_copy(0)?;
+            return Ok(storage::decode_one_copy(&lo, &hi, &self.like.topo, k == 1));
+        }
         let (lo, hi) = self.read_copy(k)?;
         Ok(storage::decode(self.params.population_storage, &lo, &hi, self.n))
     }
@@ -496,13 +556,19 @@ impl LbmBackend for GpuLbm {
         Ok(Lattice { topo: self.like.topo, f, flags, cell, surface, force })
     }
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
+        let Some(p_macro) = &self.p_macro else {
+            // one copy: the CPU twin of `macroscopic` on the node state
+            let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags[0])?;
+            let (cell, surface) = self.read_cells()?;
+            return Ok(super::cpu::macroscopic::macroscopic(&self.params, &self.like.topo, &flags, &cell, &surface));
+        };
         let mut enc = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("macroscopic") });
         {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("macroscopic"), timestamp_writes: None });
             let (gx, gy) = groups(self.n);
             cp.set_bind_group(0, &self.bind[self.parity], &[]);
             cp.set_bind_group(1, &self.bind_tiles[0], &[]);
-            cp.set_pipeline(&self.p_macro);
+            cp.set_pipeline(p_macro);
             cp.dispatch_workgroups(gx, gy, 1);
         }
         self.ctx.queue.submit([enc.finish()]);
