@@ -28,16 +28,21 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-// populations (bindings 1, 2, 10, 11): populations_f32.wgsl or populations_f16.wgsl, which
-// follow this file and define f_load, f_store_rest, f_store_pair and fields_store
-// flags_src: the types of the step; surface_finalize copies flags_dst over it at the nodes
-// it visits (the CPU path copies them in `CpuLbm::step`)
+// populations (bindings 1, 2, 10, 11): populations_one.wgsl, populations_f32.wgsl or
+// populations_f16.wgsl, which follow this file and define f_post, f_put_rest, f_put_pair
+// (and with two copies fields_store)
+// flags_src: the types of the step; surface_finalize writes the new type (bits NEW_TYPE of
+// the mark word, written by surface_convert) over it at the nodes it visits (the CPU path
+// keeps the new types in an array of their own and copies them in `CpuLbm::step`).
+// Binding 4 is not used.
 @group(0) @binding(3) var<storage, read_write> flags_src: array<u32>;
-@group(0) @binding(4) var<storage, read_write> flags_dst: array<u32>;
 // cell: (mass, fill, massex, tau)
 @group(0) @binding(5) var<storage, read_write> cell: array<vec4<f32>>;
 // rho_u: (u, rho - 1)
 @group(0) @binding(6) var<storage, read_write> rho_u: array<vec4<f32>>;
+// mark: the marks of surface_mark and stream_collide (bits 0..7, MARK_BITS, cleared by
+// surface_finalize), and the node's type after this step (NEW_TYPE_SHIFT: written by
+// surface_convert, kept between steps: where no pass visits a node it is its type)
 @group(0) @binding(7) var<storage, read_write> mark: array<atomic<u32>>;
 // force[n]: last step's link force, force[N + n]: sum since the last reset [lattice]
 // (one element when the lattice has no obstacle node: no link writes it)
@@ -58,6 +63,9 @@ const INTERFACE: u32 = 1u;
 const LIQUID: u32 = 2u;
 const SOLID: u32 = 3u;
 const TYPE_MASK: u32 = 3u;
+// The mark word (src/lbm/state.rs MARK_BITS, NEW_TYPE_SHIFT).
+const MARK_BITS: u32 = 0xffu;
+const NEW_TYPE_SHIFT: u32 = 8u;
 
 const MARK_FILL: u32 = 1u;
 const MARK_EMPTY: u32 = 2u;

@@ -123,7 +123,7 @@ fn empties(word: u32) -> bool {
     return (word & MARK_MASK) == MARK_EMPTY && (word & NEAR_FILL) == 0u;
 }
 
-// New cell types into flags_dst; gas cells that become interface get the equilibrium of
+// New cell types into the mark words (NEW_TYPE_SHIFT); gas cells that become interface get the equilibrium of
 // their liquid and interface neighbours' mean density and velocity, mass 0.
 @compute @workgroup_size(64)
 fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -184,7 +184,14 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         // cell[n].x keeps the mass a lone droplet may have left in this gas cell
         cell[n].w = tau;
     }
-    flags_dst[n] = next;
+    // no other invocation writes this word in this pass, and the others read its marks only
+    atomicStore(&mark[n], (w & MARK_BITS) | ((next & TYPE_MASK) << NEW_TYPE_SHIFT));
+}
+
+// The type of node s after this step (surface_convert wrote it; where no pass visits a
+// node it is its type).
+fn new_type(s: u32) -> u32 {
+    return (atomicLoad(&mark[s]) >> NEW_TYPE_SHIFT) & TYPE_MASK;
 }
 
 fn receivers(n: u32, pos: vec3<i32>) -> u32 {
@@ -192,7 +199,7 @@ fn receivers(n: u32, pos: vec3<i32>) -> u32 {
     for (var i = 1u; i < 19u; i++) {
         let s = neighbour(n, pos, i);
         if (s >= 0) {
-            let t = flags_dst[u32(s)] & TYPE_MASK;
+            let t = new_type(u32(s));
             if (t == LIQUID || t == INTERFACE) {
                 k += 1u;
             }
@@ -210,11 +217,13 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= P.dims.w) {
         return;
     }
-    if (atomicLoad(&mark[n]) != 0u) {
-        atomicStore(&mark[n], 0u);
+    // the marks are cleared for the next step; the new type stays (the neighbours read it)
+    let w = atomicLoad(&mark[n]);
+    if ((w & MARK_BITS) != 0u) {
+        atomicStore(&mark[n], w & ~MARK_BITS);
     }
     let old = flags_src[n] & TYPE_MASK;
-    let next = flags_dst[n] & TYPE_MASK;
+    let next = (w >> NEW_TYPE_SHIFT) & TYPE_MASK;
     var c = cell[n];
     if (old == GAS && next == GAS) {
         if (c.z != 0.0 || c.y != 0.0) {
@@ -269,8 +278,11 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     cell[n] = c;
     // the new type becomes the type of the next step (no other invocation of this pass
-    // reads flags_src[n]); its tile holds material after this step
-    flags_src[n] = flags_dst[n];
+    // reads flags_src[n]; a node that changes its type is not solid, so its flag word is
+    // its type); its tile holds material after this step
+    if (next != old) {
+        flags_src[n] = next;
+    }
     if (P.tiles.w != 0u && (next == LIQUID || next == INTERFACE)) {
         atomicStore(&holds[tile_of(n)], atomicLoad(&tile_state[2]));
     }
