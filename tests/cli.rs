@@ -191,7 +191,7 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
     let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/obstacle_lbm.toml").to_string();
     let out = run(&with_sets(vec!["check".into(), cfg.clone()], &small_lbm_sets()));
     let text = String::from_utf8_lossy(&out.stdout);
-    for part in ["eta_min", "eta_max", "g in lattice units", "Mach", "nodes", "steps: 5000", "memory per node: GPU 148 B", "passes per step: surface_exchange, stream_collide, surface_mark", "switched on: free surface, rheology per node, body force, obstacles", "stream-collide kernel: stream_collide (general"] {
+    for part in ["eta_min", "eta_max", "g in lattice units", "Mach", "nodes", "steps: 5000", "memory per node: GPU 142 B", "passes per step: surface_exchange, stream_collide, surface_mark", "switched on: free surface, rheology per node, body force, obstacles", "stream-collide kernel: stream_collide (general"] {
         assert!(text.contains(part), "check output lacks {part}: {text}");
     }
     let mut backends = vec!["cpu"];
@@ -241,7 +241,7 @@ fn lbm_run_writes_summary_series_obstacle_force_and_readable_vti_on_both_backend
     assert!(err.contains("lbm.population_storage") && err.contains("f16") && err.contains("--backend gpu"), "{err}");
     assert!(!out_dir.exists(), "a refused run writes nothing");
     let text = String::from_utf8_lossy(&run(&with_sets(vec!["check".into(), cfg.clone()], &f16)).stdout).to_string();
-    assert!(text.contains("memory per node: GPU 152 B (f16 populations)") && text.contains("f16 pairs"), "{text}");
+    assert!(text.contains("memory per node: GPU 146 B (f16 populations)") && text.contains("f16 pairs"), "{text}");
     if common::gpu().is_some() {
         let out_dir = dir.path().join("lbm_gpu_f16");
         let out = run(&with_sets(vec!["run".into(), cfg.clone(), "--backend".into(), "gpu".into(), "--out".into(), out_dir.display().to_string(), "--quiet".into()], &f16));

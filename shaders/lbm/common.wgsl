@@ -31,19 +31,17 @@ struct Params {
 // populations (bindings 1, 2, 10, 11): populations_one.wgsl, populations_f32.wgsl or
 // populations_f16.wgsl, which follow this file and define f_post, f_put_rest, f_put_pair
 // (and with two copies fields_store)
-// flags_src: the types of the step; surface_finalize writes the new type (bits NEW_TYPE of
-// the mark word, written by surface_convert) over it at the nodes it visits (the CPU path
-// keeps the new types in an array of their own and copies them in `CpuLbm::step`).
-// Binding 4 is not used.
-@group(0) @binding(3) var<storage, read_write> flags_src: array<u32>;
+// node_bits: 16 bits per node, two nodes to a word (node n in the high half of word n / 2
+// when n is odd; src/lbm/gpu/node_bits.rs): bits 0-1 the node's type in this step, 2-3 its
+// type after this step (surface_convert writes it, surface_finalize makes it the type;
+// where no pass visits a node the two are the same), 4-8 its marks (surface_mark,
+// stream_collide; cleared by surface_finalize). The CPU path keeps the three in arrays of
+// their own. Bindings 4 and 7 are not used.
+@group(0) @binding(3) var<storage, read_write> node_bits: array<atomic<u32>>;
 // cell: (mass, fill, massex, tau)
 @group(0) @binding(5) var<storage, read_write> cell: array<vec4<f32>>;
 // rho_u: (u, rho - 1)
 @group(0) @binding(6) var<storage, read_write> rho_u: array<vec4<f32>>;
-// mark: the marks of surface_mark and stream_collide (bits 0..7, MARK_BITS, cleared by
-// surface_finalize), and the node's type after this step (NEW_TYPE_SHIFT: written by
-// surface_convert, kept between steps: where no pass visits a node it is its type)
-@group(0) @binding(7) var<storage, read_write> mark: array<atomic<u32>>;
 // force[n]: last step's link force, force[N + n]: sum since the last reset [lattice]
 // (one element when the lattice has no obstacle node: no link writes it)
 @group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
@@ -63,9 +61,10 @@ const INTERFACE: u32 = 1u;
 const LIQUID: u32 = 2u;
 const SOLID: u32 = 3u;
 const TYPE_MASK: u32 = 3u;
-// The mark word (src/lbm/state.rs MARK_BITS, NEW_TYPE_SHIFT).
-const MARK_BITS: u32 = 0xffu;
-const NEW_TYPE_SHIFT: u32 = 8u;
+// The node bits (src/lbm/gpu/node_bits.rs).
+const NEW_TYPE_SHIFT: u32 = 2u;
+const MARK_SHIFT: u32 = 4u;
+const MARK_BITS: u32 = 0x1fu;
 
 const MARK_FILL: u32 = 1u;
 const MARK_EMPTY: u32 = 2u;
@@ -75,6 +74,44 @@ const NEAR_EMPTY: u32 = 8u;
 // set by stream_collide on a liquid cell that is a fragment core (src/lbm/state.rs)
 const FRAGMENT_CORE: u32 = 16u;
 const FRAGMENT_FILL: f32 = 0.25;
+
+// The shift of node n's half of its word.
+fn half_shift(n: u32) -> u32 {
+    return (n & 1u) << 4u;
+}
+
+// The 16 bits of node n.
+fn node_half(n: u32) -> u32 {
+    return (atomicLoad(&node_bits[n >> 1u]) >> half_shift(n)) & 0xffffu;
+}
+
+// The type of node n in this step.
+fn node_type(n: u32) -> u32 {
+    return node_half(n) & TYPE_MASK;
+}
+
+// The type of node n after this step (surface_convert wrote it).
+fn new_type(n: u32) -> u32 {
+    return (node_half(n) >> NEW_TYPE_SHIFT) & TYPE_MASK;
+}
+
+// The marks of node n (MARK_FILL ... FRAGMENT_CORE).
+fn marks_of(n: u32) -> u32 {
+    return (node_half(n) >> MARK_SHIFT) & MARK_BITS;
+}
+
+// Add marks m to node n (any invocation may add marks to any node).
+fn mark_add(n: u32, m: u32) {
+    atomicOr(&node_bits[n >> 1u], (m << MARK_SHIFT) << half_shift(n));
+}
+
+// Flip the bits `flip` of node n's half (only the invocation that visits n changes its
+// types, and it clears its marks when no other invocation adds any).
+fn node_flip(n: u32, flip: u32) {
+    if (flip != 0u) {
+        atomicXor(&node_bits[n >> 1u], flip << half_shift(n));
+    }
+}
 
 const B_WALL: u32 = 0u;
 const B_SLIP: u32 = 1u;

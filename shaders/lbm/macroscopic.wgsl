@@ -13,7 +13,7 @@ fn pending_excess(n: u32, massex: f32) -> f32 {
     for (var i = 1u; i < 19u; i++) {
         let s = step_to(pos, dir(i));
         if (s >= 0) {
-            let t = flags_src[u32(s)] & TYPE_MASK;
+            let t = node_type(u32(s));
             if (t == LIQUID || t == INTERFACE) {
                 k += 1u;
             }
@@ -29,7 +29,7 @@ fn macroscopic(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= N) {
         return;
     }
-    let ty = flags_src[n] & TYPE_MASK;
+    let ty = node_type(n);
     let c = cell[n];
     if (ty == GAS || ty == SOLID) {
         let mass = select(0.0, (c.x + pending_excess(n, c.z)) * P.misc2.y, ty == GAS);

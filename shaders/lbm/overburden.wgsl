@@ -17,7 +17,7 @@ fn overburden(@builtin(global_invocation_id) gid: vec3<u32>) {
     var above = 0.0;
     for (var z = i32(nz) - 1; z >= 0; z--) {
         let n = col + u32(z) * layer;
-        if ((flags_src[n] & TYPE_MASK) == SOLID) {
+        if (node_type(n) == SOLID) {
             above = 0.0;
             pressure[n] = 0.0;
             continue;

@@ -39,7 +39,7 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
         let su = u32(s);
         var st = LIQUID;
         if (FREE_SURFACE || OBSTACLES) {
-            st = flags_src[su] & TYPE_MASK;
+            st = node_type(su);
         }
         var nb = vec4<f32>(0.0);
         if (FREE_SURFACE) {
@@ -81,7 +81,7 @@ fn slip_pull(own_o: f32, c: vec3<i32>, code: u32) -> f32 {
         let su = u32(src.x);
         var st = LIQUID;
         if (FREE_SURFACE || OBSTACLES) {
-            st = flags_src[su] & TYPE_MASK;
+            st = node_type(su);
         }
         if (st == LIQUID || st == INTERFACE) {
             let fk = f_post(u32(src.y), su, -1);
@@ -186,7 +186,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var ty = LIQUID;
     if (FREE_SURFACE || OBSTACLES) {
-        ty = flags_src[n] & TYPE_MASK;
+        ty = node_type(n);
     }
     if (ty == GAS || ty == SOLID) {
         return;
@@ -233,7 +233,7 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let mass = cl.x + acc_ex;
     if (FREE_SURFACE && P.model.z != 0u && ty == LIQUID && !saw_liquid && neighbour_fill < FRAGMENT_FILL * interface_links) {
         // the core of a fragment (src/lbm/state.rs FRAGMENT_CORE)
-        atomicOr(&mark[n], FRAGMENT_CORE);
+        mark_add(n, FRAGMENT_CORE);
     }
     let drho = f0 + (f1 + f2) + (f3 + f4) + (f5 + f6) + (f7 + f8) + (f9 + f10) + (f11 + f12) + (f13 + f14) + (f15 + f16) + (f17 + f18);
     let rho = 1.0 + drho;

@@ -28,7 +28,7 @@ fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= P.dims.w) {
         return;
     }
-    if ((flags_src[n] & TYPE_MASK) != INTERFACE) {
+    if (node_type(n) != INTERFACE) {
         return;
     }
     let pos = coords(n);
@@ -41,7 +41,7 @@ fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
         let own_o = f_post(o, n, s);
         if (s >= 0) {
             let su = u32(s);
-            let st = flags_src[su] & TYPE_MASK;
+            let st = node_type(su);
             if (st == LIQUID || st == INTERFACE) {
                 let share = select(0.5 * (fill + cell[su].y), 1.0, st == LIQUID);
                 dm += share * (f_post(i, su, i32(n)) - own_o);
@@ -52,7 +52,7 @@ fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let src = slip_source(pos, dir(i), code);
                 if (src.x >= 0) {
                     let su = u32(src.x);
-                    let st = flags_src[su] & TYPE_MASK;
+                    let st = node_type(su);
                     if (st == LIQUID || st == INTERFACE) {
                         let share = select(0.5 * (fill + cell[su].y), 1.0, st == LIQUID);
                         dm += share * P.gravity.w * (f_post(u32(src.y), su, -1) - own_o);
@@ -71,7 +71,7 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= P.dims.w) {
         return;
     }
-    if ((flags_src[n] & TYPE_MASK) != INTERFACE) {
+    if (node_type(n) != INTERFACE) {
         return;
     }
     let pos = coords(n);
@@ -82,13 +82,13 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var i = 1u; i < 19u; i++) {
         let s = neighbour(n, pos, i);
         if (s >= 0) {
-            let st = flags_src[u32(s)] & TYPE_MASK;
+            let st = node_type(u32(s));
             if (st == GAS) {
                 has_gas = true;
             } else if (st == LIQUID) {
                 has_fluid = true;
                 has_liquid = true;
-                if ((atomicLoad(&mark[u32(s)]) & FRAGMENT_CORE) == 0u) {
+                if ((marks_of(u32(s)) & FRAGMENT_CORE) == 0u) {
                     has_body_liquid = true;
                 }
             } else if (st == INTERFACE && u32(s) != n) {
@@ -109,12 +109,12 @@ fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else {
         return;
     }
-    atomicOr(&mark[n], m);
+    mark_add(n, m);
     let near = select(NEAR_EMPTY, NEAR_FILL, m == MARK_FILL);
     for (var i = 1u; i < 19u; i++) {
         let s = neighbour(n, pos, i);
         if (s >= 0) {
-            atomicOr(&mark[u32(s)], near);
+            mark_add(u32(s), near);
         }
     }
 }
@@ -123,7 +123,7 @@ fn empties(word: u32) -> bool {
     return (word & MARK_MASK) == MARK_EMPTY && (word & NEAR_FILL) == 0u;
 }
 
-// New cell types into the mark words (NEW_TYPE_SHIFT); gas cells that become interface get the equilibrium of
+// New cell types into the node bits (NEW_TYPE_SHIFT); gas cells that become interface get the equilibrium of
 // their liquid and interface neighbours' mean density and velocity, mass 0.
 @compute @workgroup_size(64)
 fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -132,10 +132,9 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= N) {
         return;
     }
-    let flag = flags_src[n];
-    let ty = flag & TYPE_MASK;
-    let w = atomicLoad(&mark[n]);
-    var next = flag;
+    let ty = node_type(n);
+    let w = marks_of(n);
+    var next = ty;
     if (ty == INTERFACE) {
         if ((w & MARK_MASK) == MARK_FILL) {
             next = LIQUID;
@@ -146,7 +145,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         let pos = coords(n);
         for (var i = 1u; i < 19u; i++) {
             let s = neighbour(n, pos, i);
-            if (s >= 0 && empties(atomicLoad(&mark[u32(s)]))) {
+            if (s >= 0 && empties(marks_of(u32(s)))) {
                 next = INTERFACE;
             }
         }
@@ -161,7 +160,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
             let s = neighbour(n, pos, i);
             if (s >= 0) {
                 let su = u32(s);
-                let st = flags_src[su] & TYPE_MASK;
+                let st = node_type(su);
                 if (st == LIQUID || st == INTERFACE) {
                     let ru = rho_u[su];
                     drho += ru.w;
@@ -184,14 +183,8 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         // cell[n].x keeps the mass a lone droplet may have left in this gas cell
         cell[n].w = tau;
     }
-    // no other invocation writes this word in this pass, and the others read its marks only
-    atomicStore(&mark[n], (w & MARK_BITS) | ((next & TYPE_MASK) << NEW_TYPE_SHIFT));
-}
-
-// The type of node s after this step (surface_convert wrote it; where no pass visits a
-// node it is its type).
-fn new_type(s: u32) -> u32 {
-    return (atomicLoad(&mark[s]) >> NEW_TYPE_SHIFT) & TYPE_MASK;
+    // the others read only the marks and types of this step
+    node_flip(n, (new_type(n) ^ next) << NEW_TYPE_SHIFT);
 }
 
 fn receivers(n: u32, pos: vec3<i32>) -> u32 {
@@ -209,7 +202,7 @@ fn receivers(n: u32, pos: vec3<i32>) -> u32 {
 }
 
 // Masses of converted cells, excess mass split over the receiving neighbours, new fill;
-// clears the mark words for the next step, makes the new types current and stamps the
+// clears the marks for the next step, makes the new types current and stamps the
 // tiles that hold material (tiles.wgsl).
 @compute @workgroup_size(64)
 fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -217,13 +210,13 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= P.dims.w) {
         return;
     }
-    // the marks are cleared for the next step; the new type stays (the neighbours read it)
-    let w = atomicLoad(&mark[n]);
-    if ((w & MARK_BITS) != 0u) {
-        atomicStore(&mark[n], w & ~MARK_BITS);
-    }
-    let old = flags_src[n] & TYPE_MASK;
-    let next = (w >> NEW_TYPE_SHIFT) & TYPE_MASK;
+    // the new type becomes the type of the next step and the marks are cleared (no other
+    // invocation of this pass reads this node's type or marks; the neighbours read its new
+    // type, which stays)
+    let h = node_half(n);
+    let old = h & TYPE_MASK;
+    let next = (h >> NEW_TYPE_SHIFT) & TYPE_MASK;
+    node_flip(n, (h & (MARK_BITS << MARK_SHIFT)) | (old ^ next));
     var c = cell[n];
     if (old == GAS && next == GAS) {
         if (c.z != 0.0 || c.y != 0.0) {
@@ -277,12 +270,7 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         c.y = 0.0;
     }
     cell[n] = c;
-    // the new type becomes the type of the next step (no other invocation of this pass
-    // reads flags_src[n]; a node that changes its type is not solid, so its flag word is
-    // its type); its tile holds material after this step
-    if (next != old) {
-        flags_src[n] = next;
-    }
+    // its tile holds material after this step
     if (P.tiles.w != 0u && (next == LIQUID || next == INTERFACE)) {
         atomicStore(&holds[tile_of(n)], atomicLoad(&tile_state[2]));
     }

@@ -35,13 +35,6 @@ pub const NEAR_EMPTY: u32 = 8;
 /// interface cells around such a core.
 pub const FRAGMENT_CORE: u32 = 16;
 
-/// The bits of a mark word that hold the marks above (cleared by `surface_finalize`).
-pub const MARK_BITS: u32 = 0xff;
-
-/// On the GPU a mark word also holds, from this bit, the node's type after the step
-/// (`surface_convert` writes it, `surface_finalize` makes it the node's type; where no pass
-/// visits a node it stays its type), so that the new types need no array of their own.
-pub const NEW_TYPE_SHIFT: u32 = 8;
 /// Mean fill of the interface neighbours (over the 18 directions that reach one) of a
 /// liquid cell without liquid neighbours below which it is the core of a fragment: a speck
 /// of about one cell of material that mass tracking cannot move. Its cells keep their mass

@@ -3,6 +3,7 @@
 //! populations, one per layout) or two copies in ping-pong (two bind groups), many steps per
 //! submission, readback only for output and measurements.
 
+pub mod node_bits;
 pub mod plain;
 
 use std::sync::Arc;
@@ -131,14 +132,14 @@ pub fn needs(p: &LbmParams) -> Needs {
 }
 
 /// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): one population copy (19 f32,
-/// `one_copy`) or two (2 x 19 f32, or 2 x 10 words of f16 pairs), the type word and the
-/// mark word (which also holds the new type), cell and rho_u (vec4 each), and the link forces (2 x vec4) where there
-/// are obstacles. With two copies the output fields use the copy that the next step
+/// `one_copy`) or two (2 x 19 f32, or 2 x 10 words of f16 pairs), the node bits (type, new
+/// type and marks in 16 bits, [`node_bits`]), cell and rho_u (vec4 each), and the link
+/// forces (2 x vec4) where there are obstacles. With two copies the output fields use the copy that the next step
 /// writes; with one the host computes them from the node state. The active tiles add 8 B
 /// per tile.
 pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: bool) -> u64 {
     let copies = if one_copy { 1 } else { 2 };
-    copies * storage::copy_bytes_per_node(s) + 2 * 4 + 16 + 16 + if obstacles { 32 } else { 0 }
+    copies * storage::copy_bytes_per_node(s) + node_bits::BYTES_PER_NODE + 16 + 16 + if obstacles { 32 } else { 0 }
 }
 
 /// A pass of one LBM step, for running passes one at a time in tests.
@@ -173,9 +174,8 @@ pub struct GpuLbm {
     f: [[wgpu::Buffer; 2]; 2],
     /// One population copy in the AA pattern (`shaders/lbm/populations_one.wgsl`).
     one_copy: bool,
-    /// Types of the step (`surface_finalize` writes the new types over them at the nodes it
-    /// visits, from the mark words).
-    flags: wgpu::Buffer,
+    /// Types, new types and marks of the nodes, 16 bits each ([`node_bits`]).
+    bits: wgpu::Buffer,
     /// The node passes visit the active tiles only (free surface, unless made dense).
     tiles_on: bool,
     /// Tiles of the lattice.
@@ -191,7 +191,6 @@ pub struct GpuLbm {
     p_tiles: Vec<wgpu::ComputePipeline>,
     cell: wgpu::Buffer,
     rho_u: wgpu::Buffer,
-    mark: wgpu::Buffer,
     /// Link forces (one element when the lattice has no obstacle node).
     force: wgpu::Buffer,
     /// The lattice has obstacle nodes.
@@ -261,14 +260,12 @@ impl GpuLbm {
         let halves = |k: usize| [storage(d, &format!("f{k} lo"), bytemuck::cast_slice(&lo)), storage(d, &format!("f{k} hi"), bytemuck::cast_slice(&hi))];
         let unused = || [storage(d, "f1 lo (unused)", &[0u8; 16]), storage(d, "f1 hi (unused)", &[0u8; 16])];
         let f = if one_copy { [halves(0), unused()] } else { [halves(0), halves(1)] };
-        let flags = storage(d, "flags", bytemuck::cast_slice(&lattice.flags));
-        let unused = storage(d, "binding 4 (unused)", &[0u8; 16]);
+        // types and marks, 16 bits per node (node_bits.rs); bindings 4 and 7 are not read
+        let bits = storage(d, "node bits", bytemuck::cast_slice(&node_bits::pack(&lattice.flags)));
+        let unused = storage(d, "bindings 4, 7 (unused)", &[0u8; 16]);
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
         let rho_u = storage(d, "rho_u", bytemuck::cast_slice(&rho_u_v));
-        // no marks; the new type of every node is its type ([`super::state::NEW_TYPE_SHIFT`])
-        let marks: Vec<u32> = lattice.flags.iter().map(|f| (f & super::state::TYPE_MASK) << super::state::NEW_TYPE_SHIFT).collect();
-        let mark = storage(d, "mark", bytemuck::cast_slice(&marks));
         // link forces only where an obstacle node can have links
         let links = lattice.flags.iter().any(|f| f & super::state::TYPE_MASK == super::state::SOLID);
         let mut fv4 = vec![[0f32; 4]; if links { 2 * n } else { 1 }];
@@ -312,7 +309,7 @@ impl GpuLbm {
             bind_group(
                 d,
                 &layout,
-                &[&buf_params, &f[k][0], &f[1 - k][0], &flags, &unused, &cell, &rho_u, &mark, &force, &pressure, &f[k][1], &f[1 - k][1]],
+                &[&buf_params, &f[k][0], &f[1 - k][0], &bits, &unused, &cell, &rho_u, &unused, &force, &pressure, &f[k][1], &f[1 - k][1]],
             )
         });
         // group 1: the node passes' tile list, and the tile passes' with the dispatch
@@ -355,7 +352,7 @@ impl GpuLbm {
             n,
             f,
             one_copy,
-            flags,
+            bits,
             tiles_on,
             tile_count,
             active,
@@ -365,7 +362,6 @@ impl GpuLbm {
             p_tiles,
             cell,
             rho_u,
-            mark,
             force,
             links,
             pressure,
@@ -475,20 +471,18 @@ impl GpuLbm {
         self.ctx.queue.submit([enc.finish()]);
         self.wait()?;
         let f_next = self.read_populations(1 - self.parity)?;
-        // the mark words hold the marks and the new types (the CPU path: two arrays)
-        let words: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.mark)?;
-        let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags)?;
-        let mark = words.iter().map(|w| w & super::state::MARK_BITS).collect();
-        let flags_next = flags
-            .iter()
-            .zip(&words)
-            .map(|(&f, &w)| {
-                let t = (w >> super::state::NEW_TYPE_SHIFT) & super::state::TYPE_MASK;
-                if t == f & super::state::TYPE_MASK { f } else { t }
-            })
-            .collect();
+        // the node bits hold the marks and the new types (the CPU path: two arrays)
+        let words: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.bits)?;
+        let mark = node_bits::marks(&words, self.n);
+        let flags_next = node_bits::new_flags(&words, &self.like.flags);
         let (cell, surface) = self.read_cells()?;
         Ok(super::step::StepProbe { f_next, flags_next, mark, cell, surface })
+    }
+
+    /// The flag words of the step (types from the GPU, obstacle indices from the host).
+    fn read_flags(&self) -> Result<Vec<u32>> {
+        let words: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.bits)?;
+        Ok(node_bits::flags(&words, &self.like.flags))
     }
 
     /// The words of copy `k` of the populations, both buffers.
@@ -563,7 +557,7 @@ impl LbmBackend for GpuLbm {
     }
     fn lattice(&mut self) -> Result<Lattice> {
         let f = self.read_populations(self.parity)?;
-        let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags)?;
+        let flags = self.read_flags()?;
         let (cell, surface) = self.read_cells()?;
         let force = self.link_forces()?;
         Ok(Lattice { topo: self.like.topo, f, flags, cell, surface, force })
@@ -571,7 +565,7 @@ impl LbmBackend for GpuLbm {
     fn fields(&mut self) -> Result<Vec<NodeFields>> {
         let Some(p_macro) = &self.p_macro else {
             // one copy: the CPU twin of `macroscopic` on the node state
-            let flags: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.flags)?;
+            let flags = self.read_flags()?;
             let (cell, surface) = self.read_cells()?;
             return Ok(super::cpu::macroscopic::macroscopic(&self.params, &self.like.topo, &flags, &cell, &surface));
         };
