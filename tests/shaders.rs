@@ -63,7 +63,7 @@ fn every_lbm_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".wgsl");
-        let storage = ["populations_f32", "populations_f16", "populations_one"].contains(&stem);
+        let storage = ["populations_f32", "populations_f16", "populations_one", "populations_two"].contains(&stem);
         assert!(stem == "common" || storage || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
     }
 }

@@ -28,9 +28,9 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
-// populations (bindings 1, 2, 10, 11): populations_one.wgsl, populations_f32.wgsl or
-// populations_f16.wgsl, which follow this file and define f_post, f_put_rest, f_put_pair
-// (and with two copies fields_store)
+// populations (bindings 1, 2, 10, 11): populations_one.wgsl, or populations_f32.wgsl or
+// populations_f16.wgsl and then populations_two.wgsl, which follow this file and define
+// f_post, f_put_rest, f_put_pair (and with two copies fields_store)
 // node_bits: 16 bits per node, two nodes to a word (node n in the high half of word n / 2
 // when n is odd; src/lbm/gpu/node_bits.rs): bits 0-1 the node's type in this step, 2-3 its
 // type after this step (surface_convert writes it, surface_finalize makes it the type;

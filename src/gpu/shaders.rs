@@ -64,8 +64,13 @@ pub fn lbm_has_pass(pass: &str, one_copy: bool) -> bool {
     !(one_copy && pass == "macroscopic")
 }
 
+/// The passes' interface to two population copies (`f_post`, `f_put_*` over the storage's
+/// loads and stores), after `populations_f32.wgsl` or `populations_f16.wgsl`.
+const LBM_TWO_COPIES: &str = include_str!("../../shaders/lbm/populations_two.wgsl");
+
 /// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl`, the population storage
-/// ([`lbm_populations`]), then the pass file.
+/// ([`lbm_populations`]; with two copies followed by `populations_two.wgsl`), then the pass
+/// file.
 pub fn lbm_source(pass: &str, s: PopulationStorage, one_copy: bool) -> String {
     let body = match pass {
         "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
@@ -75,7 +80,8 @@ pub fn lbm_source(pass: &str, s: PopulationStorage, one_copy: bool) -> String {
         "tiles" => include_str!("../../shaders/lbm/tiles.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
-    format!("{LBM_COMMON}\n{}\n{body}", lbm_populations(s, one_copy))
+    let two = if one_copy { "" } else { LBM_TWO_COPIES };
+    format!("{LBM_COMMON}\n{}\n{two}\n{body}", lbm_populations(s, one_copy))
 }
 
 /// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.

@@ -228,6 +228,25 @@ pub struct Around {
 }
 
 impl Around {
+    /// The source of the specular reflection of direction i at a slip face that the step
+    /// `-c_i` leaves through on the axes `out` (physics.md 2.5): the node beside, `n - c_i`
+    /// with the crossed components left out, and the direction whose population it gives
+    /// ([`reflected`]); None where that node lies across a wall. Mirrors `slip_source` of
+    /// `shaders/lbm/common.wgsl`.
+    #[inline(always)]
+    pub fn slip_source(&self, topo: &Topology, i: usize, out: [bool; 3]) -> Option<(usize, usize)> {
+        let mut d = [-C[i][0], -C[i][1], -C[i][2]];
+        for a in 0..3 {
+            if out[a] {
+                d[a] = 0;
+            }
+        }
+        match self.step(topo, d) {
+            Source::Node(s) => Some((s, reflected(i, out))),
+            Source::Face { .. } => None,
+        }
+    }
+
     /// The node at `n + d` or the face the step leaves through.
     #[inline(always)]
     pub fn step(&self, topo: &Topology, d: [i32; 3]) -> Source {

@@ -11,7 +11,7 @@ use crate::lbm::params::LbmParams;
 use crate::lbm::rheology::lattice_pressure;
 use crate::lbm::lanes::{Lanes, Real};
 use crate::lbm::tiles::{for_each_group, NodeSlice};
-use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, FRAGMENT_CORE, FRAGMENT_FILL, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
+use crate::lbm::state::{CellState, Source, Surface, Topology, FRAGMENT_CORE, FRAGMENT_FILL, GAS, INTERFACE, LIQUID, SOLID, TYPE_MASK};
 
 /// What one node needs to read from the previous step.
 pub struct StreamInput<'a> {
@@ -194,14 +194,7 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
                 fd[i] = bounce;
                 if slip && p.slip_coefficient > 0.0 {
                     // specular reflection: the mirrored population of the node beside
-                    let k = reflected(i, out);
-                    let mut d = [-C[i][0], -C[i][1], -C[i][2]];
-                    for a in 0..3 {
-                        if out[a] {
-                            d[a] = 0;
-                        }
-                    }
-                    if let Source::Node(s) = here.step(topo, d) {
+                    if let Some((s, k)) = here.slip_source(topo, i, out) {
                         let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
                         if st == LIQUID || st == INTERFACE {
                             let sc = p.slip_coefficient;

@@ -11,9 +11,9 @@
 //! `stream_collide` overwrites the first while its neighbours read them, and this pass only
 //! reads.
 
-use crate::lbm::lattice::{opp, C, Q};
+use crate::lbm::lattice::{opp, Q};
 use crate::lbm::params::LbmParams;
-use crate::lbm::state::{reflected, CellState, Source, Surface, Topology, INTERFACE, LIQUID, TYPE_MASK};
+use crate::lbm::state::{CellState, Source, Surface, Topology, INTERFACE, LIQUID, TYPE_MASK};
 use crate::lbm::tiles::{for_each_node, NodeSlice};
 
 /// Weight of the mass exchange of an interface cell with a neighbour of type `st`
@@ -47,14 +47,7 @@ pub fn exchanged_mass(p: &LbmParams, topo: &Topology, f: &[[f64; Q]], flags: &[u
             Source::Face { out, slip } => {
                 if slip && p.slip_coefficient > 0.0 {
                     // the mirrored population of the cell beside (stream_collide's slip pull)
-                    let k = reflected(i, out);
-                    let mut d = [-C[i][0], -C[i][1], -C[i][2]];
-                    for a in 0..3 {
-                        if out[a] {
-                            d[a] = 0;
-                        }
-                    }
-                    if let Source::Node(s) = here.step(topo, d) {
+                    if let Some((s, k)) = here.slip_source(topo, i, out) {
                         let st = flags[s] & TYPE_MASK;
                         if st == LIQUID || st == INTERFACE {
                             dm += exchange_share(st, fill_self, surface[s].fill) * p.slip_coefficient * (f[s][k] - own[o]);
