@@ -181,7 +181,7 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
         eprintln!("lattice {:?}: {} active nodes", lat.topo.dims, nodes.len());
         let marks = |n: usize| (0..n).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
         let (mark_a, mark_b) = (marks(lat.flags.len()), marks(lat.flags.len()));
-        let input = |mark| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark) };
+        let input = |mark| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark), exchange: true };
         let (mut fa, mut ca, mut la) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
         stream_collide(p, &lat.topo, &input(&mark_a[..]), &nodes, &mut fa, &mut ca, &mut la);
         let (mut fb, mut cb, mut lb) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
@@ -199,5 +199,52 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
             assert_eq!(mark_a[n].load(std::sync::atomic::Ordering::Relaxed), mark_b[n].load(std::sync::atomic::Ordering::Relaxed), "node {n}: mark");
         }
         assert!(la.iter().any(|l| l[0] != 0.0 || l[2] != 0.0) || !text.contains("obstacles"), "no link force on the obstacle");
+    }
+}
+
+/// The CPU step folds the interface mass exchange into `stream_collide`
+/// (`StreamInput::exchange`); the per-pass comparison with the GPU runs `surface_exchange`
+/// on its own first. Both give the same populations, masses and marks, bit for bit, at
+/// walls, slip faces (whose mirrored populations the exchange reads too), an obstacle and
+/// the surface.
+#[test]
+fn the_exchange_folded_into_stream_collide_is_the_exchange_pass_to_the_bit() {
+    use granflow::lbm::cpu::stream_collide::{stream_collide, StreamInput};
+    use granflow::lbm::cpu::surface_exchange::surface_exchange;
+    use granflow::lbm::tiles::Tiles;
+    use std::sync::atomic::{AtomicU32, Ordering};
+    let obstacle = "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.015, 0.0, 0.0]\nmax = [0.018, 0.001, 0.004]\n";
+    let cases = [
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
+        collapse(24, 20, 10, 14, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35").replace("size = [0.024, 0.001,", "size = [0.024, 0.009,").replace("block_max = [0.01, 0.001,", "block_max = [0.01, 0.005,"),
+    ];
+    for text in cases {
+        let mut s = cpu(&config(&text));
+        s.advance(300).unwrap();
+        let (p, lat) = (&s.params, &s.state);
+        let nodes = Tiles::new(lat.topo, &lat.flags, false).nodes().to_vec();
+        let marks = || (0..lat.flags.len()).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
+        let (mark_a, mark_b) = (marks(), marks());
+        // the exchange on its own, then stream_collide
+        let (mut fa, mut ca, mut la) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
+        surface_exchange(p, &lat.topo, &lat.f, &lat.flags, &lat.surface, &nodes, &mut ca);
+        let exchanged = ca.iter().zip(&lat.cell).filter(|(a, b)| a.mass != b.mass).count();
+        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_a[..]), exchange: false };
+        stream_collide(p, &lat.topo, &input, &nodes, &mut fa, &mut ca, &mut la);
+        // folded in
+        let (mut fb, mut cb, mut lb) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
+        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_b[..]), exchange: true };
+        stream_collide(p, &lat.topo, &input, &nodes, &mut fb, &mut cb, &mut lb);
+        let interface = nodes.iter().filter(|&&n| lat.flags[n as usize] & 3 == 1).count();
+        eprintln!("lattice {:?}: {interface} interface cells, {exchanged} with a mass exchange", lat.topo.dims);
+        assert!(exchanged > 20, "only {exchanged} cells exchange mass: a weak test");
+        for n in 0..lat.flags.len() {
+            assert_eq!(fa[n].map(f64::to_bits), fb[n].map(f64::to_bits), "node {n}: populations");
+            assert_eq!(ca[n].mass.to_bits(), cb[n].mass.to_bits(), "node {n}: mass");
+            assert_eq!(ca[n], cb[n], "node {n}: state");
+            assert_eq!(la[n], lb[n], "node {n}: link forces");
+            assert_eq!(mark_a[n].load(Ordering::Relaxed), mark_b[n].load(Ordering::Relaxed), "node {n}: mark");
+        }
     }
 }

@@ -92,7 +92,11 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
         },
         if p.free_surface {
             // the GPU follows the active tiles with two more dispatches (shaders/lbm/tiles.wgsl)
-            format!("passes per step: {} (on the GPU also tiles_rebuild, tiles_args: {} dispatches, the node passes over the active tiles)", passes(p).join(", "), passes(p).len() + 2)
+            format!(
+                "passes per step: {} (on the GPU also tiles_rebuild, tiles_args: {} dispatches, the node passes over the active tiles; the CPU path folds surface_exchange into stream_collide)",
+                passes(p).join(", "),
+                passes(p).len() + 2
+            )
         } else {
             format!("passes per step: {}", passes(p).join(", "))
         },

@@ -23,7 +23,9 @@ pub const STAGES: [&str; 4] = ["stream_collide", "surface_mark", "surface_conver
 
 /// The pass that runs before `stream_collide` with a free surface: the interface mass
 /// exchange, which reads the populations before `stream_collide` writes them
-/// ([`surface_exchange`]).
+/// ([`surface_exchange`]). The CPU step folds it into `stream_collide`
+/// ([`StreamInput::exchange`]), which reads two population copies; the per-pass comparison
+/// runs it on its own.
 pub const EXCHANGE: &str = "surface_exchange";
 
 /// The pass that runs before [`STAGES`] when the rheology reads the overburden pressure
@@ -124,9 +126,12 @@ impl CpuLbm {
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
     /// `overburden` and `surface_exchange` first where they run (with `stream_collide`),
-    /// without swapping the buffers. Returns the mark words as `surface_mark` left them
-    /// (before `surface_finalize` clears them) when `keep_marks`, else an empty vector.
-    fn run_stages(&mut self, k: usize, keep_marks: bool) -> Vec<u32> {
+    /// without swapping the buffers. With `fold_exchange` `stream_collide` takes the
+    /// interface mass exchange into its streaming instead ([`StreamInput::exchange`]: one
+    /// walk over the neighbours instead of two, the same bits). Returns the mark words as
+    /// `surface_mark` left them (before `surface_finalize` clears them) when `keep_marks`,
+    /// else an empty vector.
+    fn run_stages(&mut self, k: usize, keep_marks: bool, fold_exchange: bool) -> Vec<u32> {
         let p = &self.params;
         let s = &mut self.state;
         let topo = s.topo;
@@ -141,13 +146,15 @@ impl CpuLbm {
         if k >= 1 && !pressure.is_empty() {
             timed(4, &mut || overburden(p, &topo, &s.flags, &s.surface, pressure));
         }
-        if k >= 1 && p.free_surface {
+        let exchange = p.free_surface && fold_exchange;
+        if k >= 1 && p.free_surface && !exchange {
             timed(5, &mut || surface_exchange(p, &topo, &s.f, &s.flags, &s.surface, nodes, &mut s.cell));
         }
         if k >= 1 {
             let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
             let mark = p.free_surface.then_some(&self.mark[..]);
-            timed(0, &mut || stream_collide(p, &topo, &StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark }, nodes, &mut self.f_next, &mut s.cell, &mut s.force));
+            let input = StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark, exchange };
+            timed(0, &mut || stream_collide(p, &topo, &input, nodes, &mut self.f_next, &mut s.cell, &mut s.force));
         }
         if !p.free_surface {
             return marks;
@@ -172,7 +179,7 @@ impl CpuLbm {
     /// Run the first `k` passes of one step without swapping the buffers, and return what
     /// they wrote (the GPU driver has the same function).
     pub fn partial_step(&mut self, k: usize) -> StepProbe {
-        let marks = self.run_stages(k, true);
+        let marks = self.run_stages(k, true, false);
         let s = &self.state;
         let (flags_next, mark) = if self.params.free_surface {
             (self.flags_next.clone(), marks)
@@ -195,7 +202,7 @@ impl CpuLbm {
     /// where no node changed its type both are left as they are: the copy would change
     /// nothing, and the tiles are rebuilt from the types alone.
     pub fn step(&mut self) {
-        self.run_stages(STAGES.len(), false);
+        self.run_stages(STAGES.len(), false, true);
         if self.params.free_surface && self.types_changed {
             for &n in self.tiles.nodes() {
                 self.state.flags[n as usize] = self.flags_next[n as usize];
@@ -249,7 +256,8 @@ impl LbmBackend for CpuLbm {
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
         let n = if self.params.free_surface { 4 } else { 1 };
         let mut v: Vec<(&'static str, f64)> = STAGES.iter().copied().zip(self.seconds).take(n).collect();
-        if self.params.free_surface {
+        // listed where it ran on its own (the per-pass comparison; `step` folds it in)
+        if self.params.free_surface && self.seconds[5] > 0.0 {
             v.insert(0, (EXCHANGE, self.seconds[5]));
         }
         if !self.pressure.is_empty() {

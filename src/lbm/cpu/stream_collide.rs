@@ -5,6 +5,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
+use super::surface_exchange::exchange_share;
 use crate::lbm::lattice::{equilibrium_by_pairs, feq_dev, guo_by_pairs, neq_flux_by_pairs, norm_of_flux, opp, regularized_neq_post, C, Q};
 use crate::lbm::features::{AllParts, Features, Switches};
 use crate::lbm::params::LbmParams;
@@ -27,6 +28,12 @@ pub struct StreamInput<'a> {
     /// Mark words (free surface only): a liquid cell that is a fragment core sets
     /// [`FRAGMENT_CORE`] in its own word.
     pub mark: Option<&'a [AtomicU32]>,
+    /// Fold the interface mass exchange into the streaming (free surface only): each
+    /// interface cell adds [`super::surface_exchange::exchanged_mass`] to its mass, summed
+    /// in the same order as it streams, instead of the pass `surface_exchange` running
+    /// before (the CPU step does; the bits are those of the two passes, which the tests
+    /// check). Off: the mass holds the exchange already.
+    pub exchange: bool,
 }
 
 /// One step of streaming and collision for every liquid and interface node, writing the
@@ -138,6 +145,9 @@ pub struct Pulled {
     pub neighbour_fill: f64,
     /// Number of interface neighbours.
     pub interface_links: f64,
+    /// Mass exchanged with the liquid and interface neighbours (an interface cell, with
+    /// [`StreamInput::exchange`]) [lattice].
+    pub dm: f64,
 }
 
 /// Pull streaming of node `n` (liquid or interface), with bounce-back at walls and
@@ -158,12 +168,19 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
     let mut saw_liquid = false;
     let mut neighbour_fill = 0.0;
     let mut interface_links = 0.0;
+    // the interface mass exchange (surface_exchange's sum, term by term in its order)
+    let exchange = S::FREE_SURFACE && input.exchange && input.flags[n] & TYPE_MASK == INTERFACE;
+    let fill_self = if exchange { input.surface[n].fill } else { 0.0 };
+    let mut dm = 0.0;
     fd[0] = own[0];
     here.each_upstream(topo, #[inline(always)] |i, source| {
         let o = opp(i);
         match source {
             Source::Node(s) => {
                 let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
+                if exchange && (st == LIQUID || st == INTERFACE) {
+                    dm += exchange_share(st, fill_self, input.surface[s].fill) * (input.f[s][i] - own[o]);
+                }
                 if S::FREE_SURFACE {
                     excess += input.surface[s].massex;
                     saw_liquid |= st == LIQUID && s != n;
@@ -199,6 +216,9 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
                         if st == LIQUID || st == INTERFACE {
                             let sc = p.slip_coefficient;
                             fd[i] = (1.0 - sc) * bounce + sc * input.f[s][k];
+                            if exchange {
+                                dm += exchange_share(st, fill_self, input.surface[s].fill) * sc * (input.f[s][k] - own[o]);
+                            }
                         }
                     }
                 }
@@ -207,6 +227,7 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
     });
     (out.excess, out.fx, out.links) = (excess, fx, links);
     (out.saw_liquid, out.neighbour_fill, out.interface_links) = (saw_liquid, neighbour_fill, interface_links);
+    out.dm = dm;
 }
 
 /// [`pull`] of `L` liquid nodes in the bulk, lane by lane in each direction: when every
@@ -268,8 +289,11 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
     // populations: an interface cell keeps it, a liquid cell hands it on again in
     // `surface_finalize`, so that it travels through the liquid to the surface without
     // changing any density (the pressure the frictional laws read); an interface cell's
-    // mass already holds this step's exchange (`surface_exchange`)
-    let mass: [f64; L] = std::array::from_fn(|l| c[l].mass + pulled[l].excess);
+    // mass holds this step's exchange (`surface_exchange` before, or folded in here)
+    let mass: [f64; L] = std::array::from_fn(|l| {
+        let own = if S::FREE_SURFACE && input.exchange && ty[l] == INTERFACE { c[l].mass + pulled[l].dm } else { c[l].mass };
+        own + pulled[l].excess
+    });
     if let (true, Some(mark)) = (S::FREE_SURFACE, input.mark) {
         for l in 0..L {
             let q = &pulled[l];
