@@ -156,6 +156,20 @@ fn the_coarse_column_never_gains_mechanical_energy() {
     assert!(worst < 5e-3, "the mechanical energy rose by {worst} of the initial potential energy");
 }
 
+/// Collapses for the checks of `stream_collide`: walls, slip faces, an obstacle, the
+/// surface and the bulk; BGK and the regularised collision, constant and per-node tau; two
+/// dimensions and three.
+fn stream_cases() -> Vec<String> {
+    let obstacle = "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.015, 0.0, 0.0]\nmax = [0.018, 0.001, 0.004]\n";
+    vec![
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
+        collapse(40, 30, 10, 20, "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"").replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\nbulk_relaxation_time = 1.0\n") + obstacle,
+        // three dimensions: a block 5 cells deep in a box 9 cells deep
+        collapse(24, 20, 10, 14, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35").replace("size = [0.024, 0.001,", "size = [0.024, 0.009,").replace("block_max = [0.01, 0.001,", "block_max = [0.01, 0.005,"),
+    ]
+}
+
 /// `stream_collide` collides groups of four nodes together (`LANES`): every node's
 /// populations, state and link forces are those of `stream_collide_node` alone, bit for
 /// bit, at walls, slip faces, an obstacle, the surface and in the bulk, for BGK and the
@@ -165,15 +179,7 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
     use granflow::lbm::cpu::stream_collide::{stream_collide, stream_collide_node, StreamInput};
     use granflow::lbm::tiles::Tiles;
     use std::sync::atomic::AtomicU32;
-    let obstacle = "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.015, 0.0, 0.0]\nmax = [0.018, 0.001, 0.004]\n";
-    let cases = [
-        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
-        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
-        collapse(40, 30, 10, 20, "model = \"bingham\"\nplastic_viscosity = 0.05\nyield_stress = 2.0\ntau_scheme = \"previous\"").replace("[lbm]\n", "[lbm]\ncollision = \"regularized\"\nbulk_relaxation_time = 1.0\n") + obstacle,
-        // three dimensions: a block 5 cells deep in a box 9 cells deep
-        collapse(24, 20, 10, 14, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35").replace("size = [0.024, 0.001,", "size = [0.024, 0.009,").replace("block_max = [0.01, 0.001,", "block_max = [0.01, 0.005,"),
-    ];
-    for text in cases {
+    for text in stream_cases() {
         let mut s = cpu(&config(&text));
         s.advance(300).unwrap();
         let (p, lat) = (&s.params, &s.state);
@@ -204,22 +210,16 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
 
 /// The CPU step folds the interface mass exchange into `stream_collide`
 /// (`StreamInput::exchange`); the per-pass comparison with the GPU runs `surface_exchange`
-/// on its own first. Both give the same populations, masses and marks, bit for bit, at
-/// walls, slip faces (whose mirrored populations the exchange reads too), an obstacle and
-/// the surface.
+/// on its own first. Both give the same populations, masses and marks, bit for bit, in the
+/// cases of [`stream_cases`] (at slip faces the exchange reads the mirrored populations
+/// too).
 #[test]
 fn the_exchange_folded_into_stream_collide_is_the_exchange_pass_to_the_bit() {
     use granflow::lbm::cpu::stream_collide::{stream_collide, StreamInput};
     use granflow::lbm::cpu::surface_exchange::surface_exchange;
     use granflow::lbm::tiles::Tiles;
     use std::sync::atomic::{AtomicU32, Ordering};
-    let obstacle = "\n[[obstacles]]\nkind = \"box\"\nname = \"block\"\nmin = [0.015, 0.0, 0.0]\nmax = [0.018, 0.001, 0.004]\n";
-    let cases = [
-        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
-        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"slip\", \"slip\", \"periodic\", \"periodic\", \"slip\", \"wall\"]\nslip_coefficient = 0.7\n") + obstacle,
-        collapse(24, 20, 10, 14, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35").replace("size = [0.024, 0.001,", "size = [0.024, 0.009,").replace("block_max = [0.01, 0.001,", "block_max = [0.01, 0.005,"),
-    ];
-    for text in cases {
+    for text in stream_cases() {
         let mut s = cpu(&config(&text));
         s.advance(300).unwrap();
         let (p, lat) = (&s.params, &s.state);
