@@ -16,6 +16,16 @@ fn neighbour(n: u32, p: vec3<i32>, i: u32) -> i32 {
     return step_to(p, dir(i));
 }
 
+// The node that invocation gid visits when it is an interface cell, else NO_NODE (the
+// passes that only interface cells work in).
+fn visited_interface(gid: vec3<u32>) -> u32 {
+    let n = visited_node(gid);
+    if (n >= P.dims.w || node_type(n) != INTERFACE) {
+        return NO_NODE;
+    }
+    return n;
+}
+
 // The mass an interface cell exchanges with its liquid and interface neighbours in this
 // step, sum_i s_i (f_i(x - c_i) - f_opp(i)(x)) over the last step's post-collision
 // populations, added to its mass (s_i: 1 towards liquid, the mean fill towards interface;
@@ -24,11 +34,8 @@ fn neighbour(n: u32, p: vec3<i32>, i: u32) -> i32 {
 // rewrites in place with one population copy.
 @compute @workgroup_size(64)
 fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = visited_node(gid);
-    if (n >= P.dims.w) {
-        return;
-    }
-    if (node_type(n) != INTERFACE) {
+    let n = visited_interface(gid);
+    if (n == NO_NODE) {
         return;
     }
     let pos = coords(n);
@@ -67,11 +74,8 @@ fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
 // Mark interface cells that fill or empty; tell the 18 neighbours (atomic OR).
 @compute @workgroup_size(64)
 fn surface_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = visited_node(gid);
-    if (n >= P.dims.w) {
-        return;
-    }
-    if (node_type(n) != INTERFACE) {
+    let n = visited_interface(gid);
+    if (n == NO_NODE) {
         return;
     }
     let pos = coords(n);
