@@ -134,9 +134,9 @@ pub fn needs(p: &LbmParams) -> Needs {
 /// Bytes of GPU memory per node of the general pass ([`GpuLbm`]): one population copy (19 f32,
 /// `one_copy`) or two (2 x 19 f32, or 2 x 10 words of f16 pairs), the node bits (type, new
 /// type and marks in 16 bits, [`node_bits`]), cell and rho_u (vec4 each), and the link
-/// forces (2 x vec4) where there are obstacles. With two copies the output fields use the copy that the next step
-/// writes; with one the host computes them from the node state. The active tiles add 8 B
-/// per tile.
+/// forces (2 x vec4) where there are obstacles. With two copies the output fields use the
+/// copy that the next step writes; with one the host computes them from the node state.
+/// The active tiles add 8 B per tile.
 pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: bool) -> u64 {
     let copies = if one_copy { 1 } else { 2 };
     copies * storage::copy_bytes_per_node(s) + node_bits::BYTES_PER_NODE + 16 + 16 + if obstacles { 32 } else { 0 }
@@ -262,7 +262,7 @@ impl GpuLbm {
         let f = if one_copy { [halves(0), unused()] } else { [halves(0), halves(1)] };
         // types and marks, 16 bits per node (node_bits.rs); bindings 4 and 7 are not read
         let bits = storage(d, "node bits", bytemuck::cast_slice(&node_bits::pack(&lattice.flags)));
-        let unused = storage(d, "bindings 4, 7 (unused)", &[0u8; 16]);
+        let unread = storage(d, "bindings 4, 7 (unused)", &[0u8; 16]);
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));
         let rho_u = storage(d, "rho_u", bytemuck::cast_slice(&rho_u_v));
@@ -309,7 +309,7 @@ impl GpuLbm {
             bind_group(
                 d,
                 &layout,
-                &[&buf_params, &f[k][0], &f[1 - k][0], &bits, &unused, &cell, &rho_u, &unused, &force, &pressure, &f[k][1], &f[1 - k][1]],
+                &[&buf_params, &f[k][0], &f[1 - k][0], &bits, &unread, &cell, &rho_u, &unread, &force, &pressure, &f[k][1], &f[1 - k][1]],
             )
         });
         // group 1: the node passes' tile list, and the tile passes' with the dispatch
