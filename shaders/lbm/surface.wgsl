@@ -127,8 +127,9 @@ fn empties(word: u32) -> bool {
     return (word & MARK_MASK) == MARK_EMPTY && (word & NEAR_FILL) == 0u;
 }
 
-// New cell types into the node bits (NEW_TYPE_SHIFT); gas cells that become interface get the equilibrium of
-// their liquid and interface neighbours' mean density and velocity, mass 0.
+// New cell types into the node bits (NEW_TYPE_SHIFT); gas cells that become interface get
+// the equilibrium of their liquid and interface neighbours' mean density and velocity,
+// mass 0.
 @compute @workgroup_size(64)
 fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = visited_node(gid);
@@ -136,8 +137,10 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (n >= N) {
         return;
     }
-    let ty = node_type(n);
-    let w = marks_of(n);
+    // this node's bits, read once (in this pass only its own invocation changes them)
+    let h = node_half(n);
+    let ty = h & TYPE_MASK;
+    let w = (h >> MARK_SHIFT) & MARK_BITS;
     var next = ty;
     if (ty == INTERFACE) {
         if ((w & MARK_MASK) == MARK_FILL) {
@@ -188,7 +191,7 @@ fn surface_convert(@builtin(global_invocation_id) gid: vec3<u32>) {
         cell[n].w = tau;
     }
     // the others read only the marks and types of this step
-    node_flip(n, (new_type(n) ^ next) << NEW_TYPE_SHIFT);
+    node_flip(n, (((h >> NEW_TYPE_SHIFT) & TYPE_MASK) ^ next) << NEW_TYPE_SHIFT);
 }
 
 fn receivers(n: u32, pos: vec3<i32>) -> u32 {
