@@ -89,15 +89,16 @@ fn stream_group<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput
     let streams = |n: u32| !(S::FREE_SURFACE || S::OBSTACLES) || matches!(input.flags[n as usize] & TYPE_MASK, LIQUID | INTERFACE);
     if group.len() == LANES && group.iter().all(|&n| streams(n)) {
         let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
-        let mut pulled: [Pulled; LANES] = std::array::from_fn(|_| Pulled::default());
-        if !pull_bulk::<S, LANES>(topo, input, n, &mut pulled) {
+        let mut fd = [Lanes::splat(0.0); Q];
+        let mut pulled: [Pulled; LANES] = Default::default();
+        if !pull_bulk::<S, LANES>(topo, input, n, &mut fd, &mut pulled) {
             for l in 0..LANES {
                 // SAFETY: each node of the list is visited once (NodeSlice)
-                pull::<S>(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut pulled[l]);
+                pulled[l] = pull::<S, LANES>(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut fd, l);
             }
         }
         // SAFETY: as above
-        unsafe { collide::<S, LANES>(p, input, n, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
+        unsafe { collide::<S, LANES>(p, input, n, &fd, &pulled, n.map(|n| fo.at(n)), n.map(|n| c.at(n)), n.map(|n| fl.at(n))) };
     } else {
         for &n in group {
             // SAFETY: as above
@@ -122,17 +123,15 @@ fn stream_collide_node_with<S: Switches>(p: &LbmParams, topo: &Topology, input: 
     if ty == GAS || ty == SOLID {
         return;
     }
-    let mut pulled = [Pulled::default()];
-    pull::<S>(p, topo, input, n, c.u, &mut pulled[0]);
-    collide::<S, 1>(p, input, [n], &pulled, [fo], [c], [fl]);
+    let mut fd = [Lanes::splat(0.0); Q];
+    let pulled = [pull::<S, 1>(p, topo, input, n, c.u, &mut fd, 0)];
+    collide::<S, 1>(p, input, [n], &fd, &pulled, [fo], [c], [fl]);
 }
 
-/// What a liquid or interface node gathers from its neighbours: the streamed populations
-/// and what the free surface and the obstacles need (physics.md 2.4, 2.5).
-#[derive(Debug, Clone, Default)]
+/// What a liquid or interface node gathers from its neighbours besides the streamed
+/// populations: what the free surface and the obstacles need (physics.md 2.4, 2.5).
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Pulled {
-    /// Streamed population deviations.
-    pub fd: [f64; Q],
     /// Excess mass handed on by the neighbours [lattice].
     pub excess: f64,
     /// Momentum exchange with obstacle nodes (sum of 2 f_opp c_opp) [lattice].
@@ -153,15 +152,17 @@ pub struct Pulled {
 /// Pull streaming of node `n` (liquid or interface), with bounce-back at walls and
 /// obstacles, specular reflection at slip faces, populations from gas rebuilt from the gas
 /// pressure at the node's velocity `u_old` of the last step, and the excess mass of the
-/// neighbours (the interface mass exchange is [`super::surface_exchange`]'s).
+/// neighbours (the interface mass exchange is [`super::surface_exchange`]'s). The streamed
+/// population deviations go to lane `l` of `fd`.
 #[inline(always)]
-pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], out: &mut Pulled) {
+pub fn pull<S: Switches, const L: usize>(p: &LbmParams, topo: &Topology, input: &StreamInput, n: usize, u_old: [f64; 3], fd_lanes: &mut [Lanes<L>; Q], l: usize) -> Pulled {
     // without a free surface or obstacles every node is liquid, and nothing but the
     // populations is read
     let typed = S::FREE_SURFACE || S::OBSTACLES;
     let here = topo.around(n);
     let own = &input.f[n];
-    let fd = &mut out.fd;
+    let mut fd = [0.0; Q];
+    let fd = &mut fd;
     let mut excess = 0.0;
     let mut fx = [0.0; 3];
     let mut links = 0;
@@ -225,18 +226,21 @@ pub fn pull<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, n:
             }
         }
     });
-    (out.excess, out.fx, out.links) = (excess, fx, links);
-    (out.saw_liquid, out.neighbour_fill, out.interface_links) = (saw_liquid, neighbour_fill, interface_links);
-    out.dm = dm;
+    for i in 0..Q {
+        fd_lanes[i].0[l] = fd[i];
+    }
+    Pulled { excess, fx, links, saw_liquid, neighbour_fill, interface_links, dm }
 }
 
 /// [`pull`] of `L` liquid nodes in the bulk, lane by lane in each direction: when every
 /// node lies away from the faces and every source is a liquid or interface node (no
-/// bounce-back, no gas), the populations are the sources'
-/// and the sums run over the directions in the same order as [`pull`]. Returns false when
-/// the nodes are not such, with `out` partly written (for [`pull`] to write again).
+/// bounce-back, no gas), the populations are the sources' and the sums run over the
+/// directions in the same order as [`pull`] (a neighbour that is not interface adds 0 to
+/// the fill and link sums, which leaves them as they are: they start at +0 and never
+/// become -0). Returns false when the nodes are not such, with `fd` and `out` partly
+/// written (for [`pull`] to write again).
 #[inline(always)]
-fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], out: &mut [Pulled; L]) -> bool {
+fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], fd: &mut [Lanes<L>; Q], out: &mut [Pulled; L]) -> bool {
     let typed = S::FREE_SURFACE || S::OBSTACLES;
     if typed && n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
         return false;
@@ -249,30 +253,46 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
     if !along_row && n[1..].iter().any(|&n| topo.around(n).upstream_offsets().is_none()) {
         return false;
     }
-    let source = |l: usize, i: usize| (n[l] as isize + off[i]) as usize;
+    // every source lies inside the lattice (the nodes are away from the faces): checked
+    // once here, so that the loads below need no check of their own
+    let len = topo.len();
+    assert!(input.f.len() == len && input.flags.len() == len && input.surface.len() == len);
     for l in 0..L {
-        out[l].fd[0] = input.f[n[l]][0];
+        for i in 1..Q {
+            debug_assert!((n[l] as isize + off[i]) >= 0 && ((n[l] as isize + off[i]) as usize) < len);
+        }
     }
-    // the sources' types are checked as they are read: on a gas or solid source the nodes
-    // go back to `pull`, which sets every field of `out` again
+    let (f, flags, surface) = (input.f.as_ptr(), input.flags.as_ptr(), input.surface.as_ptr());
+    let mut fluid = true;
+    let mut excess = [0.0; L];
+    let mut saw_liquid = [false; L];
+    let mut neighbour_fill = [0.0; L];
+    let mut interface_links = [0.0; L];
+    fd[0] = Lanes::from_fn(|l| input.f[n[l]][0]);
     for i in 1..Q {
-        for l in 0..L {
-            let s = source(l, i);
-            let q = &mut out[l];
-            let st = if typed { input.flags[s] & TYPE_MASK } else { LIQUID };
-            if !matches!(st, LIQUID | INTERFACE) {
-                return false;
-            }
-            if S::FREE_SURFACE {
-                q.excess += input.surface[s].massex;
-                q.saw_liquid |= st == LIQUID && s != n[l];
-                if st == INTERFACE {
-                    q.neighbour_fill += input.surface[s].fill;
-                    q.interface_links += 1.0;
+        let s: [usize; L] = std::array::from_fn(|l| (n[l] as isize + off[i]) as usize);
+        // SAFETY: every source is inside the lattice (above)
+        unsafe {
+            for l in 0..L {
+                let st = if typed { *flags.add(s[l]) & TYPE_MASK } else { LIQUID };
+                fluid &= matches!(st, LIQUID | INTERFACE);
+                if S::FREE_SURFACE {
+                    let sf = &*surface.add(s[l]);
+                    excess[l] += sf.massex;
+                    saw_liquid[l] |= st == LIQUID && s[l] != n[l];
+                    let iface = st == INTERFACE;
+                    neighbour_fill[l] += if iface { sf.fill } else { 0.0 };
+                    interface_links[l] += if iface { 1.0 } else { 0.0 };
                 }
             }
-            q.fd[i] = input.f[s][i];
+            fd[i] = Lanes::from_fn(|l| (*f.add(s[l]))[i]);
         }
+    }
+    if !fluid {
+        return false;
+    }
+    for l in 0..L {
+        out[l] = Pulled { excess: excess[l], saw_liquid: saw_liquid[l], neighbour_fill: neighbour_fill[l], interface_links: interface_links[l], ..Pulled::default() };
     }
     true
 }
@@ -282,7 +302,7 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
 /// Guo forcing; writes the populations `fo`, the node state `c` and the link forces `fl`.
 /// The lanes run the same operations as one node alone ([`crate::lbm::lanes`]).
 #[inline(always)]
-fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
+fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], fd: &[Lanes<L>; Q], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
     let ty = n.map(|n| if S::FREE_SURFACE || S::OBSTACLES { input.flags[n] & TYPE_MASK } else { LIQUID });
     let fill_self = n.map(|n| if S::FREE_SURFACE { input.surface[n].fill } else { 1.0 });
     // excess mass handed on by the neighbours goes into the node's mass, never into its
@@ -303,7 +323,6 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
         }
     }
     let k = Lanes::<L>::splat;
-    let fd: [Lanes<L>; Q] = std::array::from_fn(|i| Lanes::from_fn(|l| pulled[l].fd[i]));
     let force_density = if S::BODY_FORCE {
         let mut sum = fd[0];
         for f in &fd[1..] {
@@ -316,12 +335,12 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
     } else {
         [k(0.0); 3]
     };
-    let (rho, u, eq) = equilibrium_by_pairs(&fd, force_density);
+    let (rho, u, eq) = equilibrium_by_pairs(fd, force_density);
     let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     let r = &p.rheology;
     let rheology = S::RHEOLOGY && !r.is_constant();
     let regularized = S::REGULARIZED && p.regularized;
-    let pi = if rheology || regularized { neq_flux_by_pairs(&fd, &eq) } else { [k(0.0); 6] };
+    let pi = if rheology || regularized { neq_flux_by_pairs(fd, &eq) } else { [k(0.0); 6] };
     let tau = if !rheology {
         k(r.newtonian_tau())
     } else {
