@@ -18,10 +18,20 @@ fn mass_is_conserved_step_by_step_in_a_collapse() {
 
 /// The active tiles give the dense step's result bit for bit: a collapse in a box with a
 /// wall, a periodic pair and a thin periodic axis, and a droplet that detaches (material
-/// leaves tiles, which go inactive, and reaches new ones).
+/// leaves tiles, which go inactive, and reaches new ones). After every step the receiver
+/// counts that `surface_finalize` keeps between steps that change no type are those of the
+/// types at every liquid node, on both.
 #[test]
 fn active_tiles_give_the_dense_result_bit_for_bit() {
-    use granflow::lbm::state::{GAS, TYPE_MASK};
+    use granflow::lbm::state::{receivers, GAS, LIQUID, TYPE_MASK};
+    let kept_counts_hold = |s: &granflow::lbm::step::CpuLbm, step: usize| {
+        let counts = s.receiver_counts().expect("counted in the first step");
+        for n in 0..s.state.flags.len() {
+            if s.state.flags[n] & TYPE_MASK == LIQUID {
+                assert_eq!(usize::from(counts[n]), receivers(&s.state.topo, &s.state.flags, n), "step {step}, node {n}: kept receiver count");
+            }
+        }
+    };
     let cases = [
         collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
         collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
@@ -34,9 +44,14 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
         let (active0, all) = tiled.tile_counts();
         assert!(active0 < all, "every tile active from the start ({active0} of {all})");
         let mut changed = false;
+        let mut steps_without_change = 0;
         for step in 0..1500 {
+            let before = tiled.state.flags.clone();
             tiled.step();
             dense.step();
+            steps_without_change += usize::from(before == tiled.state.flags);
+            kept_counts_hold(&tiled, step);
+            kept_counts_hold(&dense, step);
             let (a, b) = (&tiled.state, &dense.state);
             assert_eq!(a.flags, b.flags, "step {step}: types");
             for n in 0..a.flags.len() {
@@ -49,7 +64,8 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
             changed |= tiled.tile_counts().0 != active0;
         }
         assert!(changed, "the active tiles never followed the material");
-        eprintln!("active tiles {active0} -> {} of {all}", tiled.tile_counts().0);
+        assert!(steps_without_change > 100, "{steps_without_change} steps kept the types: the kept counts were not read");
+        eprintln!("active tiles {active0} -> {} of {all}; {steps_without_change} of 1500 steps kept the types", tiled.tile_counts().0);
     }
 }
 

@@ -9,7 +9,7 @@ use super::cpu::stream_collide::{stream_collide, StreamInput};
 use super::cpu::stream_collide_plain::{stream_collide_plain, stream_collide_plain_twice, PlainLattice, PlainParams, Sweep};
 use super::cpu::surface_convert::surface_convert;
 use super::cpu::surface_exchange::surface_exchange;
-use super::cpu::surface_finalize::surface_finalize;
+use super::cpu::surface_finalize::{surface_finalize, ReceiverCounts};
 use super::cpu::surface_mark::surface_mark;
 use super::features::{Features, Kernel};
 use super::lattice::Q;
@@ -99,6 +99,8 @@ pub struct CpuLbm {
     /// Whether the last `surface_convert` changed a node's type (else the active tiles and
     /// the type array stay as they are).
     types_changed: bool,
+    /// The receiver counts `surface_finalize` keeps between steps that change no type.
+    receivers: ReceiverCounts,
     seconds: [f64; 6],
 }
 
@@ -121,7 +123,7 @@ impl CpuLbm {
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, seconds: [0.0; 6] }
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, receivers: ReceiverCounts::default(), seconds: [0.0; 6] }
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
@@ -171,7 +173,8 @@ impl CpuLbm {
             self.types_changed = changed;
         }
         if k >= 4 {
-            timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, nodes, &mut s.cell, &mut s.surface));
+            let (changed, receivers) = (self.types_changed, &mut self.receivers);
+            timed(3, &mut || surface_finalize(&topo, &s.flags, &self.flags_next, &self.mark, nodes, &mut s.cell, &mut s.surface, receivers, changed));
         }
         marks
     }
@@ -179,7 +182,10 @@ impl CpuLbm {
     /// Run the first `k` passes of one step without swapping the buffers, and return what
     /// they wrote (the GPU driver has the same function).
     pub fn partial_step(&mut self, k: usize) -> StepProbe {
+        // the types it writes do not become current: the next step counts the receivers again
+        self.receivers.invalidate();
         let marks = self.run_stages(k, true, false);
+        self.receivers.invalidate();
         let s = &self.state;
         let (flags_next, mark) = if self.params.free_surface {
             (self.flags_next.clone(), marks)
@@ -210,6 +216,11 @@ impl CpuLbm {
             self.tiles.rebuild(&self.state.flags);
         }
         std::mem::swap(&mut self.state.f, &mut self.f_next);
+    }
+
+    /// The receiver counts kept by `surface_finalize` ([`ReceiverCounts::counts`]).
+    pub fn receiver_counts(&self) -> Option<&[u8]> {
+        self.receivers.counts()
     }
 
     /// Active tiles and all tiles.

@@ -20,9 +20,16 @@ use crate::lbm::state::{receivers, CellState, Surface, Topology, GAS, INTERFACE,
 /// The excess is split evenly over the receivers (kept in the cell when there are none,
 /// so that the total is conserved exactly). Fill = 1 liquid, m / rho interface, 0 gas.
 /// The mark words are cleared for the next step.
-/// Visits the active nodes `nodes` only.
-pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark: &[AtomicU32], nodes: &[u32], cell: &mut [CellState], surface: &mut [Surface]) {
-    let (cells, surfaces) = (NodeSlice::new(cell), NodeSlice::new(surface));
+/// Visits the active nodes `nodes` only. The receivers are counted where the types changed
+/// in this step (`types_changed`) and read from `counts` where they did not
+/// ([`ReceiverCounts`]; the GPU counts them every step).
+#[allow(clippy::too_many_arguments)]
+pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark: &[AtomicU32], nodes: &[u32], cell: &mut [CellState], surface: &mut [Surface], counts: &mut ReceiverCounts, types_changed: bool) {
+    let recount = types_changed || !counts.valid;
+    if counts.counts.len() != flags.len() {
+        counts.counts = vec![0; flags.len()];
+    }
+    let (cells, surfaces, kept) = (NodeSlice::new(cell), NodeSlice::new(surface), NodeSlice::new(&mut counts.counts));
     for_each_node(nodes, |n| {
         // SAFETY: each node of the list is visited once (NodeSlice)
         let (c, s) = unsafe { (cells.at(n), surfaces.at(n)) };
@@ -64,8 +71,16 @@ pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark
             _ => {}
         }
         s.massex = 0.0;
+        // SAFETY: as above
+        let kept = unsafe { kept.at(n) };
+        if recount && (new == LIQUID || excess != 0.0) {
+            *kept = receivers(topo, flags_next, n) as u8;
+        }
         if excess != 0.0 {
-            let k = receivers(topo, flags_next, n);
+            // without a change of type only a liquid cell hands mass on, and its count was
+            // kept in the last step that changed a type (or the first)
+            debug_assert!(recount || (old == LIQUID && usize::from(*kept) == receivers(topo, flags_next, n)));
+            let k = *kept;
             if k > 0 {
                 s.massex = excess / k as f64;
             } else {
@@ -79,4 +94,32 @@ pub fn surface_finalize(topo: &Topology, flags: &[u32], flags_next: &[u32], mark
             _ => 0.0,
         };
     });
+    counts.valid = true;
+}
+
+/// The receiver count of each node ([`receivers`]: its liquid and interface neighbours
+/// after the step), kept from step to step. It changes only where a type changes, which on
+/// the column happens in about 2% of the steps: a step that changes a type (and the first)
+/// counts at every node it visits that is liquid after it or hands mass on; a step that
+/// changes none reads the counts. In such a step only a liquid cell that stays liquid hands
+/// mass on (every other case that does is a conversion), and it was liquid, and so counted,
+/// after the last step that changed a type.
+#[derive(Debug, Clone, Default)]
+pub struct ReceiverCounts {
+    counts: Vec<u8>,
+    valid: bool,
+}
+
+impl ReceiverCounts {
+    /// Counts to be made in the next `surface_finalize` (after a change of the types that
+    /// `surface_convert` did not report, e.g. a state set from outside).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// The kept count of each node, once a `surface_finalize` has run (valid for the
+    /// liquid nodes).
+    pub fn counts(&self) -> Option<&[u8]> {
+        self.valid.then_some(&self.counts[..])
+    }
 }
