@@ -167,6 +167,40 @@ impl Rheology {
         tau.clamp(self.tau_min, self.tau_max)
     }
 
+    /// [`Rheology::relaxation_time_of_flux`] of `L` nodes at once, with the pressure of
+    /// node `l` given by `pressure(l)`: the exact laws (Bingham, frictional, Voellmy,
+    /// Newtonian) lane by lane with selects instead of branches, so that the divisions of
+    /// all lanes run together; the same operations per lane, so the same bits. mu(I),
+    /// Smagorinsky and `tau_scheme = "previous"` go node by node.
+    #[inline(always)]
+    pub fn relaxation_time_of_flux_lanes<const L: usize>(&self, rho: [f64; L], pressure: impl Fn(usize) -> f64, q: [f64; L], u_sq: [f64; L], tau_prev: [f64; L]) -> [f64; L] {
+        if self.model == RheologyModel::MuI || self.smagorinsky > 0.0 || self.previous_tau {
+            return std::array::from_fn(|l| self.relaxation_time_of_flux(rho[l], pressure(l), q[l], u_sq[l], tau_prev[l]));
+        }
+        let p: [f64; L] = std::array::from_fn(&pressure);
+        let (eta0, s0): (f64, [f64; L]) = match self.model {
+            RheologyModel::Bingham => (self.eta, [self.yield_stress; L]),
+            RheologyModel::Frictional => (self.eta, std::array::from_fn(|l| p[l] * self.tan_phi)),
+            RheologyModel::Voellmy => (0.0, std::array::from_fn(|l| p[l] * self.tan_phi + rho[l] * self.g_over_xi * u_sq[l])),
+            _ => (self.eta, [0.0; L]),
+        };
+        let mut tau = [0.0; L];
+        for l in 0..L {
+            let fluid = 0.5 + 3.0 * eta0 / rho[l];
+            let yielded = q[l] * fluid / (q[l] - 2.0 * s0[l]);
+            let t = if s0[l] <= 0.0 {
+                fluid
+            } else if q[l] > 2.0 * s0[l] {
+                yielded
+            } else {
+                self.tau_max
+            };
+            let t = if t.is_nan() { self.tau_max } else { t };
+            tau[l] = t.clamp(self.tau_min, self.tau_max);
+        }
+        tau
+    }
+
     /// tau = 1/2 + 3 (eta / rho + C gamma_dot), clamped to [tau_min, tau_max].
     pub fn relaxation_time(&self, rho: f64, p: f64, gamma_dot: f64, u_sq: f64) -> f64 {
         let nu = self.apparent_viscosity(rho, p, gamma_dot, u_sq) / rho + self.smagorinsky * gamma_dot;
@@ -212,6 +246,29 @@ mod tests {
         let sigma = (1.0 - 0.5 / tau) * q / 2.0;
         assert!((sigma - (r.yield_stress + r.eta * gd)).abs() < 1e-9 * sigma, "{sigma} vs {}", r.yield_stress + r.eta * gd);
         assert_eq!(r.relaxation_time_of_flux(rho, 0.0, 1.9 * r.yield_stress, 0.0, 0.6), 1e9);
+    }
+
+    /// The lanes give each node's tau of the node-by-node function to the bit, on both
+    /// sides of the yield surface, at zero pressure and at NaN.
+    #[test]
+    fn relaxation_time_in_lanes_is_the_node_function() {
+        for m in [RheologyModel::Newtonian, RheologyModel::Bingham, RheologyModel::Frictional, RheologyModel::Voellmy, RheologyModel::MuI] {
+            let r = base(m);
+            let rho = [1.0, 1.0003, 0.9999, 1.002, 1.0, f64::NAN, 1.0001, 1.05];
+            let q = [0.0, 1e-7, 3e-4, 2e-6, 0.2, 1e-5, f64::NAN, 4e-5];
+            let u_sq = [0.0, 1e-6, 4e-6, 0.0, 1e-4, 0.0, 1e-8, 2e-3];
+            let tau_prev = [0.6, 1.8, 0.5001, 1.0, 0.9, 0.7, 1.2, 0.51];
+            for start in [0, 4] {
+                let lane = |a: [f64; 8]| -> [f64; 4] { std::array::from_fn(|l| a[start + l]) };
+                let pressure = |l: usize| lattice_pressure(rho[start + l]);
+                let lanes = r.relaxation_time_of_flux_lanes(lane(rho), pressure, lane(q), lane(u_sq), lane(tau_prev));
+                for l in 0..4 {
+                    let i = start + l;
+                    let one = r.relaxation_time_of_flux(rho[i], lattice_pressure(rho[i]), q[i], u_sq[i], tau_prev[i]);
+                    assert_eq!(lanes[l].to_bits(), one.to_bits(), "{m:?}, node {i}: {} vs {one}", lanes[l]);
+                }
+            }
+        }
     }
 
     #[test]

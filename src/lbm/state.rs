@@ -300,9 +300,53 @@ impl Around {
                 f(i, Source::Node((self.n as isize + o) as usize));
             }
         } else {
+            // on a face or a periodic seam: each axis's step by -1 and +1 taken once
+            let edge = self.edge_offsets(topo);
             for (i, c) in C.iter().enumerate().skip(1) {
-                f(i, topo.step(self.pos, [sign * c[0], sign * c[1], sign * c[2]]));
+                f(i, self.edge_step(topo, &edge, [sign * c[0], sign * c[1], sign * c[2]]));
             }
+        }
+    }
+
+    /// Per axis, the index offset of a step by -1 and by +1 from this node (across a
+    /// periodic seam, to the other side), or None where the step leaves through a wall or
+    /// slip face.
+    #[inline(always)]
+    fn edge_offsets(&self, topo: &Topology) -> [[Option<isize>; 2]; 3] {
+        std::array::from_fn(|a| {
+            let (p, n, s) = (self.pos[a], topo.dims[a] as isize, self.strides[a]);
+            let periodic = |face: usize| topo.boundaries[2 * a + face] == crate::config::BoundaryKind::Periodic;
+            let down = if p >= 1 { Some(-s) } else { periodic(0).then_some((n - 1) * s) };
+            let up = if (p as isize) + 1 < n { Some(s) } else { periodic(1).then_some(-(n - 1) * s) };
+            [down, up]
+        })
+    }
+
+    /// [`Topology::step`] by `d` with the offsets of [`Around::edge_offsets`].
+    #[inline(always)]
+    fn edge_step(&self, topo: &Topology, edge: &[[Option<isize>; 2]; 3], d: [i32; 3]) -> Source {
+        let mut off = 0;
+        let mut out = [false; 3];
+        let mut any = false;
+        let mut slip = true;
+        for a in 0..3 {
+            if d[a] == 0 {
+                continue;
+            }
+            let up = usize::from(d[a] > 0);
+            match edge[a][up] {
+                Some(o) => off += o,
+                None => {
+                    out[a] = true;
+                    any = true;
+                    slip &= topo.boundaries[2 * a + up] == crate::config::BoundaryKind::Slip;
+                }
+            }
+        }
+        if any {
+            Source::Face { out, slip }
+        } else {
+            Source::Node((self.n as isize + off) as usize)
         }
     }
 }
@@ -372,4 +416,39 @@ pub fn receivers(topo: &Topology, flags: &[u32], n: usize) -> usize {
         }
     });
     k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::BoundaryKind::{Periodic, Slip, Wall};
+
+    /// The neighbour walks of every node, on faces and periodic seams included, give the
+    /// sources of [`Topology::step`]: lattices one to six nodes wide, walls, slip faces and
+    /// periodic pairs on each axis.
+    #[test]
+    fn neighbour_walks_give_the_steps_of_the_topology() {
+        let faces = [
+            [Wall, Wall, Periodic, Periodic, Wall, Wall],
+            [Periodic; 6],
+            [Slip, Wall, Periodic, Periodic, Slip, Slip],
+            [Wall, Slip, Wall, Slip, Periodic, Periodic],
+            [Wall; 6],
+        ];
+        for dims in [[5, 1, 4], [3, 2, 3], [1, 1, 1], [4, 3, 5], [2, 1, 6], [6, 4, 1]] {
+            for boundaries in faces {
+                let topo = Topology { dims, boundaries };
+                for n in 0..topo.len() {
+                    let here = topo.around(n);
+                    let mut seen = 0;
+                    here.each_upstream(&topo, |i, s| {
+                        assert_eq!(s, topo.step(here.pos, [-C[i][0], -C[i][1], -C[i][2]]), "{dims:?} {boundaries:?} node {n} upstream {i}");
+                        seen += 1;
+                    });
+                    here.each_downstream(&topo, |i, s| assert_eq!(s, topo.step(here.pos, C[i]), "{dims:?} {boundaries:?} node {n} downstream {i}"));
+                    assert_eq!(seen, Q - 1);
+                }
+            }
+        }
+    }
 }

@@ -345,13 +345,11 @@ fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [
         k(r.newtonian_tau())
     } else {
         let q = norm_of_flux(&pi);
-        Lanes::from_fn(|l| {
-            let pr = match input.pressure {
-                Some(pb) => pb[n[l]],
-                None => lattice_pressure(rho.0[l]),
-            };
-            r.relaxation_time_of_flux(rho.0[l], pr, q.0[l], usq.0[l], c[l].tau)
-        })
+        let pressure = |l: usize| match input.pressure {
+            Some(pb) => pb[n[l]],
+            None => lattice_pressure(rho.0[l]),
+        };
+        Lanes(r.relaxation_time_of_flux_lanes(rho.0, pressure, q.0, usq.0, std::array::from_fn(|l| c[l].tau)))
     };
     let tau_b = p.bulk_tau.map(k).unwrap_or(tau);
     let j_neq = force_density.map(|f| k(-0.5) * f);
