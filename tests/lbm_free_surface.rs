@@ -189,10 +189,11 @@ fn stream_cases() -> Vec<String> {
 /// `stream_collide` collides groups of four nodes together (`LANES`): every node's
 /// populations, state and link forces are those of `stream_collide_node` alone, bit for
 /// bit, at walls, slip faces, an obstacle, the surface and in the bulk, for BGK and the
-/// regularised collision, constant and per-node tau.
+/// regularised collision, constant and per-node tau; the nodes deep in the material
+/// (`mark_deep`) stream without reading their sources' types there.
 #[test]
 fn nodes_collided_in_groups_are_nodes_collided_alone() {
-    use granflow::lbm::cpu::stream_collide::{stream_collide, stream_collide_node, StreamInput};
+    use granflow::lbm::cpu::stream_collide::{mark_deep, stream_collide, stream_collide_node, StreamInput};
     use granflow::lbm::tiles::Tiles;
     use std::sync::atomic::AtomicU32;
     for text in stream_cases() {
@@ -203,13 +204,18 @@ fn nodes_collided_in_groups_are_nodes_collided_alone() {
         eprintln!("lattice {:?}: {} active nodes", lat.topo.dims, nodes.len());
         let marks = |n: usize| (0..n).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
         let (mark_a, mark_b) = (marks(lat.flags.len()), marks(lat.flags.len()));
-        let input = |mark| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark), exchange: true };
+        // the grouped pass takes the deep nodes' short streaming, the node-by-node one never
+        let mut deep = vec![false; lat.flags.len()];
+        mark_deep(&lat.topo, &lat.flags, &nodes, &mut deep);
+        let deep_nodes = deep.iter().filter(|&&d| d).count();
+        assert!(deep_nodes > 50, "only {deep_nodes} deep nodes: a weak test");
+        let input = |mark, deep| StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(mark), exchange: true, deep };
         let (mut fa, mut ca, mut la) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
-        stream_collide(p, &lat.topo, &input(&mark_a[..]), &nodes, &mut fa, &mut ca, &mut la);
+        stream_collide(p, &lat.topo, &input(&mark_a[..], Some(&deep[..])), &nodes, &mut fa, &mut ca, &mut la);
         let (mut fb, mut cb, mut lb) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
         for &n in &nodes {
             let n = n as usize;
-            stream_collide_node(p, &lat.topo, &input(&mark_b[..]), n, &mut fb[n], &mut cb[n], &mut lb[n]);
+            stream_collide_node(p, &lat.topo, &input(&mark_b[..], None), n, &mut fb[n], &mut cb[n], &mut lb[n]);
         }
         let streamed = nodes.iter().filter(|&&n| matches!(lat.flags[n as usize] & 3, 1 | 2)).count();
         assert!(streamed > 100, "only {streamed} nodes stream: a weak test");
@@ -246,11 +252,11 @@ fn the_exchange_folded_into_stream_collide_is_the_exchange_pass_to_the_bit() {
         let (mut fa, mut ca, mut la) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
         surface_exchange(p, &lat.topo, &lat.f, &lat.flags, &lat.surface, &nodes, &mut ca);
         let exchanged = ca.iter().zip(&lat.cell).filter(|(a, b)| a.mass != b.mass).count();
-        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_a[..]), exchange: false };
+        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_a[..]), exchange: false, deep: None };
         stream_collide(p, &lat.topo, &input, &nodes, &mut fa, &mut ca, &mut la);
         // folded in
         let (mut fb, mut cb, mut lb) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
-        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_b[..]), exchange: true };
+        let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: Some(&mark_b[..]), exchange: true, deep: None };
         stream_collide(p, &lat.topo, &input, &nodes, &mut fb, &mut cb, &mut lb);
         let interface = nodes.iter().filter(|&&n| lat.flags[n as usize] & 3 == 1).count();
         eprintln!("lattice {:?}: {interface} interface cells, {exchanged} with a mass exchange", lat.topo.dims);

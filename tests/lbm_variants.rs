@@ -26,7 +26,7 @@ fn each_variant_gives_the_pass_with_every_part_compiled_in() {
         let (mark_v, mark_a, mark_n) = (marks(), marks(), marks());
         let run = |pass: &dyn Fn(&StreamInput, &mut [[f64; 19]], &mut [CellState], &mut [[f64; 6]]), mark: &[AtomicU32]| {
             let (mut f, mut c, mut l) = (lat.f.clone(), lat.cell.clone(), lat.force.clone());
-            let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: p.free_surface.then_some(mark), exchange: p.free_surface };
+            let input = StreamInput { f: &lat.f, flags: &lat.flags, surface: &lat.surface, pressure: None, mark: p.free_surface.then_some(mark), exchange: p.free_surface, deep: None };
             pass(&input, &mut f, &mut c, &mut l);
             (f, c, l)
         };

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::cpu::macroscopic::{macroscopic, NodeFields};
 use super::cpu::overburden::{self, overburden};
-use super::cpu::stream_collide::{stream_collide, StreamInput};
+use super::cpu::stream_collide::{mark_deep, stream_collide, StreamInput};
 use super::cpu::stream_collide_plain::{stream_collide_plain, stream_collide_plain_twice, PlainLattice, PlainParams, Sweep};
 use super::cpu::surface_convert::surface_convert;
 use super::cpu::surface_exchange::surface_exchange;
@@ -101,6 +101,9 @@ pub struct CpuLbm {
     types_changed: bool,
     /// The receiver counts `surface_finalize` keeps between steps that change no type.
     receivers: ReceiverCounts,
+    /// Which active nodes are deep in the material ([`mark_deep`] of the current types;
+    /// empty without a free surface).
+    deep: Vec<bool>,
     seconds: [f64; 6],
 }
 
@@ -123,7 +126,16 @@ impl CpuLbm {
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, receivers: ReceiverCounts::default(), seconds: [0.0; 6] }
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, receivers: ReceiverCounts::default(), deep: Vec::new(), seconds: [0.0; 6] }.marked_deep()
+    }
+
+    /// `self` with the deep nodes of its active tiles marked (free surface only).
+    fn marked_deep(mut self) -> Self {
+        if self.params.free_surface {
+            self.deep = vec![false; self.state.flags.len()];
+            mark_deep(&self.state.topo, &self.state.flags, self.tiles.nodes(), &mut self.deep);
+        }
+        self
     }
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
@@ -155,7 +167,8 @@ impl CpuLbm {
         if k >= 1 {
             let pressure = (!pressure.is_empty()).then_some(&pressure[..]);
             let mark = p.free_surface.then_some(&self.mark[..]);
-            let input = StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark, exchange };
+            let deep = (!self.deep.is_empty()).then_some(&self.deep[..]);
+            let input = StreamInput { f: &s.f, flags: &s.flags, surface: &s.surface, pressure, mark, exchange, deep };
             timed(0, &mut || stream_collide(p, &topo, &input, nodes, &mut self.f_next, &mut s.cell, &mut s.force));
         }
         if !p.free_surface {
@@ -214,6 +227,7 @@ impl CpuLbm {
                 self.state.flags[n as usize] = self.flags_next[n as usize];
             }
             self.tiles.rebuild(&self.state.flags);
+            mark_deep(&self.state.topo, &self.state.flags, self.tiles.nodes(), &mut self.deep);
         }
         std::mem::swap(&mut self.state.f, &mut self.f_next);
     }

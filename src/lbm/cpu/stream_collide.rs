@@ -34,6 +34,22 @@ pub struct StreamInput<'a> {
     /// before (the CPU step does; the bits are those of the two passes, which the tests
     /// check). Off: the mass holds the exchange already.
     pub exchange: bool,
+    /// Per node, whether it is liquid, away from the faces, with 18 liquid sources
+    /// ([`mark_deep`] of `flags`): such nodes stream without looking at their sources'
+    /// types (the same result). None: every node's sources are looked at.
+    pub deep: Option<&'a [bool]>,
+}
+
+/// Mark in `deep` each node of `nodes` that is liquid, lies away from every face and
+/// periodic seam, and whose 18 sources are all liquid (a node deep in the material: its
+/// streaming reads no gas, no wall and no interface). Types change in few steps (about 2%
+/// of the column's), so the CPU step marks them again only after a step that changed one.
+pub fn mark_deep(topo: &Topology, flags: &[u32], nodes: &[u32], deep: &mut [bool]) {
+    for &n in nodes {
+        let n = n as usize;
+        let liquid = |s: usize| flags[s] & TYPE_MASK == LIQUID;
+        deep[n] = liquid(n) && topo.around(n).upstream_offsets().is_some_and(|off| off[1..].iter().all(|&o| liquid((n as isize + o) as usize)));
+    }
 }
 
 /// One step of streaming and collision for every liquid and interface node, writing the
@@ -91,7 +107,8 @@ fn stream_group<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput
         let n: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
         let mut fd = [Lanes::splat(0.0); Q];
         let mut pulled: [Pulled; LANES] = Default::default();
-        if !pull_bulk::<S, LANES>(topo, input, n, &mut fd, &mut pulled) {
+        let deep = S::FREE_SURFACE && input.deep.is_some_and(|d| n.iter().all(|&n| d[n]));
+        if !pull_bulk::<S, LANES>(topo, input, n, deep, &mut fd, &mut pulled) {
             for l in 0..LANES {
                 // SAFETY: each node of the list is visited once (NodeSlice)
                 pulled[l] = pull::<S, LANES>(p, topo, input, n[l], unsafe { c.at(n[l]) }.u, &mut fd, l);
@@ -238,11 +255,13 @@ pub fn pull<S: Switches, const L: usize>(p: &LbmParams, topo: &Topology, input: 
 /// directions in the same order as [`pull`] (a neighbour that is not interface adds 0 to
 /// the fill and link sums, which leaves them as they are: they start at +0 and never
 /// become -0). Returns false when the nodes are not such, with `fd` and `out` partly
-/// written (for [`pull`] to write again).
+/// written (for [`pull`] to write again). With `deep` (every node deep, [`mark_deep`]) the
+/// sources' types are not read: every source is liquid, so the sums of fill and interface
+/// links stay 0 and only the excess mass is gathered.
 #[inline(always)]
-fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], fd: &mut [Lanes<L>; Q], out: &mut [Pulled; L]) -> bool {
+fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, n: [usize; L], deep: bool, fd: &mut [Lanes<L>; Q], out: &mut [Pulled; L]) -> bool {
     let typed = S::FREE_SURFACE || S::OBSTACLES;
-    if typed && n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
+    if typed && !deep && n.iter().any(|&n| input.flags[n] & TYPE_MASK != LIQUID) {
         return false;
     }
     let first = topo.around(n[0]);
@@ -263,6 +282,27 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
         }
     }
     let (f, flags, surface) = (input.f.as_ptr(), input.flags.as_ptr(), input.surface.as_ptr());
+    if S::FREE_SURFACE && deep {
+        let mut excess = [0.0; L];
+        fd[0] = Lanes::from_fn(|l| input.f[n[l]][0]);
+        for i in 1..Q {
+            let s: [usize; L] = std::array::from_fn(|l| (n[l] as isize + off[i]) as usize);
+            // SAFETY: every source is inside the lattice (above)
+            unsafe {
+                for l in 0..L {
+                    excess[l] += (*surface.add(s[l])).massex;
+                }
+                fd[i] = Lanes::from_fn(|l| (*f.add(s[l]))[i]);
+            }
+        }
+        // every source is liquid: a liquid neighbour other than the node itself is any
+        // source at a nonzero offset (the same for every node away from the faces)
+        let saw_liquid = off[1..].iter().any(|&o| o != 0);
+        for l in 0..L {
+            out[l] = Pulled { excess: excess[l], saw_liquid, ..Pulled::default() };
+        }
+        return true;
+    }
     let mut fluid = true;
     let mut excess = [0.0; L];
     let mut saw_liquid = [false; L];
