@@ -69,6 +69,39 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
     }
 }
 
+/// The CPU step's shortcuts (the exchange folded into `stream_collide`, `surface_convert`
+/// left out in a step where `surface_mark` marked no cell) give the step with every pass
+/// run, bit for bit: 1500 steps of two collapses, most of whose steps convert nothing.
+#[test]
+fn the_steps_shortcuts_are_the_step_with_every_pass() {
+    use granflow::lbm::state::{GAS, TYPE_MASK};
+    let cases = [
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
+    ];
+    for text in cases {
+        let (p, lat) = scene(&config(&text));
+        let mut short = granflow::lbm::step::CpuLbm::new(p.clone(), lat.clone());
+        let mut every = granflow::lbm::step::CpuLbm::new(p, lat);
+        for step in 0..1500 {
+            short.step();
+            every.step_every_pass();
+            let (a, b) = (&short.state, &every.state);
+            assert_eq!(a.flags, b.flags, "step {step}: types");
+            for n in 0..a.flags.len() {
+                assert_eq!(a.cell[n], b.cell[n], "step {step}, node {n}: state");
+                assert_eq!(a.surface[n], b.surface[n], "step {step}, node {n}: fill and excess");
+                if a.flags[n] & TYPE_MASK != GAS {
+                    assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
+                }
+            }
+        }
+        assert!(short.conversions_skipped() > 100, "only {} steps skipped the conversions", short.conversions_skipped());
+        assert_eq!(every.conversions_skipped(), 0);
+        eprintln!("{} of 1500 steps without a marked cell", short.conversions_skipped());
+    }
+}
+
 #[test]
 fn mass_conserved_to_1e6_over_10000_steps_of_a_collapsing_column() {
     let l = config(&collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"));

@@ -101,6 +101,8 @@ pub struct CpuLbm {
     types_changed: bool,
     /// The receiver counts `surface_finalize` keeps between steps that change no type.
     receivers: ReceiverCounts,
+    /// Steps in which `surface_convert` did not run (no cell marked).
+    conversions_skipped: u64,
     /// Which active nodes are deep in the material ([`mark_deep`] of the current types;
     /// empty without a free surface).
     deep: Vec<bool>,
@@ -126,7 +128,7 @@ impl CpuLbm {
         let flags_next = state.flags.clone();
         let mark = (0..state.flags.len()).map(|_| std::sync::atomic::AtomicU32::new(0)).collect();
         let pressure = if overburden::runs(&params) { vec![0.0; state.flags.len()] } else { Vec::new() };
-        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, receivers: ReceiverCounts::default(), deep: Vec::new(), seconds: [0.0; 6] }.marked_deep()
+        Self { params, state, f_next, flags_next, mark, pressure, tiles, types_changed: true, receivers: ReceiverCounts::default(), deep: Vec::new(), conversions_skipped: 0, seconds: [0.0; 6] }.marked_deep()
     }
 
     /// `self` with the deep nodes of its active tiles marked (free surface only).
@@ -140,12 +142,15 @@ impl CpuLbm {
 
     /// Run the first `k` passes of [`STAGES`] (all that the scene runs for `k` >= 4), timed,
     /// `overburden` and `surface_exchange` first where they run (with `stream_collide`),
-    /// without swapping the buffers. With `fold_exchange` `stream_collide` takes the
-    /// interface mass exchange into its streaming instead ([`StreamInput::exchange`]: one
-    /// walk over the neighbours instead of two, the same bits). Returns the mark words as
+    /// without swapping the buffers. With `shortcuts` (the step's own, not the per-pass
+    /// comparison's) `stream_collide` takes the interface mass exchange into its streaming
+    /// instead ([`StreamInput::exchange`]: one walk over the neighbours instead of two, the
+    /// same bits), and `surface_convert` does not run when `surface_mark` marked no cell:
+    /// then no type changes, and the new types are the types already (both arrays agree
+    /// on the active nodes at the start of a step, [`CpuLbm::step`]). Returns the mark words as
     /// `surface_mark` left them (before `surface_finalize` clears them) when `keep_marks`,
     /// else an empty vector.
-    fn run_stages(&mut self, k: usize, keep_marks: bool, fold_exchange: bool) -> Vec<u32> {
+    fn run_stages(&mut self, k: usize, keep_marks: bool, shortcuts: bool) -> Vec<u32> {
         let p = &self.params;
         let s = &mut self.state;
         let topo = s.topo;
@@ -160,7 +165,7 @@ impl CpuLbm {
         if k >= 1 && !pressure.is_empty() {
             timed(4, &mut || overburden(p, &topo, &s.flags, &s.surface, pressure));
         }
-        let exchange = p.free_surface && fold_exchange;
+        let exchange = p.free_surface && shortcuts;
         if k >= 1 && p.free_surface && !exchange {
             timed(5, &mut || surface_exchange(p, &topo, &s.f, &s.flags, &s.surface, nodes, &mut s.cell));
         }
@@ -174,13 +179,17 @@ impl CpuLbm {
         if !p.free_surface {
             return marks;
         }
+        let mut marked = true;
         if k >= 2 {
-            timed(1, &mut || surface_mark(p, &topo, &s.flags, &s.cell, nodes, &self.mark));
+            timed(1, &mut || marked = surface_mark(p, &topo, &s.flags, &s.cell, nodes, &self.mark));
         }
         if keep_marks {
             marks = self.mark.iter().map(|m| m.load(std::sync::atomic::Ordering::Relaxed)).collect();
         }
-        if k >= 3 {
+        if k >= 3 && shortcuts && !marked {
+            self.types_changed = false;
+            self.conversions_skipped += 1;
+        } else if k >= 3 {
             let mut changed = true;
             timed(2, &mut || changed = surface_convert(&topo, &s.flags, &self.mark, nodes, &mut self.flags_next, &mut self.f_next, &mut s.cell));
             self.types_changed = changed;
@@ -222,6 +231,24 @@ impl CpuLbm {
     /// nothing, and the tiles are rebuilt from the types alone.
     pub fn step(&mut self) {
         self.run_stages(STAGES.len(), false, true);
+        self.make_current();
+    }
+
+    /// [`CpuLbm::step`] with every pass run as the per-pass comparison runs it (the
+    /// exchange on its own, `surface_convert` in every step): the reference of the step's
+    /// shortcuts (tests).
+    pub fn step_every_pass(&mut self) {
+        self.run_stages(STAGES.len(), false, false);
+        self.make_current();
+    }
+
+    /// Steps in which `surface_convert` did not run because no cell was marked.
+    pub fn conversions_skipped(&self) -> u64 {
+        self.conversions_skipped
+    }
+
+    /// The new state becomes current (the end of [`CpuLbm::step`]).
+    fn make_current(&mut self) {
         if self.params.free_surface && self.types_changed {
             for &n in self.tiles.nodes() {
                 self.state.flags[n as usize] = self.flags_next[n as usize];

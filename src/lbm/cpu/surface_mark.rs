@@ -1,7 +1,7 @@
 //! CPU twin of `surface_mark` in `shaders/lbm/surface.wgsl`: which interface cells fill or
 //! empty after the mass exchange (physics.md 2.4), told to their neighbours.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use crate::lbm::tiles::for_each_node;
 
@@ -28,7 +28,9 @@ pub const STRAY_FILL: f64 = 0.1;
 /// returns there: `surface_convert`). A marked cell sets `NEAR_FILL` or
 /// `NEAR_EMPTY` in the mark words of its 18 neighbours (atomic OR: the GPU does the same),
 /// so that the conversion pass reads only its own word.
-pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], nodes: &[u32], mark: &[AtomicU32]) {
+/// Returns whether it marked a cell (when none, no type changes in this step).
+pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellState], nodes: &[u32], mark: &[AtomicU32]) -> bool {
+    let marked = AtomicBool::new(false);
     for_each_node(nodes, |n| {
         if flags[n] & TYPE_MASK != INTERFACE {
             return;
@@ -68,6 +70,7 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
             return;
         };
         mark[n].fetch_or(m, Ordering::Relaxed);
+        marked.store(true, Ordering::Relaxed);
         let near = if m == MARK_FILL { NEAR_FILL } else { NEAR_EMPTY };
         here.each_downstream(topo, |_, s| {
             if let Source::Node(s) = s {
@@ -75,4 +78,5 @@ pub fn surface_mark(p: &LbmParams, topo: &Topology, flags: &[u32], cell: &[CellS
             }
         });
     });
+    marked.into_inner()
 }
