@@ -16,6 +16,28 @@ fn mass_is_conserved_step_by_step_in_a_collapse() {
     }
 }
 
+/// A collapse in a box with walls, and one with a periodic pair (40 x 30 x 10 nodes).
+fn two_collapses() -> [String; 2] {
+    [
+        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
+        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
+    ]
+}
+
+/// Types, node state, fill and excess of every node, and the populations of every node that
+/// is not gas, equal to the bit.
+fn assert_same_state(a: &granflow::lbm::state::Lattice, b: &granflow::lbm::state::Lattice, step: usize) {
+    use granflow::lbm::state::{GAS, TYPE_MASK};
+    assert_eq!(a.flags, b.flags, "step {step}: types");
+    for n in 0..a.flags.len() {
+        assert_eq!(a.cell[n], b.cell[n], "step {step}, node {n}: state");
+        assert_eq!(a.surface[n], b.surface[n], "step {step}, node {n}: fill and excess");
+        if a.flags[n] & TYPE_MASK != GAS {
+            assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
+        }
+    }
+}
+
 /// The active tiles give the dense step's result bit for bit: a collapse in a box with a
 /// wall, a periodic pair and a thin periodic axis, and a droplet that detaches (material
 /// leaves tiles, which go inactive, and reaches new ones). After every step the receiver
@@ -23,7 +45,7 @@ fn mass_is_conserved_step_by_step_in_a_collapse() {
 /// types at every liquid node, on both.
 #[test]
 fn active_tiles_give_the_dense_result_bit_for_bit() {
-    use granflow::lbm::state::{receivers, GAS, LIQUID, TYPE_MASK};
+    use granflow::lbm::state::{receivers, LIQUID, TYPE_MASK};
     let kept_counts_hold = |s: &granflow::lbm::step::CpuLbm, step: usize| {
         let counts = s.receiver_counts().expect("counted in the first step");
         for n in 0..s.state.flags.len() {
@@ -32,11 +54,7 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
             }
         }
     };
-    let cases = [
-        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
-        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
-    ];
-    for text in cases {
+    for text in two_collapses() {
         let l = config(&text);
         let (p, lat) = scene(&l);
         let mut tiled = granflow::lbm::step::CpuLbm::new(p.clone(), lat.clone());
@@ -52,15 +70,7 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
             steps_without_change += usize::from(before == tiled.state.flags);
             kept_counts_hold(&tiled, step);
             kept_counts_hold(&dense, step);
-            let (a, b) = (&tiled.state, &dense.state);
-            assert_eq!(a.flags, b.flags, "step {step}: types");
-            for n in 0..a.flags.len() {
-                assert_eq!(a.cell[n], b.cell[n], "step {step}, node {n}: state");
-                assert_eq!(a.surface[n], b.surface[n], "step {step}, node {n}: fill and excess");
-                if a.flags[n] & TYPE_MASK != GAS {
-                    assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
-                }
-            }
+            assert_same_state(&tiled.state, &dense.state, step);
             changed |= tiled.tile_counts().0 != active0;
         }
         assert!(changed, "the active tiles never followed the material");
@@ -74,27 +84,14 @@ fn active_tiles_give_the_dense_result_bit_for_bit() {
 /// run, bit for bit: 1500 steps of two collapses, most of whose steps convert nothing.
 #[test]
 fn the_steps_shortcuts_are_the_step_with_every_pass() {
-    use granflow::lbm::state::{GAS, TYPE_MASK};
-    let cases = [
-        collapse(40, 30, 10, 20, "model = \"frictional\"\nviscosity = 0.01\nfriction_coefficient = 0.35"),
-        collapse(40, 30, 10, 20, "model = \"newtonian\"\nviscosity = 0.05").replace("[lbm]\n", "[lbm]\nboundaries = [\"periodic\", \"periodic\", \"periodic\", \"periodic\", \"wall\", \"wall\"]\n"),
-    ];
-    for text in cases {
+    for text in two_collapses() {
         let (p, lat) = scene(&config(&text));
         let mut short = granflow::lbm::step::CpuLbm::new(p.clone(), lat.clone());
         let mut every = granflow::lbm::step::CpuLbm::new(p, lat);
         for step in 0..1500 {
             short.step();
             every.step_every_pass();
-            let (a, b) = (&short.state, &every.state);
-            assert_eq!(a.flags, b.flags, "step {step}: types");
-            for n in 0..a.flags.len() {
-                assert_eq!(a.cell[n], b.cell[n], "step {step}, node {n}: state");
-                assert_eq!(a.surface[n], b.surface[n], "step {step}, node {n}: fill and excess");
-                if a.flags[n] & TYPE_MASK != GAS {
-                    assert_eq!(a.f[n], b.f[n], "step {step}, node {n}: populations");
-                }
-            }
+            assert_same_state(&short.state, &every.state, step);
         }
         assert!(short.conversions_skipped() > 100, "only {} steps skipped the conversions", short.conversions_skipped());
         assert_eq!(every.conversions_skipped(), 0);
