@@ -276,11 +276,7 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
     // once here, so that the loads below need no check of their own
     let len = topo.len();
     assert!(input.f.len() == len && input.flags.len() == len && input.surface.len() == len);
-    for l in 0..L {
-        for i in 1..Q {
-            debug_assert!((n[l] as isize + off[i]) >= 0 && ((n[l] as isize + off[i]) as usize) < len);
-        }
-    }
+    debug_assert!(n.iter().all(|&n| off.iter().all(|&o| (0..len as isize).contains(&(n as isize + o)))));
     let (f, flags, surface) = (input.f.as_ptr(), input.flags.as_ptr(), input.surface.as_ptr());
     if S::FREE_SURFACE && deep {
         let mut excess = [0.0; L];
@@ -342,6 +338,7 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
 /// Guo forcing; writes the populations `fo`, the node state `c` and the link forces `fl`.
 /// The lanes run the same operations as one node alone ([`crate::lbm::lanes`]).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn collide<S: Switches, const L: usize>(p: &LbmParams, input: &StreamInput, n: [usize; L], fd: &[Lanes<L>; Q], pulled: &[Pulled; L], fo: [&mut [f64; Q]; L], c: [&mut CellState; L], fl: [&mut [f64; 6]; L]) {
     let ty = n.map(|n| if S::FREE_SURFACE || S::OBSTACLES { input.flags[n] & TYPE_MASK } else { LIQUID });
     let fill_self = n.map(|n| if S::FREE_SURFACE { input.surface[n].fill } else { 1.0 });
