@@ -144,38 +144,20 @@ impl Rheology {
     /// the overburden).
     #[inline(always)]
     pub fn relaxation_time_of_flux(&self, rho: f64, p: f64, q: f64, u_sq: f64, tau_prev: f64) -> f64 {
-        let (eta0, s0) = match self.model {
-            RheologyModel::Newtonian => (self.eta, 0.0),
-            RheologyModel::Bingham => (self.eta, self.yield_stress),
-            RheologyModel::Frictional => (self.eta, p * self.tan_phi),
-            RheologyModel::Voellmy => (0.0, p * self.tan_phi + rho * self.g_over_xi * u_sq),
-            RheologyModel::MuI => return self.relaxation_time(rho, p, 1.5 * q / (rho * tau_prev), u_sq),
-        };
-        if self.smagorinsky > 0.0 || self.previous_tau {
-            return self.relaxation_time(rho, p, 1.5 * q / (rho * tau_prev), u_sq);
-        }
-        let tau = if s0 <= 0.0 {
-            0.5 + 3.0 * eta0 / rho
-        } else if q > 2.0 * s0 {
-            q * (0.5 + 3.0 * eta0 / rho) / (q - 2.0 * s0)
-        } else {
-            self.tau_max
-        };
-        if tau.is_nan() {
-            return self.tau_max;
-        }
-        tau.clamp(self.tau_min, self.tau_max)
+        self.relaxation_time_of_flux_lanes([rho], |_| p, [q], [u_sq], [tau_prev])[0]
     }
 
-    /// [`Rheology::relaxation_time_of_flux`] of `L` nodes at once, with the pressure of
-    /// node `l` given by `pressure(l)`: the exact laws (Bingham, frictional, Voellmy,
-    /// Newtonian) lane by lane with selects instead of branches, so that the divisions of
-    /// all lanes run together; the same operations per lane, so the same bits. mu(I),
-    /// Smagorinsky and `tau_scheme = "previous"` go node by node.
+    /// [`Rheology::relaxation_time_of_flux`] of `L` nodes at once (that function is this one
+    /// with one lane), with the pressure of node `l` given by `pressure(l)`: the exact laws
+    /// (Bingham, frictional, Voellmy, Newtonian) lane by lane with selects instead of
+    /// branches, so that the divisions of all lanes run together; the same operations in
+    /// every lane, so each node gets the same bits in any group. mu(I), Smagorinsky and
+    /// `tau_scheme = "previous"` go node by node.
     #[inline(always)]
     pub fn relaxation_time_of_flux_lanes<const L: usize>(&self, rho: [f64; L], pressure: impl Fn(usize) -> f64, q: [f64; L], u_sq: [f64; L], tau_prev: [f64; L]) -> [f64; L] {
         if self.model == RheologyModel::MuI || self.smagorinsky > 0.0 || self.previous_tau {
-            return std::array::from_fn(|l| self.relaxation_time_of_flux(rho[l], pressure(l), q[l], u_sq[l], tau_prev[l]));
+            // gamma_dot with the previous step's tau
+            return std::array::from_fn(|l| self.relaxation_time(rho[l], pressure(l), 1.5 * q[l] / (rho[l] * tau_prev[l]), u_sq[l]));
         }
         let p: [f64; L] = std::array::from_fn(&pressure);
         let (eta0, s0): (f64, [f64; L]) = match self.model {
@@ -248,8 +230,8 @@ mod tests {
         assert_eq!(r.relaxation_time_of_flux(rho, 0.0, 1.9 * r.yield_stress, 0.0, 0.6), 1e9);
     }
 
-    /// The lanes give each node's tau of the node-by-node function to the bit, on both
-    /// sides of the yield surface, at zero pressure and at NaN.
+    /// Four lanes give each node the tau it gets alone, to the bit, on both sides of the
+    /// yield surface, at zero pressure and at NaN.
     #[test]
     fn relaxation_time_in_lanes_is_the_node_function() {
         for m in [RheologyModel::Newtonian, RheologyModel::Bingham, RheologyModel::Frictional, RheologyModel::Voellmy, RheologyModel::MuI] {
