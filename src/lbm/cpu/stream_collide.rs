@@ -70,6 +70,9 @@ pub fn stream_collide(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes
 /// [`stream_collide`] compiled with the parts `S`: a part that `S` leaves out must be off in
 /// `p` (with [`AllParts`] every part is taken or not at run time, as `p` says).
 pub fn stream_collide_with<S: Switches>(p: &LbmParams, topo: &Topology, input: &StreamInput, nodes: &[u32], f_out: &mut [[f64; Q]], cell: &mut [CellState], force: &mut [[f64; 6]]) {
+    // the whole lattice in every array the bulk pull reads without a bounds check
+    let len = topo.len();
+    assert!(input.f.len() == len && input.flags.len() == len && input.surface.len() == len, "stream_collide: arrays of another lattice");
     let out = Out { fo: NodeSlice::new(f_out), c: NodeSlice::new(cell), fl: NodeSlice::new(force) };
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
@@ -272,10 +275,10 @@ fn pull_bulk<S: Switches, const L: usize>(topo: &Topology, input: &StreamInput, 
     if !along_row && n[1..].iter().any(|&n| topo.around(n).upstream_offsets().is_none()) {
         return false;
     }
-    // every source lies inside the lattice (the nodes are away from the faces): checked
-    // once here, so that the loads below need no check of their own
+    // every source lies inside the lattice (the nodes are away from the faces, and the
+    // arrays hold the whole lattice: checked once per pass in `stream_collide_with`), so the
+    // loads below need no check of their own
     let len = topo.len();
-    assert!(input.f.len() == len && input.flags.len() == len && input.surface.len() == len);
     debug_assert!(n.iter().all(|&n| off.iter().all(|&o| (0..len as isize).contains(&(n as isize + o)))));
     let (f, flags, surface) = (input.f.as_ptr(), input.flags.as_ptr(), input.surface.as_ptr());
     if S::FREE_SURFACE && deep {
