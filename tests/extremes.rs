@@ -149,7 +149,7 @@ fn max_speed(s: &granflow::dem::step::CpuDem) -> f64 {
     (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max)
 }
 
-/// The small pile settled for 0.5 s, then left alone for 10 s (Verlet at cr 0.03, the
+/// The small pile settled for 0.5 s, then left alone for 10 s (Verlet at cr 0.05, the
 /// column's setting), with rolling resistance and without: the energy does not grow after
 /// settling (each 0.5 s it stays below the settled value plus 1e-6 of E_pot), and with
 /// rolling resistance every grain creeps below 1 mm/s over the last second.
@@ -158,7 +158,7 @@ fn a_settled_pile_left_for_10_s_creeps_below_1_mm_s_and_gains_no_energy() {
     for (rolling, t_end) in [(0.02, 10.0), (0.0, 5.0)] {
         let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
             c.integrator = Integrator::Verlet;
-            c.critical_ratio = 0.03;
+            c.critical_ratio = 0.05;
             c.rolling_coefficient = rolling;
         });
         let (mut s, dt) = small_pile(p);

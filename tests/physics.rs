@@ -314,10 +314,9 @@ fn pile_comes_to_rest_with_two_corrector_iterations() {
 /// iterations). Explicit Verlet creeps there, as LIGGGHTS's does on the column with the
 /// dashpot on (../shared/peers/liggghts), and Gear with implicit damping and one
 /// correction is unstable (its first-order set holds only to lambda dt < 1,
-/// `tests/gear.rs`). At cr 0.04 a floor of ~4e-9 remains, at 0.05 ~4e-8 with bursts to
-/// 1e-4 (README, "Speed against accuracy"): the tangential spring-dashpot of k_t = k_n,
-/// whose slip mode the per-grain damping rates see only in part (with k_t = 2/7 k_n the
-/// pile rests at 0.05, 1.3e-11).
+/// `tests/gear.rs`). This one pile is no measure of Verlet's largest step: at cr 0.04 and
+/// 0.05 it keeps a floor of 1e-9 to 1e-8 and slips once (an avalanche at 20 mm/s near 0.5 s),
+/// as other piles do at cr 0.02 and 0.03 ([`verlet_piles_rest_at_cr_0_05_and_creep_at_0_1`]).
 #[test]
 fn pile_rests_with_verlet_at_cr_0_03_not_with_gear() {
     use granflow::config::Integrator::{Gear, Verlet};
@@ -332,6 +331,41 @@ fn pile_rests_with_verlet_at_cr_0_03_not_with_gear() {
     assert!(verlet.1 < 2.0 * verlet.0 + 1e-15, "Verlet: the energy must not grow at rest: {verlet:?}");
     assert!(explicit.1 > 1e3 * verlet.1, "explicit Verlet was expected to creep: {explicit:?}");
     assert!(gear.1 > 1e-6, "Gear with one correction was expected unstable at cr 0.03: {gear:?}");
+}
+
+/// Verlet with implicit damping at the column's critical ratio 0.05: four piles (seeds 0-3
+/// of `small_pile_seeded`) settle and are at rest after 2 s, every grain slower than 0.1
+/// mm/s at 1.9 s and at 2 s; at cr 0.1 a pile keeps creeping. A pile may slip while it
+/// settles at any step (an avalanche of up to 20-26 mm/s in some seeds, near 0.5-2 s, at cr
+/// 0.02 as at 0.05), so the check is at the end. Measured over the same four seeds, the
+/// largest grain speed at 2 s [mm/s]:
+/// cr 0.02: 0.0002, 0.0014, 0.043, 2.7 (mid-slip); 0.03: 0.0004, 0.0087, 0.0026, 0.0003;
+/// 0.05: 0.0004, 0.0000, 0.026, 0.0002; 0.06: at most 0.032; 0.07: 0.015, 0.015, 0.11, 0.004;
+/// 0.08: 0.008, 0.12, 0.027, 0.016; 0.1: 0.36, 0.12, 0.40, 5.3 (0.1-1 mm/s all along).
+#[test]
+fn verlet_piles_rest_at_cr_0_05_and_creep_at_0_1() {
+    // the largest grain speed [m/s] of pile `k` at 1.9 s and at 2 s
+    let settle = |cr: f64, k: u64| {
+        let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| {
+            c.integrator = granflow::config::Integrator::Verlet;
+            c.critical_ratio = cr;
+            c.implicit_damping = true;
+        });
+        let (mut s, dt) = common::small_pile_seeded(p, k);
+        let speed = |s: &granflow::dem::step::CpuDem| (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max);
+        s.advance((1.9 / dt) as u64).unwrap();
+        let before = speed(&s);
+        s.advance((0.1 / dt) as u64).unwrap();
+        (before, speed(&s))
+    };
+    for k in 0..4 {
+        let (before, end) = settle(0.05, k);
+        eprintln!("cr 0.05, pile {k}: largest grain speed {:.4} mm/s at 1.9 s, {:.4} mm/s at 2 s", before * 1e3, end * 1e3);
+        assert!(before.max(end) < 1e-4, "cr 0.05, pile {k}: a grain moves at {:.3} mm/s after 1.9 s", before.max(end) * 1e3);
+    }
+    let creeping = (0..4).map(|k| settle(0.1, k)).find(|&(_, end)| end > 1e-4);
+    eprintln!("cr 0.1: largest grain speeds at 1.9 and 2 s {creeping:?} m/s");
+    assert!(creeping.is_some(), "at cr 0.1 a pile was expected to keep creeping above 0.1 mm/s");
 }
 
 /// The force on an obstacle is the sum of what the grains exert on it: a grain resting on

@@ -129,10 +129,15 @@ pub fn small_column_sets(dir: &std::path::Path) -> Vec<String> {
 /// 2.205 mm in a 13.2 x 2.4 mm cell with walls and floor, under gravity, reproducible.
 /// Returns the solver and its step [s].
 pub fn small_pile(p: DemParams) -> (CpuDem, f64) {
+    small_pile_seeded(p, 0)
+}
+
+/// [`small_pile`] with the radii and offsets drawn from seed number `k` (0: `small_pile`'s).
+pub fn small_pile_seeded(p: DemParams, k: u64) -> (CpuDem, f64) {
     let size = [0.0132, 0.0024, 0.03];
     let geom = Geometry::domain_box(size, [true, true, true, true, true, false], 0.35);
     let mut list = Vec::new();
-    let mut seed = 12345u64;
+    let mut seed = 12345u64 + 7919 * k;
     let mut rnd = || {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
