@@ -201,9 +201,14 @@ fn main() -> ExitCode {
                 let limits = accuracy::parse_request(request)?;
                 let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sweeps");
                 let found = granflow::config::find(config)?;
-                let c = match accuracy::find_table(&found, accuracy_from.as_deref(), &shipped)? {
-                    Some(table) => accuracy::choose(&accuracy::read_table(&table)?, &table, &limits)?,
-                    None => {
+                let tables = accuracy::find_tables(&found, accuracy_from.as_deref(), &shipped)?;
+                let c = match tables.as_slice() {
+                    [(table, _)] => accuracy::choose(&accuracy::read_tables(&tables)?, table, &limits)?,
+                    [_, ..] => {
+                        let names: Vec<String> = tables.iter().filter_map(|(t, _)| t.file_name()).map(|n| n.to_string_lossy().to_string()).collect();
+                        accuracy::choose(&accuracy::read_tables(&tables)?, &shipped.join(format!("{{{}}}", names.join(","))), &limits)?
+                    }
+                    [] => {
                         // no sweep: two short runs on coarser lattices (LBM only)
                         let l0 = load(config, &set)?;
                         let plan = accuracy::probe_plan(&l0)?;
@@ -393,6 +398,7 @@ fn main() -> ExitCode {
                 backend: spec.backend.clone(),
                 keys: keys.clone(),
                 outputs: spec.outputs.clone(),
+                set: spec.set.iter().map(|(k, v)| (k.clone(), v.to_string())).collect(),
             };
             granflow::output::atomic::write_bytes(&out.join("sweep.json"), serde_json::to_string_pretty(&record).unwrap_or_default().as_bytes())?;
             print!("{}", std::fs::read_to_string(out.join("sweep.md")).unwrap_or_default());

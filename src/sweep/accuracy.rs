@@ -8,8 +8,9 @@
 //! requested limit the one of the least mean wall time is chosen; when none is, the run is
 //! refused with the smallest errors the sweep reaches.
 //!
-//! The sweep: `--accuracy-from` (a sweep folder or its `sweep.csv`), else a shipped
-//! table of `docs/sweeps/` whose `.json` names this config file (`base`).
+//! The sweep: `--accuracy-from` (a sweep folder or its `sweep.csv`), else every shipped
+//! table of `docs/sweeps/` whose `.json` names this config file (`base`), read as one
+//! ([`read_tables`]: a table's fixed keys, its sweep's `[set]`, belong to its settings).
 //!
 //! Without a sweep, an LBM scene is probed ([`probe_plan`], [`choose_from_probe`]): two
 //! short runs on lattices 4 and 2 times coarser than the config's (diffusive scaling, dt ~
@@ -97,13 +98,21 @@ pub struct SweepRecord {
     pub keys: Vec<String>,
     /// The outputs of the table.
     pub outputs: Vec<String>,
+    /// The keys the sweep held fixed for every run (its `[set]`), as (key, value written as
+    /// TOML): part of every setting of the table.
+    #[serde(default)]
+    pub set: Vec<(String, String)>,
 }
 
 /// A sweep table (`sweep.csv`): the swept keys, the outputs and the finished runs.
 #[derive(Debug, Clone, Default)]
 pub struct Table {
-    /// Swept keys (the columns between `run` and `seed`).
+    /// Swept keys (the columns between `run` and `seed`), and the keys a table read with
+    /// it held fixed ([`read_tables`]).
     pub keys: Vec<String>,
+    /// Per key: whether a table swept it (a key only held fixed is applied only where the
+    /// settings differ in it).
+    pub swept: Vec<bool>,
     /// Output columns (after `steps_per_simulated_s`).
     pub outputs: Vec<String>,
     /// Finished runs: key values (as written), wall time [s], steps per simulated second,
@@ -119,7 +128,7 @@ pub fn read_table(path: &Path) -> Result<Table> {
     let head: Vec<&str> = lines.next().ok_or_else(|| bad("empty"))?.split(',').collect();
     let at = |name: &str| head.iter().position(|h| *h == name).ok_or_else(|| bad(&format!("no column {name}")));
     let (seed, status, wall, fine) = (at("seed")?, at("status")?, at("wall_s")?, at("steps_per_simulated_s")?);
-    let mut t = Table { keys: head[1..seed].iter().map(|s| s.to_string()).collect(), outputs: head[fine + 1..].iter().map(|s| s.to_string()).collect(), rows: Vec::new() };
+    let mut t = Table { keys: head[1..seed].iter().map(|s| s.to_string()).collect(), swept: vec![true; seed - 1], outputs: head[fine + 1..].iter().map(|s| s.to_string()).collect(), rows: Vec::new() };
     for line in lines.filter(|l| !l.trim().is_empty()) {
         let c: Vec<&str> = line.split(',').collect();
         if c.len() != head.len() {
@@ -137,20 +146,24 @@ pub fn read_table(path: &Path) -> Result<Table> {
     Ok(t)
 }
 
-/// The table to choose from: `given` (a sweep folder or a `sweep.csv`), else the shipped
-/// table of `docs/sweeps/` made for the config file `config`; None when there is neither.
-pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result<Option<PathBuf>> {
+/// The tables to choose from, each with its record where there is one: `given` (a sweep
+/// folder or a `sweep.csv`), else every shipped table of `docs/sweeps/` made for the config
+/// file `config` (sorted by name), which [`read_tables`] reads as one; empty when there is
+/// neither.
+pub fn find_tables(config: &Path, given: Option<&Path>, shipped: &Path) -> Result<Vec<(PathBuf, Option<SweepRecord>)>> {
     let name = config.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     if let Some(g) = given {
         let csv = if g.is_dir() { g.join("sweep.csv") } else { g.to_path_buf() };
         let record = csv.with_file_name("sweep.json");
+        let mut r = None;
         if let Ok(text) = std::fs::read_to_string(&record) {
-            let r: SweepRecord = serde_json::from_str(&text).map_err(|e| Error::Input(format!("{}: {e}", record.display())))?;
-            if r.base != name {
-                return Err(Error::Config(format!("--accuracy-from {}: that sweep ran {}, not {name}", g.display(), r.base)));
+            let rec: SweepRecord = serde_json::from_str(&text).map_err(|e| Error::Input(format!("{}: {e}", record.display())))?;
+            if rec.base != name {
+                return Err(Error::Config(format!("--accuracy-from {}: that sweep ran {}, not {name}", g.display(), rec.base)));
             }
+            r = Some(rec);
         }
-        return Ok(Some(csv));
+        return Ok(vec![(csv, r)]);
     }
     let mut found = Vec::new();
     if let Ok(entries) = std::fs::read_dir(shipped) {
@@ -159,14 +172,55 @@ pub fn find_table(config: &Path, given: Option<&Path>, shipped: &Path) -> Result
             if p.extension().is_some_and(|x| x == "json") {
                 if let Some(r) = std::fs::read_to_string(&p).ok().and_then(|t| serde_json::from_str::<SweepRecord>(&t).ok()) {
                     if r.base == name && p.with_extension("csv").exists() {
-                        found.push(p.with_extension("csv"));
+                        found.push((p.with_extension("csv"), Some(r)));
                     }
                 }
             }
         }
     }
-    found.sort();
-    Ok(found.into_iter().next())
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(found)
+}
+
+/// The tables `tables` ([`find_tables`]) read as one: a setting is the values of every key
+/// that a table swept or held fixed (its record's `set`), and "" (the config's own value)
+/// for a key a table neither swept nor set; an output a table lacks is NaN there. So a
+/// shipped sweep with Gear's `[set]` and one of the config as it is give distinct settings,
+/// and the same setting in two tables pools its runs.
+pub fn read_tables(tables: &[(PathBuf, Option<SweepRecord>)]) -> Result<Table> {
+    let mut read = Vec::new();
+    for (csv, record) in tables {
+        read.push((read_table(csv)?, record.as_ref().map(|r| r.set.clone()).unwrap_or_default()));
+    }
+    let mut merged = Table::default();
+    for (t, set) in &read {
+        for k in set.iter().map(|(k, _)| k).chain(&t.keys) {
+            if !merged.keys.contains(k) {
+                merged.keys.push(k.clone());
+                merged.swept.push(false);
+            }
+        }
+        for k in &t.keys {
+            let at = merged.keys.iter().position(|x| x == k).expect("added above");
+            merged.swept[at] = true;
+        }
+        for o in &t.outputs {
+            if !merged.outputs.contains(o) {
+                merged.outputs.push(o.clone());
+            }
+        }
+    }
+    for (t, set) in &read {
+        for (values, wall, fine, outs) in &t.rows {
+            let value = |k: &String| match t.keys.iter().position(|x| x == k) {
+                Some(i) => values[i].clone(),
+                None => set.iter().find(|(x, _)| x == k).map(|(_, v)| v.clone()).unwrap_or_default(),
+            };
+            let out = |o: &String| t.outputs.iter().position(|x| x == o).map_or(f64::NAN, |i| outs[i]);
+            merged.rows.push((merged.keys.iter().map(value).collect(), *wall, *fine, merged.outputs.iter().map(out).collect()));
+        }
+    }
+    Ok(merged)
 }
 
 /// The two probe runs of an LBM scene: (unit_length, unit_time) 4 and 2 times coarser in
@@ -323,7 +377,11 @@ pub fn choose(t: &Table, table: &Path, request: &[Limit]) -> Result<Choice> {
             .collect()
     };
     let within = |s: &Vec<String>| errors(s).iter().zip(request).all(|(e, l)| e.is_finite() && *e <= l.value);
-    let pairs = |s: &Vec<String>| t.keys.iter().cloned().zip(s.iter().cloned()).collect::<Vec<_>>();
+    // what a setting applies: the swept keys and the fixed keys in which the settings
+    // differ (a key that every table held alike is the scene the sweep studied, not a
+    // choice), where it gives a value ("" leaves the config's own)
+    let varies: Vec<bool> = (0..t.keys.len()).map(|k| t.swept.get(k).copied().unwrap_or(true) || settings.iter().any(|s| s[k] != settings[0][k])).collect();
+    let pairs = |s: &Vec<String>| t.keys.iter().zip(s).zip(&varies).filter(|((_, v), &vary)| vary && !v.is_empty()).map(|((k, v), _)| (k.clone(), v.clone())).collect::<Vec<_>>();
     let Some(best) = settings.iter().filter(|s| within(s)).min_by(|a, b| wall(a).total_cmp(&wall(b))) else {
         let least: Vec<String> = cols
             .iter()
@@ -371,6 +429,7 @@ mod tests {
         let row = |cr: &str, wall: f64, fine: f64, h: f64, l: f64| (vec![cr.to_string()], wall, fine, vec![h, l]);
         Table {
             keys: vec!["dem.critical_ratio".into()],
+            swept: vec![true],
             outputs: vec!["H_f".into(), "L_f".into()],
             rows: vec![
                 row("0.01", 100.0, 4.0, 0.0640, 0.180),
@@ -381,6 +440,43 @@ mod tests {
                 row("0.05", 20.0, 1.0, 0.0720, 0.204),
             ],
         }
+    }
+
+    /// Two tables of one config, one of them with a `[set]` (as the shipped Gear sweep of
+    /// the column): read as one, the set becomes part of its settings, the other table's
+    /// settings leave those keys to the config, the same setting in both pools its runs, and
+    /// a chosen setting carries its table's set.
+    #[test]
+    fn tables_read_together_keep_each_tables_fixed_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        let head = "run,dem.critical_ratio,seed,status,wall_s,steps_per_simulated_s,H_f,L_f\n";
+        let gear = dir.path().join("gear.csv");
+        std::fs::write(&gear, format!("{head}a,0.005,1,finished,300,16,0.0640,0.180\na,0.005,2,finished,300,16,0.0642,0.181\n")).unwrap();
+        let verlet = dir.path().join("verlet.csv");
+        std::fs::write(&verlet, format!("{head}b,0.05,1,finished,20,1,0.0650,0.184\nb,0.05,2,finished,20,1,0.0652,0.186\nb,0.005,1,finished,90,8,0.0600,0.170\n")).unwrap();
+        let record = |set: Vec<(String, String)>| SweepRecord { base: "column.toml".into(), backend: "cpu".into(), keys: vec!["dem.critical_ratio".into()], outputs: vec!["H_f".into(), "L_f".into()], set };
+        let fixed = vec![("dem.integrator".to_string(), "\"gear\"".to_string()), ("dem.corrector_iterations".to_string(), "2".to_string())];
+        let t = read_tables(&[(gear, Some(record(fixed.clone()))), (verlet, Some(record(Vec::new())))]).unwrap();
+        assert_eq!(t.keys, vec!["dem.integrator", "dem.corrector_iterations", "dem.critical_ratio"]);
+        assert_eq!(t.rows[0].0, vec!["\"gear\"", "2", "0.005"]);
+        assert_eq!(t.rows[2].0, vec!["", "", "0.05"]);
+        // Verlet at 0.005 is not Gear at 0.005
+        assert_eq!(t.rows[4].0, vec!["", "", "0.005"]);
+        // tight: only Gear at 0.005 (the finest), with its set
+        let c = choose(&t, Path::new("t"), &parse_request("H=0.2mm").unwrap()).unwrap();
+        let mut want = fixed.clone();
+        want.push(("dem.critical_ratio".into(), "0.005".into()));
+        assert_eq!(c.setting, want);
+        assert_eq!(c.finest, want);
+        // loose: Verlet at 0.05, without the Gear keys
+        let c = choose(&t, Path::new("t"), &parse_request("H=2mm,L=1cm").unwrap()).unwrap();
+        assert_eq!(c.setting, vec![("dem.critical_ratio".to_string(), "0.05".to_string())]);
+        assert_eq!(c.settings, 3);
+        // one table whose set every setting shares (the scene it studied): only the swept
+        // key is applied
+        let t = read_tables(&[(dir.path().join("verlet.csv"), Some(record(vec![("scene.rows".into(), "5".into())])))]).unwrap();
+        let c = choose(&t, Path::new("t"), &parse_request("H=6mm,L=2cm").unwrap()).unwrap();
+        assert_eq!(c.setting, vec![("dem.critical_ratio".to_string(), "0.05".to_string())]);
     }
 
     #[test]
