@@ -203,10 +203,11 @@ fn main() -> ExitCode {
                 let found = granflow::config::find(config)?;
                 let tables = accuracy::find_tables(&found, accuracy_from.as_deref(), &shipped)?;
                 let c = match tables.as_slice() {
-                    [(table, _)] => accuracy::choose(&accuracy::read_tables(&tables)?, table, &limits)?,
                     [_, ..] => {
+                        // the table, or the shipped tables read together as `docs/sweeps/{a.csv,b.csv}`
                         let names: Vec<String> = tables.iter().filter_map(|(t, _)| t.file_name()).map(|n| n.to_string_lossy().to_string()).collect();
-                        accuracy::choose(&accuracy::read_tables(&tables)?, &shipped.join(format!("{{{}}}", names.join(","))), &limits)?
+                        let label = if tables.len() == 1 { tables[0].0.clone() } else { shipped.join(format!("{{{}}}", names.join(","))) };
+                        accuracy::choose(&accuracy::read_tables(&tables)?, &label, &limits)?
                     }
                     [] => {
                         // no sweep: two short runs on coarser lattices (LBM only)

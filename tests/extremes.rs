@@ -144,11 +144,6 @@ fn stiffness_from_x0_01_to_x100_settles_the_pile() {
     }
 }
 
-/// The largest grain speed [m/s].
-fn max_speed(s: &granflow::dem::step::CpuDem) -> f64 {
-    (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max)
-}
-
 /// The small pile settled for 0.5 s, then left alone for 10 s (Verlet at cr 0.05, the
 /// column's setting), with rolling resistance and without: the energy does not grow after
 /// settling (each 0.5 s it stays below the settled value plus 1e-6 of E_pot), and with

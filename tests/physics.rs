@@ -352,11 +352,10 @@ fn verlet_piles_rest_at_cr_0_05_and_creep_at_0_1() {
             c.implicit_damping = true;
         });
         let (mut s, dt) = common::small_pile_seeded(p, k);
-        let speed = |s: &granflow::dem::step::CpuDem| (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max);
         s.advance((1.9 / dt) as u64).unwrap();
-        let before = speed(&s);
+        let before = common::max_speed(&s);
         s.advance((0.1 / dt) as u64).unwrap();
-        (before, speed(&s))
+        (before, common::max_speed(&s))
     };
     for k in 0..4 {
         let (before, end) = settle(0.05, k);

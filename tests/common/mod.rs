@@ -154,6 +154,11 @@ pub fn small_pile_seeded(p: DemParams, k: u64) -> (CpuDem, f64) {
     (cpu(p, geom, size, grains(&list)), dt)
 }
 
+/// The largest grain speed of a solver [m/s].
+pub fn max_speed(s: &CpuDem) -> f64 {
+    (0..s.grains.len()).map(|i| s.grains.vel(i).length()).fold(0.0, f64::max)
+}
+
 /// Kinetic (translation and rotation) and potential energy (above z = 0, gravity 9.81
 /// m/s^2 along -z) of a solver's grains [J].
 pub fn energies(s: &CpuDem) -> (f64, f64) {
