@@ -22,8 +22,12 @@ use crate::config::BoundaryKind;
 use crate::lbm::lattice::{add_times, cu_of, each_pair, opp, C, CF, Q, W};
 use crate::lbm::state::{CellState, Lattice, Surface, Topology};
 
-/// Nodes of a row collided together.
-pub const LANES: usize = 16;
+/// Nodes of a row collided together: one 64-byte cache line of each direction's array.
+/// Measured on the 2-core Zen 3 build machine (`bench` of the 128^3 box, two threads,
+/// interleaved, six runs each): 8 nodes 91.9 MLUPS median (87.3-95.7), 16 nodes 82.3
+/// (80.1-84.2), 4 nodes 68.8, 32 nodes slower than 16; the box runs as fast at 32^3, which
+/// fits the level-3 cache, so the kernel is bound by its work per block, not by memory.
+pub const LANES: usize = 8;
 
 /// The parameters of the plain step (lattice units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -427,10 +431,11 @@ fn row<const EVEN: bool, const FORCED: bool>(p: &PlainParams, topo: &Topology, s
 
 /// Slots ahead of the block being read that the even step asks the cache for (its reads are
 /// the sweep's only ones from memory: 19 streams that cross a 4 KiB page every few rows,
-/// where the hardware prefetcher starts again). One block ahead is about 200 ns of work on
-/// one thread, more than the memory's latency, and keeps 38 lines in flight; four blocks
-/// ahead (152 lines, more than a core's level-1 miss buffers hold) were 10% slower at
-/// 128^3 on two threads (docs/validation.md, "LBM: throughput").
+/// where the hardware prefetcher starts again). One block ahead is about 100 ns of work on
+/// one thread, about the memory's latency; two blocks ahead of blocks of 8 nodes were no
+/// faster (89.8 against 91.9 MLUPS, 128^3, two threads), and four blocks of 16 nodes ahead
+/// (152 lines, more than a core's level-1 miss buffers hold) 10% slower than one
+/// (docs/validation.md, "LBM: throughput").
 const PREFETCH_AHEAD: usize = LANES;
 
 /// Prefetch the two cache lines of the block at slot `k` into level 1, if below `end`.
