@@ -11,6 +11,12 @@
 //! touching ones go through the lanes, the last few through `pair_force`. Specialised for
 //! the linear law with static friction; other laws and the viscous friction take the
 //! scalar function for every pair.
+//!
+//! The lanes are any [`Lane`]: `wide`'s `f64x4` (two SSE2 halves in a portable build) or,
+//! where the processor has AVX2 (detected at run time), one 256-bit register ([`avx::F64x4`]);
+//! both run the same IEEE operations, so they give the same bits.
+
+use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
 
 use glam::DVec3;
 use wide::f64x4;
@@ -24,18 +30,168 @@ use crate::dem::state::Grains;
 /// Pairs evaluated side by side.
 pub const LANES: usize = 4;
 
-type L = f64x4;
+/// Four f64 lanes and the operations the contact kernels take of them: IEEE arithmetic per
+/// lane, comparisons that give all-ones or all-zero lanes, and a choice by such a mask.
+pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+    /// `v` in every lane.
+    fn splat(v: f64) -> Self;
+    /// The lanes `v[0..4]`.
+    fn from_array(v: [f64; LANES]) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [f64; LANES];
+    /// Square root per lane.
+    fn sqrt(self) -> Self;
+    /// `self > o` per lane (false where either is NaN).
+    fn simd_gt(self, o: Self) -> Self;
+    /// `self <= o` per lane (false where either is NaN).
+    fn simd_le(self, o: Self) -> Self;
+    /// Per lane of the mask `self`: `a` where set, else `b`.
+    fn select(self, a: Self, b: Self) -> Self;
+    /// The smaller of `self` and `o` per lane; `self` where `o` is NaN (`wide`'s `min`).
+    fn min(self, o: Self) -> Self;
+}
+
+impl Lane for f64x4 {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        f64x4::splat(v)
+    }
+    #[inline(always)]
+    fn from_array(v: [f64; LANES]) -> Self {
+        f64x4::from(v)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        f64x4::to_array(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64x4::sqrt(self)
+    }
+    #[inline(always)]
+    fn simd_gt(self, o: Self) -> Self {
+        f64x4::simd_gt(self, o)
+    }
+    #[inline(always)]
+    fn simd_le(self, o: Self) -> Self {
+        f64x4::simd_le(self, o)
+    }
+    #[inline(always)]
+    fn select(self, a: Self, b: Self) -> Self {
+        f64x4::select(self, a, b)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        f64x4::min(self, o)
+    }
+}
+
+/// The lanes as one AVX register, for the kernels compiled with AVX2 ([`lanes_apply`],
+/// [`wall_forces`]): the intrinsics `wide` takes in a build for AVX, operation for operation.
+#[cfg(target_arch = "x86_64")]
+pub mod avx {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
+
+    use super::{Lane, LANES};
+
+    /// Four f64 in a 256-bit register. Its operations are only called from functions
+    /// compiled with AVX2 (`#[target_feature(enable = "avx2")]`, after run-time detection):
+    /// they are inlined there.
+    #[derive(Clone, Copy)]
+    pub struct F64x4(__m256d);
+
+    macro_rules! binary {
+        ($tr:ident, $f:ident, $op:ident) => {
+            impl $tr for F64x4 {
+                type Output = Self;
+                #[inline(always)]
+                fn $f(self, o: Self) -> Self {
+                    // SAFETY: only reached from code compiled with AVX2 (see the type)
+                    Self(unsafe { $op(self.0, o.0) })
+                }
+            }
+        };
+    }
+    binary!(Add, add, _mm256_add_pd);
+    binary!(Sub, sub, _mm256_sub_pd);
+    binary!(Mul, mul, _mm256_mul_pd);
+    binary!(Div, div, _mm256_div_pd);
+    binary!(BitOr, bitor, _mm256_or_pd);
+
+    impl Neg for F64x4 {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            // `wide`'s negation: the sign bit flipped
+            Self(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
+    impl Not for F64x4 {
+        type Output = Self;
+        #[inline(always)]
+        fn not(self) -> Self {
+            Self(unsafe { _mm256_xor_pd(self.0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))) })
+        }
+    }
+
+    impl Lane for F64x4 {
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            Self(unsafe { _mm256_set1_pd(v) })
+        }
+        #[inline(always)]
+        fn from_array(v: [f64; LANES]) -> Self {
+            Self(unsafe { _mm256_loadu_pd(v.as_ptr()) })
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; LANES] {
+            let mut v = [0.0; LANES];
+            unsafe { _mm256_storeu_pd(v.as_mut_ptr(), self.0) };
+            v
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            Self(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn simd_gt(self, o: Self) -> Self {
+            Self(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn simd_le(self, o: Self) -> Self {
+            Self(unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn select(self, a: Self, b: Self) -> Self {
+            Self(unsafe { _mm256_blendv_pd(b.0, a.0, self.0) })
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            // `_mm256_min_pd(a, b)` is `a < b ? a : b`: where `o` is NaN it gives `o`, so
+            // those lanes take `self`, as `wide` does
+            unsafe {
+                let nan = _mm256_cmp_pd::<_CMP_UNORD_Q>(o.0, o.0);
+                Self(_mm256_blendv_pd(_mm256_min_pd(self.0, o.0), self.0, nan))
+            }
+        }
+    }
+}
 
 /// A vector per lane, by component.
 #[derive(Clone, Copy)]
-struct V3 {
+struct V3<L> {
     x: L,
     y: L,
     z: L,
 }
 
-impl V3 {
-    const ZERO: Self = Self { x: L::ZERO, y: L::ZERO, z: L::ZERO };
+impl<L: Lane> V3<L> {
+    #[inline(always)]
+    fn zero() -> Self {
+        Self { x: L::splat(0.0), y: L::splat(0.0), z: L::splat(0.0) }
+    }
 
     #[inline(always)]
     fn new(v: [DVec3; LANES]) -> Self {
@@ -90,20 +246,37 @@ pub fn lanes_cover(p: &DemParams) -> bool {
 /// whether each touches (`flags`), the results of those that do, and the new springs (zero
 /// where a pair does not touch; its result is then left as it was). Where [`lanes_cover`]
 /// holds, the touching pairs are collected in `touching` (scratch, kept between calls so
-/// that a step allocates nothing) and evaluated `LANES` at a time; otherwise every pair by
-/// the scalar [`pair_force`]. All slices are as long.
+/// that a step allocates nothing) and evaluated `LANES` at a time, in AVX2 registers where
+/// the processor has them; otherwise every pair by the scalar [`pair_force`]. All slices
+/// are as long.
 #[allow(clippy::too_many_arguments)]
-pub fn lanes_apply(
-    p: &DemParams,
-    g: &Grains,
-    pairs: &[[u32; 2]],
-    constants: &[PairConstants],
-    old: &[DVec3],
-    results: &mut [PairForce],
-    flags: &mut [bool],
-    new: &mut [DVec3],
-    touching: &mut Vec<u32>,
-) {
+pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    lanes_apply_in(avx2(), p, g, pairs, constants, old, results, flags, new, touching)
+}
+
+/// [`lanes_apply`] in `wide`'s portable lanes whatever the processor has (the tests compare
+/// both widths).
+#[allow(clippy::too_many_arguments)]
+pub fn lanes_apply_portable(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    lanes_apply_in(false, p, g, pairs, constants, old, results, flags, new, touching)
+}
+
+/// Whether the processor has AVX2 (detected once; the result is cached by the standard
+/// library).
+#[inline]
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn lanes_apply_in(wide_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
     if !lanes_cover(p) {
         for k in 0..pairs.len() {
             let r = pair_force(p, g, pairs[k], &constants[k], old[k]);
@@ -115,6 +288,31 @@ pub fn lanes_apply(
         }
         return;
     }
+    #[cfg(target_arch = "x86_64")]
+    if wide_lanes {
+        // SAFETY: the processor has AVX2 (`avx2`)
+        return unsafe { touching_pairs_avx2(p, g, pairs, constants, old, results, flags, new, touching) };
+    }
+    let _ = wide_lanes;
+    touching_pairs::<f64x4>(p, g, pairs, constants, old, results, flags, new, touching)
+}
+
+/// [`touching_pairs`] compiled for AVX2, in [`avx::F64x4`] lanes.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn touching_pairs_avx2(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    touching_pairs::<avx::F64x4>(p, g, pairs, constants, old, results, flags, new, touching)
+}
+
+/// The lanes part of [`lanes_apply`]: mark the touching pairs, evaluate them `LANES` at a
+/// time in lanes `L`, the last few by [`pair_force`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
     touching.clear();
     for (k, &[i, j]) in pairs.iter().enumerate() {
         let (_, dist2) = separation(g, i as usize, j as usize);
@@ -131,7 +329,7 @@ pub fn lanes_apply(
     let rolling = p.rolling_on();
     for ks in touching[..whole].chunks_exact(LANES) {
         let ks: [usize; LANES] = std::array::from_fn(|l| ks[l] as usize);
-        let (r, e) = if rolling { block::<true>(p, g, pairs, constants, old, ks) } else { block::<false>(p, g, pairs, constants, old, ks) };
+        let (r, e) = if rolling { block::<L, true>(p, g, pairs, constants, old, ks) } else { block::<L, false>(p, g, pairs, constants, old, ks) };
         for l in 0..LANES {
             (results[ks[l]], new[ks[l]]) = (r[l], e[l]);
         }
@@ -144,12 +342,12 @@ pub fn lanes_apply(
 
 /// `pair_force` of the touching pairs `ks`, as its scalar code does it.
 #[inline(always)]
-fn block<const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES]) -> ([PairForce; LANES], [DVec3; LANES]) {
+fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES]) -> ([PairForce; LANES], [DVec3; LANES]) {
     let i = ks.map(|k| pairs[k][0] as usize);
     let j = ks.map(|k| pairs[k][1] as usize);
     let k = ks.map(|k| &constants[k]);
     let lanes = |f: &dyn Fn(usize) -> f64| L::from_array(std::array::from_fn(f));
-    let xi0 = V3::new(i.map(|i| g.x[i][0]));
+    let xi0 = V3::<L>::new(i.map(|i| g.x[i][0]));
     let xj0 = V3::new(j.map(|j| g.x[j][0]));
     let xj1 = V3::new(j.map(|j| g.x[j][1]));
     let wi = V3::new(i.map(|i| g.w[i][0]));
@@ -162,13 +360,13 @@ fn block<const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], con
     let d = xj0.sub(xi0);
     let dist = d.dot(d).sqrt();
     let xi = reach - dist;
-    let n = d.scale(L::ONE / dist);
+    let n = d.scale(L::splat(1.0) / dist);
     let u_partner = xj1.scale(L::splat(p.inv_dt)).add(wj.cross(n.scale(-rj)));
     let c = contact_lanes(p, g, i, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::new(ks.map(|k| old[k])));
 
     // `pair_force`
     let arm = n.cross(c.force.add(n.scale(c.f_n)));
-    let (rolling, c_r) = if ROLLING { rolling_lanes(p, wi.sub(wj), c.f_n, lanes(&|l| k[l].r_eff), lanes(&|l| k[l].inv_j_i + k[l].inv_j_j)) } else { (V3::ZERO, L::ZERO) };
+    let (rolling, c_r) = if ROLLING { rolling_lanes(p, wi.sub(wj), c.f_n, lanes(&|l| k[l].r_eff), lanes(&|l| k[l].inv_j_i + k[l].inv_j_j)) } else { (V3::zero(), L::splat(0.0)) };
     let (force, arm, rolling, spring) = (c.force.get(), arm.get(), rolling.get(), c.spring.get());
     let (c_n, c_t, c_r) = (c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
     let r = std::array::from_fn(|l| PairForce {
@@ -183,14 +381,14 @@ fn block<const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], con
 }
 
 /// The coefficients of four contacts, by lane.
-struct LaneCoefficients {
+struct LaneCoefficients<L> {
     k_n: L,
     c_n: L,
     k_t: L,
     c_t: L,
 }
 
-impl LaneCoefficients {
+impl<L: Lane> LaneCoefficients<L> {
     #[inline(always)]
     fn new(c: [Coefficients; LANES]) -> Self {
         Self { k_n: L::from_array(c.map(|c| c.k_n)), c_n: L::from_array(c.map(|c| c.c_n)), k_t: L::from_array(c.map(|c| c.k_t)), c_t: L::from_array(c.map(|c| c.c_t)) }
@@ -198,11 +396,11 @@ impl LaneCoefficients {
 }
 
 /// What `contact_force` returns, by lane.
-struct LaneForce {
-    force: V3,
-    moment: V3,
+struct LaneForce<L> {
+    force: V3<L>,
+    moment: V3<L>,
     f_n: L,
-    spring: V3,
+    spring: V3<L>,
     c_n: L,
     c_t: L,
 }
@@ -213,8 +411,8 @@ struct LaneForce {
 /// does them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_lanes(p: &DemParams, g: &Grains, i: [usize; LANES], n: V3, xi: L, k: &LaneCoefficients, u_partner: V3, mu: L, eps0: V3) -> LaneForce {
-    let zero = L::ZERO;
+fn contact_lanes<L: Lane>(p: &DemParams, g: &Grains, i: [usize; LANES], n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
+    let zero = L::splat(0.0);
     let ri = L::from_array(i.map(|i| g.radius[i]));
     let xi1 = V3::new(i.map(|i| g.x[i][1]));
     let wi = V3::new(i.map(|i| g.w[i][0]));
@@ -256,14 +454,14 @@ fn contact_lanes(p: &DemParams, g: &Grains, i: [usize; LANES], n: V3, xi: L, k: 
 /// `rolling_moment` by lane: relative angular velocities `w_rel`, normal forces, levers
 /// `a_r` and `1/J_1 + 1/J_2`.
 #[inline(always)]
-fn rolling_lanes(p: &DemParams, w_rel: V3, f_n: L, a_r: L, inv_j: L) -> (V3, L) {
-    let zero = L::ZERO;
+fn rolling_lanes<L: Lane>(p: &DemParams, w_rel: V3<L>, f_n: L, a_r: L, inv_j: L) -> (V3<L>, L) {
+    let zero = L::splat(0.0);
     let s = w_rel.dot(w_rel).sqrt();
     let rolls = !(s.simd_le(zero) | f_n.simd_le(zero));
     let cap = L::splat(ROLLING_CAP) * s / (L::splat(p.dt) * inv_j);
     let mag = (L::splat(p.rolling_coefficient) * f_n * a_r).min(cap);
     let per_s = mag / s;
-    (V3::pick(rolls, w_rel.neg().scale(per_s), V3::ZERO), rolls.select(per_s, zero))
+    (V3::pick(rolls, w_rel.neg().scale(per_s), V3::zero()), rolls.select(per_s, zero))
 }
 
 /// A touching contact of grain `grain` with a wall, collected by the gather
@@ -289,22 +487,48 @@ pub struct WallTouch {
 /// `fixed_contact`: `LANES` contacts at a time with static friction on, the rest by the
 /// scalar functions. `out` is cleared first.
 pub fn wall_forces(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the processor has AVX2
+        return unsafe { wall_forces_avx2(p, g, touches, out) };
+    }
+    wall_forces_in::<f64x4>(p, g, touches, out)
+}
+
+/// [`wall_forces`] in `wide`'s portable lanes whatever the processor has (tests).
+pub fn wall_forces_portable(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    wall_forces_in::<f64x4>(p, g, touches, out)
+}
+
+/// [`wall_forces_in`] compiled for AVX2, in [`avx::F64x4`] lanes.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn wall_forces_avx2(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    wall_forces_in::<avx::F64x4>(p, g, touches, out)
+}
+
+/// [`wall_forces`] in lanes `L`.
+#[inline(always)]
+fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
     out.clear();
     let rolling = p.rolling_on();
     let whole = if p.static_friction { touches.len() - touches.len() % LANES } else { 0 };
     for t in touches[..whole].chunks_exact(LANES) {
         let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
         let i = t.map(|t| t.grain as usize);
-        let coef = LaneCoefficients::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])));
-        let n = V3::new(t.map(|t| t.n));
-        let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::ZERO, L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
+        let coef = LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])));
+        let n = V3::<L>::new(t.map(|t| t.n));
+        let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
         let (m, c_r) = if rolling {
             let wi = V3::new(i.map(|i| g.w[i][0]));
             let ri = L::from_array(i.map(|i| g.radius[i]));
             let inv_j = L::from_array(i.map(|i| 1.0 / g.inertia[i]));
-            rolling_lanes(p, wi.sub(V3::ZERO), c.f_n, ri, inv_j)
+            rolling_lanes(p, wi.sub(V3::zero()), c.f_n, ri, inv_j)
         } else {
-            (V3::ZERO, L::ZERO)
+            (V3::zero(), L::splat(0.0))
         };
         let (force, moment, spring, m) = (c.force.get(), c.moment.get(), c.spring.get(), m.get());
         let (f_n, c_n, c_t, c_r) = (c.f_n.to_array(), c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
