@@ -24,7 +24,7 @@ use wide::f64x4;
 use super::contacts::{contact_force, fixed_contact, separation, ContactForce, PairConstants};
 use super::pairs::{pair_force, PairForce};
 use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
-use crate::dem::params::DemParams;
+use crate::dem::params::{DemParams, NormalLaw};
 use crate::dem::state::Grains;
 
 /// Pairs evaluated side by side.
@@ -393,6 +393,15 @@ impl<L: Lane> LaneCoefficients<L> {
     fn new(c: [Coefficients; LANES]) -> Self {
         Self { k_n: L::from_array(c.map(|c| c.k_n)), c_n: L::from_array(c.map(|c| c.c_n)), k_t: L::from_array(c.map(|c| c.k_t)), c_t: L::from_array(c.map(|c| c.c_t)) }
     }
+
+    /// `Coefficients::at` of the linear law with stiffness `k_n` [N/m] for effective masses
+    /// `m` [kg], operation for operation: `c = 2 alpha sqrt(k m)`.
+    #[inline(always)]
+    fn linear(p: &DemParams, k_n: f64, m: L) -> Self {
+        let k_t = p.kt_ratio * k_n;
+        let (kn, kt) = (L::splat(k_n), L::splat(k_t));
+        Self { k_n: kn, c_n: L::splat(2.0 * p.alpha_n) * (kn * m).sqrt(), k_t: kt, c_t: L::splat(2.0 * p.alpha_t) * (kt * m).sqrt() }
+    }
 }
 
 /// What `contact_force` returns, by lane.
@@ -519,7 +528,12 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out
     for t in touches[..whole].chunks_exact(LANES) {
         let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
         let i = t.map(|t| t.grain as usize);
-        let coef = LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])));
+        let coef = match p.normal_law {
+            // the coefficients of the linear law depend on the grain's mass only: its two
+            // square roots in lanes, the operations of `Coefficients::at`
+            NormalLaw::Linear { k_n } => LaneCoefficients::<L>::linear(p, k_n, L::from_array(i.map(|i| g.mass[i]))),
+            _ => LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize]))),
+        };
         let n = V3::<L>::new(t.map(|t| t.n));
         let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
         let (m, c_r) = if rolling {
@@ -532,7 +546,11 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out
         };
         let (force, moment, spring, m) = (c.force.get(), c.moment.get(), c.spring.get(), m.get());
         let (f_n, c_n, c_t, c_r) = (c.f_n.to_array(), c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
-        out.extend((0..LANES).map(|l| (ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l]))));
+        // (a loop of pushes: `extend` over a mapped range was a call out of the AVX2 code,
+        // 5% of the collapse)
+        for l in 0..LANES {
+            out.push((ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l])));
+        }
     }
     for t in &touches[whole..] {
         let i = t.grain as usize;
