@@ -251,14 +251,14 @@ pub fn lanes_cover(p: &DemParams) -> bool {
 /// are as long.
 #[allow(clippy::too_many_arguments)]
 pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    lanes_apply_in(avx2(), p, g, pairs, constants, old, results, flags, new, touching)
+    lanes_apply_of_width(avx2(), p, g, pairs, constants, old, results, flags, new, touching)
 }
 
 /// [`lanes_apply`] in `wide`'s portable lanes whatever the processor has (the tests compare
 /// both widths).
 #[allow(clippy::too_many_arguments)]
 pub fn lanes_apply_portable(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    lanes_apply_in(false, p, g, pairs, constants, old, results, flags, new, touching)
+    lanes_apply_of_width(false, p, g, pairs, constants, old, results, flags, new, touching)
 }
 
 /// Whether the processor has AVX2 (detected once; the result is cached by the standard
@@ -276,7 +276,7 @@ fn avx2() -> bool {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn lanes_apply_in(wide_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+fn lanes_apply_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
     if !lanes_cover(p) {
         for k in 0..pairs.len() {
             let r = pair_force(p, g, pairs[k], &constants[k], old[k]);
@@ -289,11 +289,11 @@ fn lanes_apply_in(wide_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u32; 2]
         return;
     }
     #[cfg(target_arch = "x86_64")]
-    if wide_lanes {
+    if avx2_lanes {
         // SAFETY: the processor has AVX2 (`avx2`)
         return unsafe { touching_pairs_avx2(p, g, pairs, constants, old, results, flags, new, touching) };
     }
-    let _ = wide_lanes;
+    let _ = avx2_lanes;
     touching_pairs::<f64x4>(p, g, pairs, constants, old, results, flags, new, touching)
 }
 
@@ -496,16 +496,22 @@ pub struct WallTouch {
 /// `fixed_contact`: `LANES` contacts at a time with static friction on, the rest by the
 /// scalar functions. `out` is cleared first.
 pub fn wall_forces(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: the processor has AVX2
-        return unsafe { wall_forces_avx2(p, g, touches, out) };
-    }
-    wall_forces_in::<f64x4>(p, g, touches, out)
+    wall_forces_of_width(avx2(), p, g, touches, out)
 }
 
-/// [`wall_forces`] in `wide`'s portable lanes whatever the processor has (tests).
+/// [`wall_forces`] in `wide`'s portable lanes whatever the processor has (the tests compare
+/// both widths).
 pub fn wall_forces_portable(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    wall_forces_of_width(false, p, g, touches, out)
+}
+
+fn wall_forces_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2_lanes {
+        // SAFETY: the processor has AVX2 (`avx2`)
+        return unsafe { wall_forces_avx2(p, g, touches, out) };
+    }
+    let _ = avx2_lanes;
     wall_forces_in::<f64x4>(p, g, touches, out)
 }
 
