@@ -195,6 +195,18 @@ fn contact_lanes_equal_the_scalar_functions() {
     let n = l.pairs.len();
     #[cfg(target_arch = "x86_64")]
     println!("AVX2: {}", std::arch::is_x86_feature_detected!("avx2"));
+    // walls: every grain's touching walls, springs from the solver's table
+    let table = &dem.tables[0];
+    let mut touches = Vec::new();
+    for i in 0..g.len() {
+        for (k, w) in geom.walls.iter().enumerate() {
+            if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
+                let partner = WALL_ID + k as u32;
+                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old: table.spring(i, partner) });
+            }
+        }
+    }
+    assert!(touches.len() >= 2 * LANES, "the pile must touch its walls ({} contacts)", touches.len());
     for portable in [false, true] {
         let (mut lanes, mut flags, mut lanes_eps) = (vec![PairForce::default(); n], vec![false; n], vec![DVec3::ZERO; n]);
         let apply = if portable { lanes_apply_portable } else { lanes_apply };
@@ -214,18 +226,6 @@ fn contact_lanes_equal_the_scalar_functions() {
         }
         assert!(touching >= 4 * LANES, "the pile must have many touching pairs ({touching})");
         assert!(slides > 0, "some pairs must slide");
-        // walls: every grain's touching walls, springs from the solver's table
-        let table = &dem.tables[0];
-        let mut touches = Vec::new();
-        for i in 0..g.len() {
-            for (k, w) in geom.walls.iter().enumerate() {
-                if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
-                    let partner = WALL_ID + k as u32;
-                    touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old: table.spring(i, partner) });
-                }
-            }
-        }
-        assert!(touches.len() >= 2 * LANES, "the pile must touch its walls ({} contacts)", touches.len());
         let mut out = Vec::new();
         if portable {
             wall_forces_portable(&p, g, &touches, &mut out)

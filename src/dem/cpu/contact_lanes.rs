@@ -23,8 +23,8 @@ use wide::f64x4;
 
 use super::contacts::{contact_force, fixed_contact, separation, ContactForce, PairConstants};
 use super::pairs::{pair_force, PairForce};
-use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
-use crate::dem::params::{DemParams, NormalLaw};
+use crate::dem::contact_law::{normal_stiffness, rolling_moment, tangential_stiffness, Coefficients, ROLLING_CAP};
+use crate::dem::params::DemParams;
 use crate::dem::state::Grains;
 
 /// Pairs evaluated side by side.
@@ -394,12 +394,13 @@ impl<L: Lane> LaneCoefficients<L> {
         Self { k_n: L::from_array(c.map(|c| c.k_n)), c_n: L::from_array(c.map(|c| c.c_n)), k_t: L::from_array(c.map(|c| c.k_t)), c_t: L::from_array(c.map(|c| c.c_t)) }
     }
 
-    /// `Coefficients::at` of the linear law with stiffness `k_n` [N/m] for effective masses
-    /// `m` [kg], operation for operation: `c = 2 alpha sqrt(k m)`.
+    /// `Coefficients::at` of a law whose stiffnesses do not depend on the overlap
+    /// (`Coefficients::constant`) for effective masses `m` [kg], operation for operation:
+    /// `c = 2 alpha sqrt(k m)`.
     #[inline(always)]
-    fn linear(p: &DemParams, k_n: f64, m: L) -> Self {
-        let k_t = p.kt_ratio * k_n;
-        let (kn, kt) = (L::splat(k_n), L::splat(k_t));
+    fn constant(p: &DemParams, m: L) -> Self {
+        // (the overlap and radius are not read where the stiffness is constant)
+        let (kn, kt) = (L::splat(normal_stiffness(p, 0.0, 0.0)), L::splat(tangential_stiffness(p, 0.0, 0.0)));
         Self { k_n: kn, c_n: L::splat(2.0 * p.alpha_n) * (kn * m).sqrt(), k_t: kt, c_t: L::splat(2.0 * p.alpha_t) * (kt * m).sqrt() }
     }
 }
@@ -534,11 +535,12 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out
     for t in touches[..whole].chunks_exact(LANES) {
         let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
         let i = t.map(|t| t.grain as usize);
-        let coef = match p.normal_law {
-            // the coefficients of the linear law depend on the grain's mass only: its two
-            // square roots in lanes, the operations of `Coefficients::at`
-            NormalLaw::Linear { k_n } => LaneCoefficients::<L>::linear(p, k_n, L::from_array(i.map(|i| g.mass[i]))),
-            _ => LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize]))),
+        // the coefficients of the linear law depend on the grain's mass only: their two
+        // square roots in lanes
+        let coef = if Coefficients::constant(p) {
+            LaneCoefficients::<L>::constant(p, L::from_array(i.map(|i| g.mass[i])))
+        } else {
+            LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])))
         };
         let n = V3::<L>::new(t.map(|t| t.n));
         let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
