@@ -46,7 +46,7 @@ fn pair_path_matches_the_gather_twin() {
         let mc = if static_friction { p.max_contacts } else { 0 };
         let n = g.len();
         let mut list = PairList::new(2e-4, SIZE, r_max, n);
-        list.build(&p, &g);
+        list.build(&p, &g, &geom.walls);
         let mut results = PairResults::default();
         let (mut ta, mut tb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
         let (mut pa, mut pb) = (ContactTable::new(n, mc), ContactTable::new(n, mc));
@@ -77,10 +77,10 @@ fn pair_path_matches_the_gather_twin() {
 #[test]
 fn pair_list_holds_every_contact_once() {
     let p = params([0.0, 0.0, -9.81], 0.95e-3, |_| {});
-    let (g, _) = scene();
+    let (g, geom) = scene();
     let (_, r_max) = g.radius_range();
     let mut list = PairList::new(2e-4, SIZE, r_max, g.len());
-    list.build(&p, &g);
+    list.build(&p, &g, &geom.walls);
     let mut listed: Vec<[u32; 2]> = list.pairs.clone();
     listed.sort();
     listed.dedup();
@@ -108,11 +108,11 @@ fn pair_list_holds_every_contact_once() {
 #[test]
 fn springs_survive_a_rebuild() {
     let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| c.critical_ratio = 0.005);
-    let (mut g, _) = scene();
+    let (mut g, geom) = scene();
     g.set_dt(p.dt);
     let (_, r_max) = g.radius_range();
     let mut list = PairList::new(2e-4, SIZE, r_max, g.len());
-    list.build(&p, &g);
+    list.build(&p, &g, &geom.walls);
     let mut results = PairResults::default();
     pair_forces(&p, &g, &mut list, &mut results);
     list.springs.swap(0, 1);
@@ -123,7 +123,7 @@ fn springs_survive_a_rebuild() {
     assert!(!list.stale(&g), "0.4 skin is less than half the skin");
     g.x[0][0].x += 0.2 * 2e-4;
     assert!(list.stale(&g), "0.6 skin is more than half the skin");
-    assert!(list.update(&p, &g));
+    assert!(list.update(&p, &g, &geom.walls));
     for (pair, eps) in before {
         if let Some(k) = list.pairs.iter().position(|q| *q == pair) {
             assert_eq!(list.springs[0][k], eps, "spring of pair {pair:?}");

@@ -118,7 +118,7 @@ fn a_sort_carries_every_spring_to_its_pair() {
     dem.pairs.built_at.clear();
     assert!(dem.sort_if_due(dem.steps));
     let p = dem.params.clone();
-    dem.pairs.build(&p, &dem.grains);
+    dem.pairs.build(&p, &dem.grains, &dem.geom.walls.clone());
     let after = seen(&dem);
     let mut swapped = 0;
     for (&[i, j], _) in dem.pairs.pairs.iter().zip(&dem.pairs.springs[0]) {

@@ -9,6 +9,7 @@ use glam::DVec3;
 use super::cpu::contacts::{GrainTerms, PairConstants};
 use super::cpu::neighbours::PairList;
 use super::cpu::sort_grains::GrainOrder;
+use super::geometry::Wall;
 use super::params::DemParams;
 use super::state::{ContactSlot, ContactTable, Grains};
 use crate::error::{Error, Result};
@@ -102,8 +103,9 @@ impl PairList {
     }
 
     /// Take the list from a checkpoint (the grid and bins are rebuilt at the next build; the
-    /// pairs' constants are computed from `p` and the restored grains `g`).
-    pub fn restore(&mut self, s: &Sections, p: &DemParams, g: &Grains) -> Result<()> {
+    /// pairs' constants are computed from `p` and the restored grains `g`, the near walls
+    /// from `walls` and the positions the list was built at).
+    pub fn restore(&mut self, s: &Sections, p: &DemParams, g: &Grains, walls: &[Wall]) -> Result<()> {
         self.pairs = s.get::<u32>("dem.pairs")?.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         self.row_start = s.get("dem.pairs.row_start")?;
         self.adj_start = s.get("dem.pairs.adj_start")?;
@@ -120,6 +122,11 @@ impl PairList {
         }
         self.constants = self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)).collect();
         self.grain_terms = (0..g.len()).map(|i| GrainTerms::new(g, i)).collect();
+        if !self.built_at.is_empty() && self.built_at.len() != g.len() {
+            // (an empty list was never built: the next step builds it)
+            return Err(Error::Input(format!("checkpoint: the pair list was built for {} grains, {} restored", self.built_at.len(), g.len())));
+        }
+        self.mark_near_walls(g, walls);
         Ok(())
     }
 }

@@ -46,13 +46,26 @@ impl Grid {
     /// Bin of cell coordinates: the linear cell index where all cells have a bin of their
     /// own, else the spatial hash `(73856093 x ^ 19349663 y ^ 83492791 z) mod n_bins`.
     pub fn index(&self, c: [i32; 3]) -> usize {
-        let total = (self.dims[0] as u64).saturating_mul(self.dims[1] as u64).saturating_mul(self.dims[2] as u64);
-        if total <= self.n_bins as u64 {
+        if self.direct() {
             self.linear(c) as usize
         } else {
-            let h = (c[0] as u32).wrapping_mul(73856093) ^ (c[1] as u32).wrapping_mul(19349663) ^ (c[2] as u32).wrapping_mul(83492791);
-            (h & (self.n_bins - 1)) as usize
+            self.hash(c)
         }
+    }
+
+    /// Whether every cell has a bin of its own (the bin is the linear cell index).
+    #[inline]
+    pub fn direct(&self) -> bool {
+        let total = (self.dims[0] as u64).saturating_mul(self.dims[1] as u64).saturating_mul(self.dims[2] as u64);
+        total <= self.n_bins as u64
+    }
+
+    /// The spatial hash `(73856093 x ^ 19349663 y ^ 83492791 z) mod n_bins` of cell
+    /// coordinates (the bin where cells share bins).
+    #[inline]
+    pub fn hash(&self, c: [i32; 3]) -> usize {
+        let h = (c[0] as u32).wrapping_mul(73856093) ^ (c[1] as u32).wrapping_mul(19349663) ^ (c[2] as u32).wrapping_mul(83492791);
+        (h & (self.n_bins - 1)) as usize
     }
 
     /// Linear index of cell coordinates (unique per cell).
@@ -83,30 +96,34 @@ impl CellBins {
     /// Call `f(j)` for every grain j in the 27 cells around position `p` (grains of other
     /// cells sharing a bin are skipped by their stored linear cell index).
     pub fn for_each_near(&self, grid: &Grid, p: DVec3, mut f: impl FnMut(usize)) {
-        let c = grid.coords(p);
-        for dz in -1..=1 {
-            let z = c[2] + dz;
-            if z < 0 || z >= grid.dims[2] as i32 {
-                continue;
-            }
-            for dy in -1..=1 {
-                let y = c[1] + dy;
-                if y < 0 || y >= grid.dims[1] as i32 {
-                    continue;
+        let all = [0, 1, 2].map(|a| [0, grid.dims[a] as i32 - 1]);
+        self.for_each_cell_around(grid, grid.coords(p), all, |entries, linear| {
+            for &[j, c] in entries {
+                if c == linear {
+                    f(j as usize);
                 }
-                for dx in -1..=1 {
-                    let x = c[0] + dx;
-                    if x < 0 || x >= grid.dims[0] as i32 {
-                        continue;
-                    }
-                    let cell = grid.index([x, y, z]);
+            }
+        });
+    }
+
+    /// Call `f(entries, linear)` for each of the 27 cells around the cell of coordinates
+    /// `c` that lie in the box of cells `within` (`[lowest, highest]` along each axis, inside
+    /// the grid), by z, then y, then x: the entries `(grain, linear cell index)` of the
+    /// cell's bin and the cell's own linear index (entries of other cells sharing the bin
+    /// have another one). A box holding every grain's cell skips only cells without grains
+    /// of their own.
+    #[inline]
+    pub fn for_each_cell_around(&self, grid: &Grid, c: [i32; 3], within: [[i32; 2]; 3], mut f: impl FnMut(&[[u32; 2]], u32)) {
+        let lo = |a: usize| (c[a] - 1).max(within[a][0]);
+        let hi = |a: usize| (c[a] + 1).min(within[a][1]);
+        let direct = grid.direct();
+        for z in lo(2)..=hi(2) {
+            for y in lo(1)..=hi(1) {
+                for x in lo(0)..=hi(0) {
                     let linear = grid.linear([x, y, z]);
-                    for s in self.cell_start[cell]..self.cell_start[cell + 1] {
-                        let [j, c] = self.sorted[s as usize];
-                        if c == linear {
-                            f(j as usize);
-                        }
-                    }
+                    let bin = if direct { linear as usize } else { grid.hash([x, y, z]) };
+                    let (a, b) = (self.cell_start[bin] as usize, self.cell_start[bin + 1] as usize);
+                    f(&self.sorted[a..b], linear);
                 }
             }
         }

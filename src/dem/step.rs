@@ -209,7 +209,7 @@ impl CpuDem {
     /// The force stages (bin, contacts) from the current state. `bin` rebuilds the pair
     /// list only when it is stale; `contacts` evaluates each pair once and gathers.
     fn evaluate(&mut self, lap: &mut impl FnMut(usize, &mut [f64; 4])) {
-        self.pairs.update(&self.params, &self.grains);
+        self.pairs.update(&self.params, &self.grains, &self.geom.walls);
         lap(1, &mut self.times);
         pair_forces(&self.params, &self.grains, &mut self.pairs, &mut self.pair_results);
         let [t_in, t_out] = &mut self.tables;
@@ -275,6 +275,8 @@ impl DemBackend for CpuDem {
     }
     fn set_geometry(&mut self, geom: &Geometry) -> Result<()> {
         self.geom = geom.clone();
+        // the list's near walls were those of the old geometry
+        self.pairs.built_at.clear();
         Ok(())
     }
     fn list_rebuilds(&mut self) -> Result<u64> {
@@ -304,6 +306,6 @@ impl DemBackend for CpuDem {
         self.steps = steps;
         super::checkpoint::restore_grains(s, &mut self.grains)?;
         self.tables[0] = super::checkpoint::restore_table(s, self.tables[0].slots.len())?;
-        self.pairs.restore(s, &self.params, &self.grains)
+        self.pairs.restore(s, &self.params, &self.grains, &self.geom.walls)
     }
 }

@@ -9,6 +9,7 @@ use glam::DVec3;
 
 use super::bin::bin_particles;
 use super::contacts::{GrainTerms, PairConstants};
+use crate::dem::geometry::Wall;
 use crate::dem::params::DemParams;
 use crate::dem::grid::{CellBins, Grid};
 use crate::dem::state::Grains;
@@ -44,10 +45,17 @@ pub struct PairList {
     /// Springs eps [m] of each pair, seen from its first grain: `[0]` of the step's start
     /// (read), `[1]` written by the contacts stage; they swap at the end of a step.
     pub springs: [Vec<DVec3>; 2],
+    /// Per grain, the active walls (bit k: wall k) it was nearer than its radius plus the
+    /// skin to at the build: the only walls it may touch before the next build, since a
+    /// grain moves less than half the skin in between (`wall_overlap`: `xi = r - (n . x -
+    /// offset)`).
+    pub near_walls: Vec<u32>,
     /// Positions at the last build [m].
     pub built_at: Vec<DVec3>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Scratch of the build: each grain's cell coordinates.
+    cells: Vec<[i32; 3]>,
     old_pairs: Vec<[u32; 2]>,
     old_row_start: Vec<u32>,
     old_springs: Vec<DVec3>,
@@ -72,8 +80,10 @@ impl PairList {
             adj_start: Vec::new(),
             adj: Vec::new(),
             springs: [Vec::new(), Vec::new()],
+            near_walls: Vec::new(),
             built_at: Vec::new(),
             builds: 0,
+            cells: Vec::new(),
             old_pairs: Vec::new(),
             old_row_start: Vec::new(),
             old_springs: Vec::new(),
@@ -110,18 +120,32 @@ impl PairList {
         self.built_at.clear();
     }
 
+    /// Mark each grain's walls within its radius plus the skin of where the list was built
+    /// (`near_walls` from `built_at`).
+    pub fn mark_near_walls(&mut self, g: &Grains, walls: &[Wall]) {
+        assert!(walls.len() <= 32, "a pair list marks at most 32 walls ({} given)", walls.len());
+        let skin = self.skin;
+        self.near_walls.clear();
+        self.near_walls.extend(self.built_at.iter().zip(&g.radius).map(|(&x, &r)| {
+            walls.iter().enumerate().filter(|(_, w)| w.active && w.normal.dot(x) - w.offset < r + skin).fold(0u32, |m, (k, _)| m | 1 << k)
+        }));
+    }
+
     /// Rebuild when stale; returns whether it rebuilt.
-    pub fn update(&mut self, p: &DemParams, g: &Grains) -> bool {
+    pub fn update(&mut self, p: &DemParams, g: &Grains, walls: &[Wall]) -> bool {
         if !self.stale(g) {
             return false;
         }
-        self.build(p, g);
+        self.build(p, g, walls);
         true
     }
 
     /// Build the list from the current positions, carrying the springs of the step's start
-    /// (`springs[0]`) of pairs that stay listed (no allocation once the vectors have grown).
-    pub fn build(&mut self, p: &DemParams, g: &Grains) {
+    /// (`springs[0]`) of pairs that stay listed, and mark each grain's walls within its
+    /// radius plus the skin (`near_walls`; at most 32 walls). No allocation once the
+    /// vectors have grown. The walls must stay as they are until the next build (a change
+    /// of geometry makes the list stale: `CpuDem::set_geometry`).
+    pub fn build(&mut self, p: &DemParams, g: &Grains, walls: &[Wall]) {
         std::mem::swap(&mut self.pairs, &mut self.old_pairs);
         std::mem::swap(&mut self.row_start, &mut self.old_row_start);
         std::mem::swap(&mut self.springs[0], &mut self.old_springs);
@@ -131,26 +155,41 @@ impl PairList {
         self.pairs.clear();
         self.row_start.clear();
         self.built_at.clear();
+        // the grains' cells, and the box of cells that hold grains (the cells around a grain
+        // outside it hold none: a column between walls closer than two cells fills one
+        // layer of cells of the two)
+        self.cells.clear();
+        self.cells.extend(g.x.iter().map(|x| grid.coords(x[0])));
+        let mut within = [[i32::MAX, i32::MIN]; 3];
+        for c in &self.cells {
+            for a in 0..3 {
+                within[a] = [within[a][0].min(c[a]), within[a][1].max(c[a])];
+            }
+        }
         for i in 0..n {
             self.row_start.push(self.pairs.len() as u32);
             let xi = g.x[i][0];
             let ri = g.radius[i];
             let (pairs, skin) = (&mut self.pairs, self.skin);
-            self.bins.for_each_near(&grid, xi, |j| {
-                if j > i {
-                    let reach = ri + g.radius[j] + skin;
-                    if (g.x[j][0] - xi).length_squared() < reach * reach {
-                        pairs.push([i as u32, j as u32]);
-                    }
+            // each candidate written, then kept or not without a branch (which grains of a
+            // cell lie later and near is as good as random)
+            self.bins.for_each_cell_around(&grid, self.cells[i], within, |entries, linear| {
+                for &[j, c] in entries {
+                    let reach = ri + g.radius[j as usize] + skin;
+                    let keep = (c == linear) & (j as usize > i) & ((g.x[j as usize][0] - xi).length_squared() < reach * reach);
+                    let len = pairs.len();
+                    pairs.push([i as u32, j]);
+                    pairs.truncate(len + keep as usize);
                 }
             });
             self.built_at.push(xi);
         }
         self.row_start.push(self.pairs.len() as u32);
-        self.constants.clear();
-        self.constants.extend(self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
+        self.mark_near_walls(g, walls);
         self.grain_terms.clear();
         self.grain_terms.extend((0..n).map(|i| GrainTerms::new(g, i)));
+        self.constants.clear();
+        self.constants.extend(self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
         // springs of pairs that were listed before
         self.springs[0].clear();
         let has_old = self.old_row_start.len() == n + 1;

@@ -182,7 +182,7 @@ pub struct GatherScratch {
 }
 
 /// The gather of a range of grains: for each, its listed pairs ([`add_pairs`]), then its
-/// walls, then its obstacle spheres and boxes, summed in that order (the order of
+/// walls (those the list marked near, `PairList::near_walls`), then its obstacle spheres and boxes, summed in that order (the order of
 /// `contacts::gather_grain`, so the sums are the same to the bit). The wall contacts of the
 /// whole range are evaluated together ([`wall_forces`], four at a time).
 #[allow(clippy::too_many_arguments)]
@@ -195,7 +195,12 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
         let mut s = GrainSum::default();
         add_pairs(g, list, results, touching, i, &mut s);
         sums.push(s);
-        for (k, w) in geom.walls.iter().enumerate() {
+        // the walls in order, only those near at the list's build (`PairList::near_walls`)
+        let mut near = list.near_walls[i];
+        while near != 0 {
+            let k = near.trailing_zeros() as usize;
+            near &= near - 1;
+            let w = &geom.walls[k];
             if let Some(xi) = wall_overlap(w, g.x[i][0], g.radius[i]) {
                 let partner = WALL_ID + k as u32;
                 let eps_old = if p.static_friction { table_in.spring(i, partner) } else { DVec3::ZERO };

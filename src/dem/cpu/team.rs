@@ -217,7 +217,7 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                             let at = (*d).steps + step;
                             (*d).sort_if_due(at);
                         }
-                        (*d).pairs.build(&(*d).params, &(*d).grains);
+                        (*d).pairs.build(&(*d).params, &(*d).grains, &(*d).geom.walls);
                         (*d).pair_results.resize((*d).pairs.pairs.len());
                         sh.publish_pairs();
                         sh.balance();
