@@ -101,6 +101,8 @@ pub struct CpuDem {
     pub steps: u64,
     sort_scratch: SortScratch,
     times: [f64; 4],
+    /// The team's shares of the work, kept from one `team::advance` to the next.
+    pub(crate) team_balance: Option<super::cpu::team::Balance>,
 }
 
 impl CpuDem {
@@ -127,6 +129,7 @@ impl CpuDem {
             grid,
             grains,
             times: [0.0; 4],
+            team_balance: None,
         }
     }
 

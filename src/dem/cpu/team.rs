@@ -1,9 +1,9 @@
 //! A team of threads stepping the CPU solver in lockstep: each thread owns a range of grains
-//! (predict or drift, gather, correct or kick) and the pairs of those grains' rows (pair
-//! forces); the ranges are drawn at the start and at each rebuild of the pair list so that
-//! each holds about the same work (`balanced_bounds`); spin barriers separate the phases,
-//! and one thread rebuilds the pair list while
-//! the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
+//! (predict or drift, gather, correct or kick) and a range of rows of the pair list (pair
+//! forces); both are drawn at the start and at each rebuild of the pair list so that each
+//! holds about the same work (`Balance`: a cost model of each phase, scaled by the time
+//! each thread took for its part since the last draw); spin barriers separate the phases,
+//! and one thread rebuilds the pair list while the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
 //! for every parallel stage was slower than one thread for the 1275-grain column
 //! (`PARALLEL_MIN`); the team's threads never sleep between phases.
 //!
@@ -51,9 +51,14 @@ struct Shared {
     results: AtomicPtr<PairForce>,
     flags: AtomicPtr<bool>,
     springs: [AtomicPtr<DVec3>; 2],
-    /// The threads' ranges of grains, `bounds[t]..bounds[t + 1]` (set at the start and at
-    /// each rebuild by thread 0, [`balanced_bounds`]).
+    /// The threads' ranges of grains, `bounds[t]..bounds[t + 1]`, and of pair-list rows,
+    /// `rows[t]..rows[t + 1]` (set at the start and at each rebuild by thread 0, [`Balance`]).
     bounds: Vec<AtomicUsize>,
+    rows: Vec<AtomicUsize>,
+    /// Each thread's busy seconds so far (f64 bits) in the pair phase and in the grain
+    /// phases (gather, correct or kick, predict or drift, skin check), stored by the thread
+    /// before each step's first barrier.
+    busy: Vec<[AtomicU64; 2]>,
 }
 
 // SAFETY: see the phase discipline above; the buffers outlive the scoped threads.
@@ -62,10 +67,21 @@ unsafe impl Sync for Shared {}
 
 impl Shared {
     /// Set the threads' ranges for the current pair list and the last contact counts
-    /// (thread 0, while no other thread reads them or writes the counts).
-    unsafe fn balance(&self) {
+    /// (thread 0, while no other thread reads them, writes the counts or stores its busy
+    /// time).
+    unsafe fn balance(&self, balance: &mut Balance) {
         let d = self.dem;
-        for (b, v) in self.bounds.iter().zip(balanced_bounds(&(*d).pairs, &(*d).forces.contacts, (*d).grains.len(), self.bounds.len() - 1)) {
+        let busy: Vec<[f64; 2]> = self.busy.iter().map(|b| b.each_ref().map(|v| f64::from_bits(v.load(Ordering::Acquire)))).collect();
+        balance.draw(&(*d).pairs, &(*d).forces.contacts, (*d).grains.len(), &busy);
+        self.keep(balance);
+    }
+
+    /// Publish the bounds of `balance` (thread 0, as [`Shared::balance`]).
+    fn keep(&self, balance: &Balance) {
+        for (b, &v) in self.bounds.iter().zip(&balance.bounds[0]) {
+            b.store(v, Ordering::Release);
+        }
+        for (b, &v) in self.rows.iter().zip(&balance.bounds[1]) {
             b.store(v, Ordering::Release);
         }
     }
@@ -104,18 +120,25 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
         flags: AtomicPtr::new(std::ptr::null_mut()),
         springs: [AtomicPtr::new(std::ptr::null_mut()), AtomicPtr::new(std::ptr::null_mut())],
         bounds: (0..=threads).map(|_| AtomicUsize::new(0)).collect(),
+        rows: (0..=threads).map(|_| AtomicUsize::new(0)).collect(),
+        busy: (0..threads).map(|_| [AtomicU64::new(0), AtomicU64::new(0)]).collect(),
         dem: dem as *mut CpuDem,
     };
+    // the shares of the last advance where they hold for this list, else drawn anew
+    let mut balance = dem.team_balance.take().filter(|b| b.fits(threads, dem.grains.len())).unwrap_or_else(|| Balance::new(threads));
     unsafe {
         shared.publish_pairs();
-        shared.balance();
+        if !balance.fits(threads, (*shared.dem).grains.len()) {
+            shared.balance(&mut balance);
+        }
+        shared.keep(&balance);
     }
     let [sp, tp] = std::thread::scope(|scope| {
         for t in 1..threads {
             let (b, s, sh) = (&barrier, &stale, &shared);
-            scope.spawn(move || worker(sh, t, steps, b, s));
+            scope.spawn(move || worker(sh, t, steps, b, s, None));
         }
-        worker(&shared, 0, steps, &barrier, &stale)
+        worker(&shared, 0, steps, &barrier, &stale, Some(&mut balance))
     });
     // every thread traded the buffers alike: leave the step's start in [0], as `CpuDem::step`
     if sp == 1 {
@@ -124,30 +147,87 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
     if tp == 1 {
         dem.tables.swap(0, 1);
     }
+    // (the busy times restart with the next advance)
+    balance.busy.iter_mut().for_each(|b| *b = [0.0; 2]);
+    dem.team_balance = Some(balance);
     dem.steps += steps;
 }
 
-/// Bounds of `threads` ranges of grains with about equal work, in units of about 2.5 ns
-/// (measured shares of the step on the column): a grain costs 8 (drift, kick, skin check,
-/// its walls), 2 per pair of its rows (the touching test), 1 per pair of its adjacency (the
-/// gather's test) and 8 per contact it had at the last evaluation (`contacts`: a touching
-/// pair costs both its grains, a wall its grain); equal counts of grains before the list is
-/// built.
-fn balanced_bounds(list: &PairList, contacts: &[u32], n: usize, threads: usize) -> Vec<usize> {
-    if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 || contacts.len() != n {
-        return (0..=threads).map(|t| n * t / threads).collect();
+/// The threads' shares of the grains and of the pair-list rows. Each phase has a cost model
+/// per grain, in units of about 2.5 ns (measured shares of the step on the column):
+/// - the grain phases: 8 per grain (drift, kick, skin check, its walls), 1 per pair of its
+///   adjacency (the gather's test), 8 per contact it had at the last evaluation;
+/// - the pair phase: 2 per pair of its rows (the touching test), 4 per contact (a touching
+///   pair costs one of its grains' rows).
+///
+/// A draw scales each grain's cost by the time per unit that the thread owning it took
+/// since the last draw (so the ranges follow what the model misses, such as where the wall
+/// contacts lie), then cuts the grains into ranges of equal scaled cost; the new bounds are
+/// the mean of the old and the cut (a time measured over a few steps is noisy). Which thread
+/// does which grain does not change the results (each grain's and each pair's arithmetic
+/// is the same on every thread).
+pub(crate) struct Balance {
+    /// Bounds of the last draw (grains, rows) and the busy seconds it was made with.
+    bounds: [Vec<usize>; 2],
+    busy: Vec<[f64; 2]>,
+}
+
+impl Balance {
+    fn new(threads: usize) -> Self {
+        Self { bounds: [Vec::new(), Vec::new()], busy: vec![[0.0; 2]; threads] }
     }
-    let cost = |i: usize| 8 + 2 * (list.row_start[i + 1] - list.row_start[i]) as u64 + (list.adj_start[i + 1] - list.adj_start[i]) as u64 + 8 * contacts[i] as u64;
-    let total: u64 = (0..n).map(cost).sum();
+
+    /// Whether the bounds are drawn, for `threads` threads and `n` grains.
+    fn fits(&self, threads: usize, n: usize) -> bool {
+        self.busy.len() == threads && self.bounds.iter().all(|b| b.len() == threads + 1 && b[threads] == n)
+    }
+
+    /// Draw the bounds of the grains' and of the rows' ranges (`bounds`) for the list
+    /// `list`, the last contact counts and each thread's busy seconds so far (pair phase,
+    /// grain phases).
+    fn draw(&mut self, list: &PairList, contacts: &[u32], n: usize, busy: &[[f64; 2]]) {
+        let threads = busy.len();
+        let even = || (0..=threads).map(|t| n * t / threads).collect::<Vec<usize>>();
+        if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 || contacts.len() != n {
+            self.bounds = [even(), even()];
+            return;
+        }
+        let rows = |i: usize| (list.row_start[i + 1] - list.row_start[i]) as f64;
+        let adj = |i: usize| (list.adj_start[i + 1] - list.adj_start[i]) as f64;
+        let grain_cost = |i: usize| 8.0 + adj(i) + 8.0 * contacts[i] as f64;
+        let pair_cost = |i: usize| 2.0 * rows(i) + 4.0 * contacts[i] as f64;
+        // phase 0: grain phases (busy[..][1]), phase 1: pair phase (busy[..][0])
+        let mut out = [Vec::new(), Vec::new()];
+        for (phase, cost) in [(0usize, &grain_cost as &dyn Fn(usize) -> f64), (1, &pair_cost)] {
+            let b = [1, 0][phase];
+            let old = &self.bounds[phase];
+            let spent: Vec<f64> = (0..threads).map(|t| busy[t][b] - self.busy[t][b]).collect();
+            let scale: Option<Vec<f64>> = (old.len() == threads + 1 && spent.iter().all(|&s| s > 0.0)).then(|| {
+                (0..threads).map(|t| spent[t] / (old[t]..old[t + 1]).map(cost).sum::<f64>().max(1.0)).collect()
+            });
+            let owner = |i: usize| if old.len() == threads + 1 { (0..threads).rfind(|&t| old[t] <= i).unwrap_or(0) } else { 0 };
+            let weight: Vec<f64> = (0..n).map(|i| cost(i) * scale.as_ref().map_or(1.0, |s| s[owner(i)])).collect();
+            let cut = cut_equal(&weight, threads);
+            out[phase] = if scale.is_some() { (0..=threads).map(|t| (old[t] + cut[t]) / 2).collect() } else { cut };
+        }
+        self.busy = busy.to_vec();
+        self.bounds = out;
+    }
+}
+
+/// Bounds of `threads` ranges of consecutive items with about equal sums of `weight`.
+fn cut_equal(weight: &[f64], threads: usize) -> Vec<usize> {
+    let n = weight.len();
+    let total: f64 = weight.iter().sum();
     let mut bounds = vec![n; threads + 1];
     bounds[0] = 0;
-    let (mut t, mut sum) = (1, 0u64);
-    for i in 0..n {
-        while t < threads && sum * threads as u64 >= total * t as u64 {
+    let (mut t, mut sum) = (1, 0.0);
+    for (i, w) in weight.iter().enumerate() {
+        while t < threads && sum * threads as f64 >= total * t as f64 {
             bounds[t] = i;
             t += 1;
         }
-        sum += cost(i);
+        sum += w;
     }
     bounds
 }
@@ -157,8 +237,14 @@ fn own(sh: &Shared, t: usize) -> Range<usize> {
     sh.bounds[t].load(Ordering::Acquire)..sh.bounds[t + 1].load(Ordering::Acquire)
 }
 
-/// Thread t's steps; returns which buffers hold the next step's start (springs, tables).
-fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64) -> [usize; 2] {
+/// Thread t's range of pair-list rows.
+fn own_rows(sh: &Shared, t: usize) -> Range<usize> {
+    sh.rows[t].load(Ordering::Acquire)..sh.rows[t + 1].load(Ordering::Acquire)
+}
+
+/// Thread t's steps (thread 0 with the team's `balance`); returns which buffers hold the
+/// next step's start (springs, tables).
+fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64, mut balance: Option<&mut Balance>) -> [usize; 2] {
     let d = sh.dem;
     // SAFETY (every block below): the phase discipline of `Shared`.
     let (n, k, verlet_on, mc, obstacles) = unsafe {
@@ -166,7 +252,10 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
         let v = dem.params.integrator == Integrator::Verlet;
         (dem.grains.len(), if v { 1 } else { dem.params.corrector_iterations.max(1) as u64 }, v, dem.tables[0].max_contacts, dem.geom.n_obstacles() > 0)
     };
-    let mut mine = own(sh, t);
+    let (mut mine, mut rows) = (own(sh, t), own_rows(sh, t));
+    // this thread's busy seconds (pair phase, grain phases) and the start of the running one
+    let mut busy = [0.0f64; 2];
+    let mut since = Instant::now();
     // which of the two spring buffers and of the two contact tables hold the step's start
     // (they trade roles at the end of each step; a rebuild brings the springs back to 0)
     let (mut sp, mut tp) = (0usize, 0usize);
@@ -203,6 +292,10 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
             if moved {
                 stale.store(tag, Ordering::Relaxed);
             }
+            busy[1] += since.elapsed().as_secs_f64();
+            for (b, v) in sh.busy[t].iter().zip(busy) {
+                b.store(v.to_bits(), Ordering::Relaxed);
+            }
             barrier.wait();
             if stale.load(Ordering::Relaxed) == tag {
                 if t == 0 {
@@ -220,27 +313,30 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                         (*d).pairs.build(&(*d).params, &(*d).grains, &(*d).geom.walls);
                         (*d).pair_results.resize((*d).pairs.pairs.len());
                         sh.publish_pairs();
-                        sh.balance();
+                        sh.balance(balance.as_deref_mut().expect("thread 0 holds the balance"));
                     }
                 }
                 barrier.wait();
-                mine = own(sh, t);
+                (mine, rows) = (own(sh, t), own_rows(sh, t));
                 sp = 0;
             }
             mark(1, &mut times);
-            // pair forces of the rows of own grains
+            since = Instant::now();
+            // pair forces of own rows
             unsafe {
                 let (p, g, l) = (&(*d).params, &(*d).grains, &(*d).pairs);
                 let (res, new) = (sh.results.load(Ordering::Acquire), sh.springs[1 - sp].load(Ordering::Acquire));
                 let old = sh.springs[sp].load(Ordering::Acquire);
-                let (a, b) = (l.row_start[mine.start] as usize, l.row_start[mine.end] as usize);
+                let (a, b) = (l.row_start[rows.start] as usize, l.row_start[rows.end] as usize);
                 let old = std::slice::from_raw_parts(old.add(a), b - a);
                 let res = std::slice::from_raw_parts_mut(res.add(a), b - a);
                 let flags = std::slice::from_raw_parts_mut(sh.flags.load(Ordering::Acquire).add(a), b - a);
                 let new = std::slice::from_raw_parts_mut(new.add(a), b - a);
                 lanes_apply(p, g, &l.pairs[a..b], &l.constants[a..b], old, res, flags, new, &mut touching);
             }
+            busy[0] += since.elapsed().as_secs_f64();
             barrier.wait();
+            since = Instant::now();
             // gather own grains: pairs, walls, obstacles
             unsafe {
                 let (p, geom, g, l, t_in) = (&(*d).params, &(*d).geom, &(*d).grains, &(*d).pairs, &(*d).tables[tp]);
