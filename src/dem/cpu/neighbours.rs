@@ -54,8 +54,11 @@ pub struct PairList {
     pub built_at: Vec<DVec3>,
     /// Number of builds so far.
     pub builds: u64,
-    /// Scratch of the build: each grain's cell coordinates.
+    /// Scratch of the build: each grain's cell coordinates, the box of cells that hold
+    /// grains, the rows of a build on one thread.
     cells: Vec<[i32; 3]>,
+    within: [[i32; 2]; 3],
+    part: RowsPart,
     old_pairs: Vec<[u32; 2]>,
     old_row_start: Vec<u32>,
     old_springs: Vec<DVec3>,
@@ -84,6 +87,8 @@ impl PairList {
             built_at: Vec::new(),
             builds: 0,
             cells: Vec::new(),
+            within: [[0, -1]; 3],
+            part: RowsPart::default(),
             old_pairs: Vec::new(),
             old_row_start: Vec::new(),
             old_springs: Vec::new(),
@@ -126,9 +131,7 @@ impl PairList {
         assert!(walls.len() <= 32, "a pair list marks at most 32 walls ({} given)", walls.len());
         let skin = self.skin;
         self.near_walls.clear();
-        self.near_walls.extend(self.built_at.iter().zip(&g.radius).map(|(&x, &r)| {
-            walls.iter().enumerate().filter(|(_, w)| w.active && w.normal.dot(x) - w.offset < r + skin).fold(0u32, |m, (k, _)| m | 1 << k)
-        }));
+        self.near_walls.extend(self.built_at.iter().zip(&g.radius).map(|(&x, &r)| near_walls_of(walls, x, r, skin)));
     }
 
     /// Rebuild when stale; returns whether it rebuilt.
@@ -145,16 +148,26 @@ impl PairList {
     /// radius plus the skin (`near_walls`; at most 32 walls). No allocation once the
     /// vectors have grown. The walls must stay as they are until the next build (a change
     /// of geometry makes the list stale: `CpuDem::set_geometry`).
+    ///
+    /// The three parts [`Self::begin_build`], [`Self::build_rows`] over all grains and
+    /// [`Self::finish_build`]; a team of threads runs the middle one on ranges of grains
+    /// side by side (`team`), for the same list.
     pub fn build(&mut self, p: &DemParams, g: &Grains, walls: &[Wall]) {
+        self.begin_build(g);
+        let mut part = std::mem::take(&mut self.part);
+        self.build_rows(p, g, walls, 0..g.len(), &mut part);
+        self.finish_build(g, std::slice::from_mut(&mut part));
+        self.part = part;
+    }
+
+    /// The first part of a build (one thread): keep the old list for its springs, bin the
+    /// grains, find each grain's cell and the box of cells that hold grains.
+    pub fn begin_build(&mut self, g: &Grains) {
         std::mem::swap(&mut self.pairs, &mut self.old_pairs);
         std::mem::swap(&mut self.row_start, &mut self.old_row_start);
         std::mem::swap(&mut self.springs[0], &mut self.old_springs);
         let grid = self.grid;
         bin_particles(&mut self.bins, &grid, g);
-        let n = g.len();
-        self.pairs.clear();
-        self.row_start.clear();
-        self.built_at.clear();
         // the grains' cells, and the box of cells that hold grains (the cells around a grain
         // outside it hold none: a column between walls closer than two cells fills one
         // layer of cells of the two)
@@ -166,11 +179,23 @@ impl PairList {
                 within[a] = [within[a][0].min(c[a]), within[a][1].max(c[a])];
             }
         }
-        for i in 0..n {
-            self.row_start.push(self.pairs.len() as u32);
+        self.within = within;
+    }
+
+    /// The middle part of a build for the grains `range` (any thread, after
+    /// [`Self::begin_build`]): their rows of pairs with the pairs' constants and the springs
+    /// carried over, and their near walls, into `part`.
+    pub fn build_rows(&self, p: &DemParams, g: &Grains, walls: &[Wall], range: std::ops::Range<usize>, part: &mut RowsPart) {
+        assert!(walls.len() <= 32, "a pair list marks at most 32 walls ({} given)", walls.len());
+        let RowsPart { range: r, row_len, pairs, constants, springs, near_walls } = part;
+        *r = range.clone();
+        row_len.clear();
+        pairs.clear();
+        let (grid, skin, within) = (self.grid, self.skin, self.within);
+        for i in range.clone() {
+            let len = pairs.len();
             let xi = g.x[i][0];
             let ri = g.radius[i];
-            let (pairs, skin) = (&mut self.pairs, self.skin);
             // each candidate written, then kept or not without a branch (which grains of a
             // cell lie later and near is as good as random)
             self.bins.for_each_cell_around(&grid, self.cells[i], within, |entries, linear| {
@@ -182,19 +207,18 @@ impl PairList {
                     pairs.truncate(len + keep as usize);
                 }
             });
-            self.built_at.push(xi);
+            row_len.push((pairs.len() - len) as u32);
         }
-        self.row_start.push(self.pairs.len() as u32);
-        self.mark_near_walls(g, walls);
-        self.grain_terms.clear();
-        self.grain_terms.extend((0..n).map(|i| GrainTerms::new(g, i)));
-        self.constants.clear();
-        self.constants.extend(self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
+        near_walls.clear();
+        near_walls.extend(range.map(|i| near_walls_of(walls, g.x[i][0], g.radius[i], skin)));
+        constants.clear();
+        constants.extend(pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
         // springs of pairs that were listed before
-        self.springs[0].clear();
+        springs.clear();
+        let n = g.len();
         let has_old = self.old_row_start.len() == n + 1;
         let prev = if self.renumbered.len() == n { Some(&self.renumbered) } else { None };
-        for &[i, j] in &self.pairs {
+        for &[i, j] in pairs.iter() {
             let mut eps = DVec3::ZERO;
             if has_old {
                 // the pair as the old list numbered it; the spring seen from the other grain
@@ -206,8 +230,40 @@ impl PairList {
                     eps = sign * self.old_springs.get(a + k).copied().unwrap_or(DVec3::ZERO);
                 }
             }
-            self.springs[0].push(eps);
+            springs.push(eps);
         }
+    }
+
+    /// The last part of a build (one thread): the rows of `parts` (consecutive ranges that
+    /// cover the grains, in order) joined into the list, the adjacency of each grain.
+    pub fn finish_build(&mut self, g: &Grains, parts: &mut [RowsPart]) {
+        let n = g.len();
+        assert!(parts.first().is_some_and(|p| p.range.start == 0) && parts.windows(2).all(|w| w[0].range.end == w[1].range.start) && parts.last().is_some_and(|p| p.range.end == n), "the parts of a build must cover the grains in order");
+        // the first part's vectors trade places with the list's (a single part copies nothing)
+        let (first, rest) = parts.split_first_mut().expect("a part");
+        std::mem::swap(&mut self.pairs, &mut first.pairs);
+        std::mem::swap(&mut self.constants, &mut first.constants);
+        std::mem::swap(&mut self.springs[0], &mut first.springs);
+        std::mem::swap(&mut self.near_walls, &mut first.near_walls);
+        for part in rest.iter() {
+            self.pairs.extend_from_slice(&part.pairs);
+            self.constants.extend_from_slice(&part.constants);
+            self.springs[0].extend_from_slice(&part.springs);
+            self.near_walls.extend_from_slice(&part.near_walls);
+        }
+        self.row_start.clear();
+        let mut start = 0u32;
+        for part in std::iter::once(&*first).chain(rest.iter()) {
+            for &l in &part.row_len {
+                self.row_start.push(start);
+                start += l;
+            }
+        }
+        self.row_start.push(start);
+        self.built_at.clear();
+        self.built_at.extend(g.x.iter().map(|x| x[0]));
+        self.grain_terms.clear();
+        self.grain_terms.extend((0..n).map(|i| GrainTerms::new(g, i)));
         self.renumbered.clear();
         self.springs[1].clear();
         self.springs[1].resize(self.pairs.len(), DVec3::ZERO);
@@ -234,4 +290,23 @@ impl PairList {
         }
         self.builds += 1;
     }
+}
+
+/// The walls (bit k: wall k) among `walls` that are active and nearer than `r + skin` [m]
+/// to a grain of radius `r` at `x` [m].
+#[inline]
+pub fn near_walls_of(walls: &[Wall], x: DVec3, r: f64, skin: f64) -> u32 {
+    walls.iter().enumerate().filter(|(_, w)| w.active && w.normal.dot(x) - w.offset < r + skin).fold(0u32, |m, (k, _)| m | 1 << k)
+}
+
+/// What [`PairList::build_rows`] finds for a range of grains: the length of each grain's
+/// row, the rows' pairs with their constants and carried springs, the grains' near walls.
+#[derive(Debug, Clone, Default)]
+pub struct RowsPart {
+    range: std::ops::Range<usize>,
+    row_len: Vec<u32>,
+    pairs: Vec<[u32; 2]>,
+    constants: Vec<PairConstants>,
+    springs: Vec<DVec3>,
+    near_walls: Vec<u32>,
 }

@@ -3,15 +3,18 @@
 //! forces); both are drawn at the start and at each rebuild of the pair list so that each
 //! holds about the same work (`Balance`: a cost model of each phase, scaled by the time
 //! each thread took for its part since the last draw); spin barriers separate the phases,
-//! and one thread rebuilds the pair list while the others wait. On the 2 cores of the build machines a pool that wakes a sleeping worker
-//! for every parallel stage was slower than one thread for the 1275-grain column
-//! (`PARALLEL_MIN`); the team's threads never sleep between phases.
+//! and a rebuild of the pair list searches on every thread (each its grains' rows,
+//! `PairList::build_rows`) between the binning and the joining on one. On the 2 cores of
+//! the build machines a pool that wakes a sleeping worker for every parallel stage was
+//! slower than one thread for the 1275-grain column (`PARALLEL_MIN`); the team's threads
+//! never sleep between phases.
 //!
 //! The same stages and arithmetic as `CpuDem::step`, in the same order per grain and per
 //! pair, so both give identical results (`tests/neighbours.rs`, `team_steps_equal_serial_steps`).
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicPtr, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use glam::DVec3;
@@ -22,7 +25,7 @@ use super::pairs::{gather_range, GatherOut, GatherScratch, PairForce};
 use super::verlet_kick::verlet_kick_grain;
 use crate::config::Integrator;
 use crate::dem::geometry::MAX_OBSTACLES;
-use super::neighbours::PairList;
+use super::neighbours::{PairList, RowsPart};
 use crate::dem::state::ContactSlot;
 use crate::dem::step::CpuDem;
 use crate::dem::{gear, verlet};
@@ -31,9 +34,10 @@ use crate::parallel::SpinBarrier;
 /// Raw pointers to the solver's buffers, shared by the team. In every phase below each
 /// buffer is either only read (through shared references) or only written (through these
 /// pointers, at the indices of the writing thread's own grains or pairs); phases that read
-/// what another writes are separated by a barrier. The pair list is rebuilt, the ping-pong
-/// buffers swapped and the pair-sized pointers republished by thread 0 alone, while no
-/// other thread touches them.
+/// what another writes are separated by a barrier. The pair list is begun and finished
+/// (`PairList::begin_build`, `finish_build`), the ping-pong buffers swapped and the
+/// pair-sized pointers republished by thread 0 alone, while no other thread touches them;
+/// in between every thread reads the list and writes only its own part of the rows.
 struct Shared {
     dem: *mut CpuDem,
     x: *mut [DVec3; 6],
@@ -59,6 +63,9 @@ struct Shared {
     /// phases (gather, correct or kick, predict or drift, skin check), stored by the thread
     /// before each step's first barrier.
     busy: Vec<[AtomicU64; 2]>,
+    /// Each thread's rows of a rebuild of the pair list (`PairList::build_rows`), joined by
+    /// thread 0.
+    parts: Vec<Mutex<RowsPart>>,
 }
 
 // SAFETY: see the phase discipline above; the buffers outlive the scoped threads.
@@ -122,6 +129,7 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
         bounds: (0..=threads).map(|_| AtomicUsize::new(0)).collect(),
         rows: (0..=threads).map(|_| AtomicUsize::new(0)).collect(),
         busy: (0..threads).map(|_| [AtomicU64::new(0), AtomicU64::new(0)]).collect(),
+        parts: (0..threads).map(|_| Mutex::new(RowsPart::default())).collect(),
         dem: dem as *mut CpuDem,
     };
     // the shares of the last advance where they hold for this list, else drawn anew
@@ -256,6 +264,8 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
     // this thread's busy seconds (pair phase, grain phases) and the start of the running one
     let mut busy = [0.0f64; 2];
     let mut since = Instant::now();
+    // thread 0's scratch for joining the parts of a rebuild
+    let mut joined: Vec<RowsPart> = Vec::with_capacity(sh.parts.len());
     // which of the two spring buffers and of the two contact tables hold the step's start
     // (they trade roles at the end of each step; a rebuild brings the springs back to 0)
     let (mut sp, mut tp) = (0usize, 0usize);
@@ -310,7 +320,23 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                             let at = (*d).steps + step;
                             (*d).sort_if_due(at);
                         }
-                        (*d).pairs.build(&(*d).params, &(*d).grains, &(*d).geom.walls);
+                        (*d).pairs.begin_build(&(*d).grains);
+                    }
+                }
+                barrier.wait();
+                // the rows of own grains, side by side
+                unsafe {
+                    let mut part = sh.parts[t].lock().expect("a part of the build");
+                    (*d).pairs.build_rows(&(*d).params, &(*d).grains, &(*d).geom.walls, mine.clone(), &mut part);
+                }
+                barrier.wait();
+                if t == 0 {
+                    unsafe {
+                        joined.extend(sh.parts.iter().map(|m| std::mem::take(&mut *m.lock().expect("a part of the build"))));
+                        (*d).pairs.finish_build(&(*d).grains, &mut joined);
+                        for (m, part) in sh.parts.iter().zip(joined.drain(..)) {
+                            *m.lock().expect("a part of the build") = part;
+                        }
                         (*d).pair_results.resize((*d).pairs.pairs.len());
                         sh.publish_pairs();
                         sh.balance(balance.as_deref_mut().expect("thread 0 holds the balance"));
