@@ -316,7 +316,9 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
     touching.clear();
     for (k, &[i, j]) in pairs.iter().enumerate() {
         let (_, dist2) = separation(g, i as usize, j as usize);
-        let reach = constants[k].reach;
+        // `constants[k].reach` from the radii (the same sum; the radii stay in the nearest
+        // cache, the constants would stream through it)
+        let reach = g.radius[i as usize] + g.radius[j as usize];
         let touches = !(dist2 >= reach * reach || dist2 <= 0.0);
         flags[k] = touches;
         if touches {
