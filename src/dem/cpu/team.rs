@@ -279,17 +279,21 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
         times[stage] += (now - lap).as_secs_f64();
         lap = now;
     };
+    // predict or drift grain i (the first of each step)
+    let advance_grain = |i: usize| unsafe {
+        if verlet_on {
+            verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i));
+        } else {
+            gear::predict(&mut *sh.x.add(i));
+            gear::predict(&mut *sh.w.add(i));
+        }
+    };
     for step in 0..steps {
-        // predict or drift, own grains
-        for i in mine.clone() {
-            unsafe {
-                if verlet_on {
-                    verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i));
-                } else {
-                    gear::predict(&mut *sh.x.add(i));
-                    gear::predict(&mut *sh.w.add(i));
-                }
-            }
+        // predict or drift own grains; after the first step each grain was, right after its
+        // correction or kick of the step before (the same operations per grain, while its
+        // values are at hand: the drift's time counts in the kick's stage)
+        if step == 0 {
+            mine.clone().for_each(advance_grain);
         }
         mark(0, &mut times);
         for it in 0..k {
@@ -389,7 +393,8 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                 sp = 1 - sp;
                 tp = 1 - tp;
             }
-            // correct or kick own grains
+            // correct or kick own grains, then predict or drift them for the next step
+            let next = it + 1 == k && step + 1 < steps;
             unsafe {
                 let (p, g, f) = (&(*d).params, &(*d).grains, &(*d).forces);
                 for i in mine.clone() {
@@ -398,6 +403,9 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                         verlet_kick_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
                     } else {
                         gear_correct_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
+                    }
+                    if next {
+                        advance_grain(i);
                     }
                 }
             }
