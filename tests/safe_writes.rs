@@ -33,9 +33,20 @@ fn lbm_args(out: &Path) -> Vec<String> {
 /// Every file of a run folder is complete: no temporary files, frames listed in the
 /// collection whole, the series ending with a whole row of the header's width.
 fn assert_complete(out: &Path, collection: &str) {
+    assert_complete_but(out, collection, None)
+}
+
+/// [`assert_complete`], except that `failed` (the file whose write failed because its folder
+/// turned read-only while it was being written) may have left its temporary file: a
+/// read-only folder lets nothing be removed from it. It must then be that file's own
+/// temporary name, hidden and listed nowhere.
+fn assert_complete_but(out: &Path, collection: &str, failed: Option<&Path>) {
+    // `.NAME.PID.tmp` (`output::atomic::temporary_name`, with the run's process id)
+    let allowed = failed.map(|f| format!(".{}.", f.file_name().unwrap().to_string_lossy()));
     for e in std::fs::read_dir(out).unwrap().chain(std::fs::read_dir(out.join("vtk")).unwrap()).flatten() {
         let name = e.file_name().to_string_lossy().to_string();
-        assert!(!name.ends_with(".tmp"), "temporary file left: {name}");
+        let of_failed = allowed.as_ref().is_some_and(|a| name.starts_with(a.as_str())) && e.path().parent() == failed.and_then(Path::parent);
+        assert!(!name.ends_with(".tmp") || of_failed, "temporary file left: {name}");
     }
     if let Ok(pvd) = std::fs::read_to_string(out.join(collection)) {
         assert!(pvd.trim_end().ends_with("</VTKFile>"), "{collection} is cut: {pvd}");
@@ -148,5 +159,8 @@ fn a_folder_turned_read_only_mid_run_leaves_complete_files() {
     assert!(err.contains("vtk/grains_") && err.contains("Read-only file system"), "{err}");
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(s["stopped"].as_str().unwrap().contains("Read-only file system"), "{s}");
-    assert_complete(&out, "grains.pvd");
+    // the frame the error names (`writing PATH: ...`)
+    let failed = err.split("writing ").nth(1).and_then(|t| t.split(':').next()).map(PathBuf::from).expect("the error names the file");
+    assert!(failed.starts_with(&out.join("vtk")), "the failed file is a frame: {}", failed.display());
+    assert_complete_but(&out, "grains.pvd", Some(&failed));
 }
