@@ -59,9 +59,9 @@ struct Shared {
     /// `rows[t]..rows[t + 1]` (set at the start and at each rebuild by thread 0, [`Balance`]).
     bounds: Vec<AtomicUsize>,
     rows: Vec<AtomicUsize>,
-    /// Each thread's busy seconds so far (f64 bits) in the pair phase and in the grain
-    /// phases (gather, correct or kick, predict or drift, skin check), stored by the thread
-    /// before each step's first barrier.
+    /// Each thread's busy seconds so far (f64 bits) in the grain phases (gather, correct or
+    /// kick, predict or drift, skin check) and in the pair phase, stored by the thread before
+    /// each step's first barrier.
     busy: Vec<[AtomicU64; 2]>,
     /// Each thread's rows of a rebuild of the pair list (`PairList::build_rows`), joined by
     /// thread 0.
@@ -78,8 +78,10 @@ impl Shared {
     /// time).
     unsafe fn balance(&self, balance: &mut Balance) {
         let d = self.dem;
-        let busy: Vec<[f64; 2]> = self.busy.iter().map(|b| b.each_ref().map(|v| f64::from_bits(v.load(Ordering::Acquire)))).collect();
-        balance.draw(&(*d).pairs, &(*d).forces.contacts, (*d).grains.len(), &busy);
+        for (now, b) in balance.now.iter_mut().zip(&self.busy) {
+            *now = b.each_ref().map(|v| f64::from_bits(v.load(Ordering::Acquire)));
+        }
+        balance.draw(&(*d).pairs, &(*d).forces.contacts, (*d).grains.len());
         self.keep(balance);
     }
 
@@ -156,7 +158,7 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
         dem.tables.swap(0, 1);
     }
     // (the busy times restart with the next advance)
-    balance.busy.iter_mut().for_each(|b| *b = [0.0; 2]);
+    balance.busy.iter_mut().chain(balance.now.iter_mut()).for_each(|b| *b = [0.0; 2]);
     dem.team_balance = Some(balance);
     dem.steps += steps;
 }
@@ -175,14 +177,19 @@ pub fn advance(dem: &mut CpuDem, steps: u64, threads: usize) {
 /// does which grain does not change the results (each grain's and each pair's arithmetic
 /// is the same on every thread).
 pub(crate) struct Balance {
-    /// Bounds of the last draw (grains, rows) and the busy seconds it was made with.
+    /// Bounds of the last draw (grains, rows).
     bounds: [Vec<usize>; 2],
+    /// Each thread's busy seconds (grain phases, pair phase) at the last draw, and now.
     busy: Vec<[f64; 2]>,
+    now: Vec<[f64; 2]>,
+    /// Scratch of a draw: the grains' scaled costs (kept, so that a rebuild allocates
+    /// nothing).
+    weight: Vec<f64>,
 }
 
 impl Balance {
     fn new(threads: usize) -> Self {
-        Self { bounds: [Vec::new(), Vec::new()], busy: vec![[0.0; 2]; threads] }
+        Self { bounds: [Vec::new(), Vec::new()], busy: vec![[0.0; 2]; threads], now: vec![[0.0; 2]; threads], weight: Vec::new() }
     }
 
     /// Whether the bounds are drawn, for `threads` threads and `n` grains.
@@ -191,53 +198,57 @@ impl Balance {
     }
 
     /// Draw the bounds of the grains' and of the rows' ranges (`bounds`) for the list
-    /// `list`, the last contact counts and each thread's busy seconds so far (pair phase,
-    /// grain phases).
-    fn draw(&mut self, list: &PairList, contacts: &[u32], n: usize, busy: &[[f64; 2]]) {
-        let threads = busy.len();
-        let even = || (0..=threads).map(|t| n * t / threads).collect::<Vec<usize>>();
+    /// `list`, the last contact counts and each thread's busy seconds so far (`now`).
+    fn draw(&mut self, list: &PairList, contacts: &[u32], n: usize) {
+        let threads = self.busy.len();
         if list.row_start.len() != n + 1 || list.adj_start.len() != n + 1 || contacts.len() != n {
-            self.bounds = [even(), even()];
+            for b in &mut self.bounds {
+                b.clear();
+                b.extend((0..=threads).map(|t| n * t / threads));
+            }
             return;
         }
         let rows = |i: usize| (list.row_start[i + 1] - list.row_start[i]) as f64;
         let adj = |i: usize| (list.adj_start[i + 1] - list.adj_start[i]) as f64;
         let grain_cost = |i: usize| 8.0 + adj(i) + 8.0 * contacts[i] as f64;
         let pair_cost = |i: usize| 2.0 * rows(i) + 4.0 * contacts[i] as f64;
-        // phase 0: grain phases (busy[..][1]), phase 1: pair phase (busy[..][0])
-        let mut out = [Vec::new(), Vec::new()];
-        for (phase, cost) in [(0usize, &grain_cost as &dyn Fn(usize) -> f64), (1, &pair_cost)] {
-            let b = [1, 0][phase];
-            let old = &self.bounds[phase];
-            let spent: Vec<f64> = (0..threads).map(|t| busy[t][b] - self.busy[t][b]).collect();
-            let scale: Option<Vec<f64>> = (old.len() == threads + 1 && spent.iter().all(|&s| s > 0.0)).then(|| {
-                (0..threads).map(|t| spent[t] / (old[t]..old[t + 1]).map(cost).sum::<f64>().max(1.0)).collect()
-            });
-            let owner = |i: usize| if old.len() == threads + 1 { (0..threads).rfind(|&t| old[t] <= i).unwrap_or(0) } else { 0 };
-            let weight: Vec<f64> = (0..n).map(|i| cost(i) * scale.as_ref().map_or(1.0, |s| s[owner(i)])).collect();
-            let cut = cut_equal(&weight, threads);
-            out[phase] = if scale.is_some() { (0..=threads).map(|t| (old[t] + cut[t]) / 2).collect() } else { cut };
+        let Self { bounds, busy, now, weight } = self;
+        for (phase, cost) in [&grain_cost as &dyn Fn(usize) -> f64, &pair_cost].into_iter().enumerate() {
+            let old = &mut bounds[phase];
+            let measured = old.len() == threads + 1 && (0..threads).all(|t| now[t][phase] > busy[t][phase]);
+            if !measured {
+                old.clear();
+                old.resize(threads + 1, 0);
+            }
+            weight.clear();
+            weight.extend((0..n).map(cost));
+            if measured {
+                // each thread's seconds per unit of cost, applied to the grains it had
+                for t in 0..threads {
+                    let part = &mut weight[old[t]..old[t + 1]];
+                    let scale = (now[t][phase] - busy[t][phase]) / part.iter().sum::<f64>().max(1.0);
+                    part.iter_mut().for_each(|w| *w *= scale);
+                }
+            }
+            // the cut of equal sums, the new bounds halfway to it from the old ones
+            let total: f64 = weight.iter().sum();
+            let (mut t, mut sum) = (1, 0.0);
+            let mut cut = |t: usize, i: usize| old[t] = if measured { (old[t] + i) / 2 } else { i };
+            for (i, w) in weight.iter().enumerate() {
+                while t < threads && sum * threads as f64 >= total * t as f64 {
+                    cut(t, i);
+                    t += 1;
+                }
+                sum += w;
+            }
+            while t < threads {
+                cut(t, n);
+                t += 1;
+            }
+            (old[0], old[threads]) = (0, n);
         }
-        self.busy = busy.to_vec();
-        self.bounds = out;
+        busy.copy_from_slice(now);
     }
-}
-
-/// Bounds of `threads` ranges of consecutive items with about equal sums of `weight`.
-fn cut_equal(weight: &[f64], threads: usize) -> Vec<usize> {
-    let n = weight.len();
-    let total: f64 = weight.iter().sum();
-    let mut bounds = vec![n; threads + 1];
-    bounds[0] = 0;
-    let (mut t, mut sum) = (1, 0.0);
-    for (i, w) in weight.iter().enumerate() {
-        while t < threads && sum * threads as f64 >= total * t as f64 {
-            bounds[t] = i;
-            t += 1;
-        }
-        sum += w;
-    }
-    bounds
 }
 
 /// Thread t's range of grains.
@@ -261,7 +272,7 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
         (dem.grains.len(), if v { 1 } else { dem.params.corrector_iterations.max(1) as u64 }, v, dem.tables[0].max_contacts, dem.geom.n_obstacles() > 0)
     };
     let (mut mine, mut rows) = (own(sh, t), own_rows(sh, t));
-    // this thread's busy seconds (pair phase, grain phases) and the start of the running one
+    // this thread's busy seconds (grain phases, pair phase) and the start of the running one
     let mut busy = [0.0f64; 2];
     let mut since = Instant::now();
     // thread 0's scratch for joining the parts of a rebuild
@@ -306,7 +317,7 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
             if moved {
                 stale.store(tag, Ordering::Relaxed);
             }
-            busy[1] += since.elapsed().as_secs_f64();
+            busy[0] += since.elapsed().as_secs_f64();
             for (b, v) in sh.busy[t].iter().zip(busy) {
                 b.store(v.to_bits(), Ordering::Relaxed);
             }
@@ -364,7 +375,7 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
                 let new = std::slice::from_raw_parts_mut(new.add(a), b - a);
                 lanes_apply(p, g, &l.pairs[a..b], &l.constants[a..b], old, res, flags, new, &mut touching);
             }
-            busy[0] += since.elapsed().as_secs_f64();
+            busy[1] += since.elapsed().as_secs_f64();
             barrier.wait();
             since = Instant::now();
             // gather own grains: pairs, walls, obstacles
