@@ -182,9 +182,10 @@ pub struct GatherScratch {
 }
 
 /// The gather of a range of grains: for each, its listed pairs ([`add_pairs`]), then its
-/// walls (those the list marked near, `PairList::near_walls`), then its obstacle spheres and boxes, summed in that order (the order of
-/// `contacts::gather_grain`, so the sums are the same to the bit). The wall contacts of the
-/// whole range are evaluated together ([`wall_forces`], four at a time).
+/// walls (those the list marked near, `PairList::near_walls`), then its obstacle spheres
+/// and boxes, summed in that order (the order of `contacts::gather_grain`, so the sums are
+/// the same to the bit). The wall contacts of the whole range are evaluated together
+/// ([`wall_forces`], four at a time).
 #[allow(clippy::too_many_arguments)]
 pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], table_in: &ContactTable, first: usize, out: GatherOut, scratch: &mut GatherScratch) {
     let n = out.force.len();
