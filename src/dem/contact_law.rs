@@ -53,7 +53,10 @@ pub fn normal_stiffness(p: &DemParams, xi: f64, r_eff: f64) -> f64 {
 /// (physics.md 1.2, 1.3): `k_n`, `c_n = 2 alpha_n sqrt(k_n m~)`, `k_t`,
 /// `c_t = 2 alpha_t sqrt(k_t m~)`. With the linear law they depend on the pair only (its
 /// effective mass), so the pair list computes them once per pair ([`Coefficients::constant`]).
+///
+/// `repr(C)`: the CPU's pair lanes read its fields three at a time.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C)]
 pub struct Coefficients {
     /// Normal stiffness k_n [N/m].
     pub k_n: f64,

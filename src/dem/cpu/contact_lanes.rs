@@ -49,6 +49,27 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn select(self, a: Self, b: Self) -> Self;
     /// The smaller of `self` and `o` per lane; `self` where `o` is NaN (`wide`'s `min`).
     fn min(self, o: Self) -> Self;
+    /// Three consecutive f64 at each of `v[0..4]`, by lane: `[v[l][0]], [v[l][1]], [v[l][2]]`.
+    ///
+    /// # Safety
+    /// Each `v[l]` must be valid for reads of three f64.
+    #[inline(always)]
+    unsafe fn load3(v: [*const f64; LANES]) -> [Self; 3] {
+        [Self::from_array(v.map(|a| *a)), Self::from_array(v.map(|a| *a.add(1))), Self::from_array(v.map(|a| *a.add(2)))]
+    }
+    /// Write lane l of `c[0..3]` to the three consecutive f64 at `out[l]`.
+    ///
+    /// # Safety
+    /// Each `out[l]` must be valid for writes of three f64.
+    #[inline(always)]
+    unsafe fn store3(c: [Self; 3], out: [*mut f64; LANES]) {
+        let [x, y, z] = c.map(Self::to_array);
+        for l in 0..LANES {
+            out[l].write(x[l]);
+            out[l].add(1).write(y[l]);
+            out[l].add(2).write(z[l]);
+        }
+    }
 }
 
 impl Lane for f64x4 {
@@ -176,8 +197,42 @@ pub mod avx {
                 Self(_mm256_blendv_pd(_mm256_min_pd(self.0, o.0), self.0, nan))
             }
         }
+        /// Two pairs of (x, y) in 128-bit halves, interleaved, and the z gathered in halves:
+        /// eleven instructions where the scalar loads take twenty, nothing read past the
+        /// three values.
+        #[inline(always)]
+        unsafe fn load3(v: [*const f64; LANES]) -> [Self; 3] {
+            // a.x a.y c.x c.y, b.x b.y d.x d.y
+            let ac = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(_mm_loadu_pd(v[0])), _mm_loadu_pd(v[2]));
+            let bd = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(_mm_loadu_pd(v[1])), _mm_loadu_pd(v[3]));
+            let z01 = _mm_loadh_pd(_mm_load_sd(v[0].add(2)), v[1].add(2));
+            let z23 = _mm_loadh_pd(_mm_load_sd(v[2].add(2)), v[3].add(2));
+            [Self(_mm256_unpacklo_pd(ac, bd)), Self(_mm256_unpackhi_pd(ac, bd)), Self(_mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23))]
+        }
+        /// The inverse of `load3`: (x, y) pairs in 128-bit halves, the z one by one.
+        #[inline(always)]
+        unsafe fn store3(c: [Self; 3], out: [*mut f64; LANES]) {
+            let [x, y, z] = c.map(|c| c.0);
+            // x0 y0 x2 y2, x1 y1 x3 y3
+            let (t0, t1) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+            _mm_storeu_pd(out[0], _mm256_castpd256_pd128(t0));
+            _mm_storeu_pd(out[1], _mm256_castpd256_pd128(t1));
+            _mm_storeu_pd(out[2], _mm256_extractf128_pd::<1>(t0));
+            _mm_storeu_pd(out[3], _mm256_extractf128_pd::<1>(t1));
+            let (z01, z23) = (_mm256_castpd256_pd128(z), _mm256_extractf128_pd::<1>(z));
+            _mm_store_sd(out[0].add(2), z01);
+            _mm_storeh_pd(out[1].add(2), z01);
+            _mm_store_sd(out[2].add(2), z23);
+            _mm_storeh_pd(out[3].add(2), z23);
+        }
     }
+
+    // the transposes read and write `DVec3` as three packed f64
+    const _: () = assert!(std::mem::size_of::<glam::DVec3>() == 24 && std::mem::align_of::<glam::DVec3>() == 8);
 }
+
+// the lanes read and write a `DVec3` as three f64 in a row
+const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && std::mem::align_of::<DVec3>() == 8);
 
 /// A vector per lane, by component.
 #[derive(Clone, Copy)]
@@ -193,14 +248,28 @@ impl<L: Lane> V3<L> {
         Self { x: L::splat(0.0), y: L::splat(0.0), z: L::splat(0.0) }
     }
 
+    /// The vectors `v` by lane.
     #[inline(always)]
-    fn new(v: [DVec3; LANES]) -> Self {
-        Self { x: L::from_array(v.map(|a| a.x)), y: L::from_array(v.map(|a| a.y)), z: L::from_array(v.map(|a| a.z)) }
+    fn load(v: [&DVec3; LANES]) -> Self {
+        // SAFETY: a `DVec3` is three f64 in a row (`repr(C)`, checked below)
+        let [x, y, z] = unsafe { L::load3(v.map(|v| (v as *const DVec3).cast::<f64>())) };
+        Self { x, y, z }
     }
+    /// Write lane l to `out[l]`.
+    ///
+    /// # Safety
+    /// Each `out[l]` must be valid for a write of a `DVec3`.
+    #[inline(always)]
+    unsafe fn store(self, out: [*mut DVec3; LANES]) {
+        L::store3([self.x, self.y, self.z], out.map(|o| o.cast::<f64>()))
+    }
+    /// The lanes as four vectors.
     #[inline(always)]
     fn get(&self) -> [DVec3; LANES] {
-        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
-        std::array::from_fn(|l| DVec3::new(x[l], y[l], z[l]))
+        let mut v = [DVec3::ZERO; LANES];
+        // SAFETY: four vectors of `v`
+        unsafe { self.store(std::array::from_fn(|l| &mut v[l] as *mut DVec3)) };
+        v
     }
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
@@ -313,7 +382,13 @@ unsafe fn touching_pairs_avx2(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], con
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    touching.clear();
+    // every pair's index written, kept where it touches (no branch: about a third touch, in
+    // no order a predictor could learn); the new spring zeroed, overwritten below where it
+    // touches
+    if touching.len() < pairs.len() {
+        touching.resize(pairs.len(), 0);
+    }
+    let mut m = 0;
     for (k, &[i, j]) in pairs.iter().enumerate() {
         let (_, dist2) = separation(g, i as usize, j as usize);
         // `constants[k].reach` from the radii (the same sum; the radii stay in the nearest
@@ -321,19 +396,24 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
         let reach = g.radius[i as usize] + g.radius[j as usize];
         let touches = !(dist2 >= reach * reach || dist2 <= 0.0);
         flags[k] = touches;
-        if touches {
-            touching.push(k as u32);
-        } else {
-            new[k] = DVec3::ZERO;
-        }
+        new[k] = DVec3::ZERO;
+        touching[m] = k as u32;
+        m += touches as usize;
     }
+    let touching = &touching[..m];
     let whole = touching.len() - touching.len() % LANES;
     let rolling = p.rolling_on();
+    assert!(results.len() == pairs.len() && new.len() == pairs.len() && old.len() == pairs.len() && constants.len() == pairs.len());
     for ks in touching[..whole].chunks_exact(LANES) {
         let ks: [usize; LANES] = std::array::from_fn(|l| ks[l] as usize);
-        let (r, e) = if rolling { block::<L, true>(p, g, pairs, constants, old, ks) } else { block::<L, false>(p, g, pairs, constants, old, ks) };
-        for l in 0..LANES {
-            (results[ks[l]], new[ks[l]]) = (r[l], e[l]);
+        // SAFETY: the four indices are distinct touching pairs of these slices (asserted as
+        // long as `pairs`)
+        unsafe {
+            if rolling {
+                block::<L, true>(p, g, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+            } else {
+                block::<L, false>(p, g, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+            }
         }
     }
     for &k in &touching[whole..] {
@@ -342,21 +422,30 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
     }
 }
 
-/// `pair_force` of the touching pairs `ks`, as its scalar code does it.
+/// `pair_force` of the touching pairs `ks`, as its scalar code does it, written to
+/// `results[ks[l]]` and the new springs to `new[ks[l]]`.
+///
+/// # Safety
+/// `ks` are four distinct indices below the length of `pairs`, `constants`, `old` and the
+/// slices at `results` and `new`.
 #[inline(always)]
-fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES]) -> ([PairForce; LANES], [DVec3; LANES]) {
+#[allow(clippy::too_many_arguments)]
+unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES], results: *mut PairForce, new: *mut DVec3) {
     let i = ks.map(|k| pairs[k][0] as usize);
     let j = ks.map(|k| pairs[k][1] as usize);
     let k = ks.map(|k| &constants[k]);
-    let lanes = |f: &dyn Fn(usize) -> f64| L::from_array(std::array::from_fn(f));
-    let xi0 = V3::<L>::new(i.map(|i| g.x[i][0]));
-    let xj0 = V3::new(j.map(|j| g.x[j][0]));
-    let xj1 = V3::new(j.map(|j| g.x[j][1]));
-    let wi = V3::new(i.map(|i| g.w[i][0]));
-    let wj = V3::new(j.map(|j| g.w[j][0]));
+    let xi0 = V3::<L>::load(i.map(|i| &g.x[i][0]));
+    let xj0 = V3::load(j.map(|j| &g.x[j][0]));
+    let xj1 = V3::load(j.map(|j| &g.x[j][1]));
+    let wi = V3::load(i.map(|i| &g.w[i][0]));
+    let wj = V3::load(j.map(|j| &g.w[j][0]));
     let rj = L::from_array(j.map(|j| g.radius[j]));
-    let reach = lanes(&|l| k[l].reach);
-    let coef = LaneCoefficients::new(k.map(|k| k.coef));
+    // the constants three f64 at a time (`PairConstants` and `Coefficients` are `repr(C)`):
+    // [reach, m_eff, r_eff], [inv_j_i, inv_j_j, k_n], [c_n, k_t, c_t]
+    let [reach, _, r_eff] = L::load3(k.map(|k| std::ptr::addr_of!(k.reach)));
+    let [inv_j_i, inv_j_j, k_n] = L::load3(k.map(|k| std::ptr::addr_of!(k.inv_j_i)));
+    let [c_n, k_t, c_t] = L::load3(k.map(|k| std::ptr::addr_of!(k.coef.c_n)));
+    let coef = LaneCoefficients { k_n, c_n, k_t, c_t };
 
     // `separation`, `pair_contact`
     let d = xj0.sub(xi0);
@@ -364,22 +453,21 @@ fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32;
     let xi = reach - dist;
     let n = d.scale(L::splat(1.0) / dist);
     let u_partner = xj1.scale(L::splat(p.inv_dt)).add(wj.cross(n.scale(-rj)));
-    let c = contact_lanes(p, g, i, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::new(ks.map(|k| old[k])));
+    let c = contact_lanes(p, g, i, wi, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::load(ks.map(|k| &old[k])));
 
     // `pair_force`
     let arm = n.cross(c.force.add(n.scale(c.f_n)));
-    let (rolling, c_r) = if ROLLING { rolling_lanes(p, wi.sub(wj), c.f_n, lanes(&|l| k[l].r_eff), lanes(&|l| k[l].inv_j_i + k[l].inv_j_j)) } else { (V3::zero(), L::splat(0.0)) };
-    let (force, arm, rolling, spring) = (c.force.get(), arm.get(), rolling.get(), c.spring.get());
+    let (rolling, c_r) = if ROLLING { rolling_lanes(p, wi.sub(wj), c.f_n, r_eff, inv_j_i + inv_j_j) } else { (V3::zero(), L::splat(0.0)) };
+    let r = ks.map(|k| results.add(k));
+    c.force.store(r.map(|r| std::ptr::addr_of_mut!((*r).force)));
+    arm.store(r.map(|r| std::ptr::addr_of_mut!((*r).moment_arm)));
+    rolling.store(r.map(|r| std::ptr::addr_of_mut!((*r).rolling)));
+    c.spring.store(ks.map(|k| new.add(k)));
     let (c_n, c_t, c_r) = (c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
-    let r = std::array::from_fn(|l| PairForce {
-        force: force[l],
-        moment_arm: arm[l],
-        rolling: rolling[l],
-        c_v: c_n[l].max(c_t[l]),
-        c_t: c_t[l],
-        c_r: c_r[l],
-    });
-    (r, spring)
+    for l in 0..LANES {
+        let r = &mut *r[l];
+        (r.c_v, r.c_t, r.c_r) = (c_n[l].max(c_t[l]), c_t[l], c_r[l]);
+    }
 }
 
 /// The coefficients of four contacts, by lane.
@@ -417,17 +505,16 @@ struct LaneForce<L> {
     c_t: L,
 }
 
-/// `contact_force` of grains `i` (grain 1 of each lane) with unit normals `n`, overlaps
+/// `contact_force` of grains `i` (grain 1 of each lane), of angular velocities `wi`, with unit normals `n`, overlaps
 /// `xi`, the partners' surface velocities `u_partner`, friction coefficients `mu` and
 /// springs `eps0`: `normal_force_and_damping` and `cundall_strack`, as their scalar code
 /// does them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_lanes<L: Lane>(p: &DemParams, g: &Grains, i: [usize; LANES], n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
+fn contact_lanes<L: Lane>(p: &DemParams, g: &Grains, i: [usize; LANES], wi: V3<L>, n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
     let zero = L::splat(0.0);
     let ri = L::from_array(i.map(|i| g.radius[i]));
-    let xi1 = V3::new(i.map(|i| g.x[i][1]));
-    let wi = V3::new(i.map(|i| g.w[i][0]));
+    let xi1 = V3::load(i.map(|i| &g.x[i][1]));
     let u_i = xi1.scale(L::splat(p.inv_dt)).add(wi.cross(n.scale(ri)));
     let u_rel = u_partner.sub(u_i);
     let un = u_rel.dot(n);
@@ -544,10 +631,10 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out
         } else {
             LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])))
         };
-        let n = V3::<L>::new(t.map(|t| t.n));
-        let c = contact_lanes(p, g, i, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::new(t.map(|t| t.eps_old)));
+        let n = V3::<L>::load(t.each_ref().map(|t| &t.n));
+        let wi = V3::load(i.map(|i| &g.w[i][0]));
+        let c = contact_lanes(p, g, i, wi, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::load(t.each_ref().map(|t| &t.eps_old)));
         let (m, c_r) = if rolling {
-            let wi = V3::new(i.map(|i| g.w[i][0]));
             let ri = L::from_array(i.map(|i| g.radius[i]));
             let inv_j = L::from_array(i.map(|i| 1.0 / g.inertia[i]));
             rolling_lanes(p, wi.sub(V3::zero()), c.f_n, ri, inv_j)

@@ -44,7 +44,10 @@ pub struct Contact {
 
 /// What a grain pair (i, j) keeps while it is listed: its reach and the terms of
 /// physics.md 1.2 that depend on the two grains only.
+///
+/// `repr(C)`: the pair lanes read its fields three at a time (`contact_lanes`).
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(C)]
 pub struct PairConstants {
     /// `r_i + r_j` [m].
     pub reach: f64,
