@@ -586,23 +586,28 @@ pub struct WallTouch {
 /// `fixed_contact`: `LANES` contacts at a time with static friction on, the rest by the
 /// scalar functions. `out` is cleared first.
 pub fn wall_forces(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    wall_forces_of_width(avx2(), p, g, touches, out)
+    out.clear();
+    wall_forces_each(p, g, touches, |_, cf, r| out.push((*cf, r)));
 }
 
 /// [`wall_forces`] in `wide`'s portable lanes whatever the processor has (the tests compare
 /// both widths).
 pub fn wall_forces_portable(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    wall_forces_of_width(false, p, g, touches, out)
+    out.clear();
+    wall_forces_in::<f64x4>(p, g, touches, |_, cf, r| out.push((*cf, r)));
 }
 
-fn wall_forces_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+/// [`wall_forces`] handed to `each` contact by contact, in the order of `touches`:
+/// `each(t, force, (rolling moment, coefficient))` for `touches[t]`. The gather adds them
+/// to the grains' sums as they come (`pairs::gather_range`).
+#[inline]
+pub fn wall_forces_each(p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
     #[cfg(target_arch = "x86_64")]
-    if avx2_lanes {
+    if avx2() {
         // SAFETY: the processor has AVX2 (`avx2`)
-        return unsafe { wall_forces_avx2(p, g, touches, out) };
+        return unsafe { wall_forces_avx2(p, g, touches, each) };
     }
-    let _ = avx2_lanes;
-    wall_forces_in::<f64x4>(p, g, touches, out)
+    wall_forces_in::<f64x4>(p, g, touches, each)
 }
 
 /// [`wall_forces_in`] compiled for AVX2, in [`avx::F64x4`] lanes.
@@ -611,17 +616,16 @@ fn wall_forces_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, touches: &[
 /// The processor must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn wall_forces_avx2(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    wall_forces_in::<avx::F64x4>(p, g, touches, out)
+unsafe fn wall_forces_avx2(p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
+    wall_forces_in::<avx::F64x4>(p, g, touches, each)
 }
 
 /// [`wall_forces`] in lanes `L`.
 #[inline(always)]
-fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    out.clear();
+fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
     let rolling = p.rolling_on();
     let whole = if p.static_friction { touches.len() - touches.len() % LANES } else { 0 };
-    for t in touches[..whole].chunks_exact(LANES) {
+    for (b, t) in touches[..whole].chunks_exact(LANES).enumerate() {
         let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
         let i = t.map(|t| t.grain as usize);
         // the coefficients of the linear law depend on the grain's mass only: their two
@@ -643,17 +647,15 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], out
         };
         let (force, moment, spring, m) = (c.force.get(), c.moment.get(), c.spring.get(), m.get());
         let (f_n, c_n, c_t, c_r) = (c.f_n.to_array(), c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
-        // (a loop of pushes: `extend` over a mapped range was a call out of the AVX2 code,
-        // 5% of the collapse)
         for l in 0..LANES {
-            out.push((ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l])));
+            each(b * LANES + l, &ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l]));
         }
     }
-    for t in &touches[whole..] {
+    for (k, t) in touches.iter().enumerate().skip(whole) {
         let i = t.grain as usize;
         let c = fixed_contact(p, g, i, t.partner, t.n, t.xi, g.radius[i], t.mu, None);
         let cf = contact_force(p, g, i, &c, t.eps_old);
         let r = if rolling { rolling_moment(p, g.w[i][0] - c.w_partner, cf.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner) } else { (DVec3::ZERO, 0.0) };
-        out.push((cf, r));
+        each(k, &cf, r);
     }
 }

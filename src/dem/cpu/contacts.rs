@@ -346,6 +346,18 @@ impl<'a> SlotWriter<'a> {
         Self { slots, stored: 0 }
     }
 
+    /// A writer that goes on after the first `stored` slots of `slots`.
+    #[inline]
+    pub(crate) fn resume(slots: &'a mut [ContactSlot], stored: usize) -> Self {
+        Self { slots, stored }
+    }
+
+    /// The slots written so far.
+    #[inline]
+    pub(crate) fn stored(&self) -> usize {
+        self.stored
+    }
+
     /// Store the spring of the contact with `partner`, or count it in `overflow`.
     #[inline]
     pub(crate) fn push(&mut self, partner: u32, spring: DVec3, overflow: &mut u32) {

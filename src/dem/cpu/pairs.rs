@@ -12,14 +12,14 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::contact_lanes::{lanes_apply, wall_forces, WallTouch, LANES};
-use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, ContactForce, GrainSum, GrainTerms, PairConstants, SlotWriter};
+use super::contact_lanes::{lanes_apply, wall_forces_each, WallTouch, LANES};
+use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, GrainSum, GrainTerms, PairConstants, SlotWriter};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
 use super::on_pool;
 use crate::dem::contact_law::rolling_moment;
 use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
 use crate::dem::params::DemParams;
-use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains};
+use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
 
 /// What one pair (i, j) does, seen from its first grain i (physics.md 1.4, 1.5).
 #[derive(Debug, Clone, Copy, Default)]
@@ -173,29 +173,50 @@ impl<'a> GatherOut<'a> {
     }
 }
 
+impl GatherOut<'_> {
+    /// The sums written for the range's grain `o`.
+    #[inline(always)]
+    fn sum(&self, o: usize) -> GrainSum {
+        GrainSum { force: self.force[o], torque: self.torque[o], damping: self.damping[o], count: self.count[o], overflow: self.overflow[o] }
+    }
+
+    /// Write the sums of the range's grain `o`.
+    #[inline(always)]
+    fn put(&mut self, o: usize, s: &GrainSum) {
+        self.force[o] = s.force;
+        self.torque[o] = s.torque;
+        self.damping[o] = s.damping;
+        self.count[o] = s.count;
+        self.overflow[o] = s.overflow;
+    }
+}
+
 /// Scratch of [`gather_range`], kept between steps so that a step allocates nothing.
 #[derive(Debug, Default)]
 pub struct GatherScratch {
-    sums: Vec<GrainSum>,
     touches: Vec<WallTouch>,
-    forces: Vec<(ContactForce, (DVec3, f64))>,
 }
 
 /// The gather of a range of grains: for each, its listed pairs ([`add_pairs`]), then its
 /// walls (those the list marked near, `PairList::near_walls`), then its obstacle spheres
 /// and boxes, summed in that order (the order of `contacts::gather_grain`, so the sums are
-/// the same to the bit). The wall contacts of the whole range are evaluated together
-/// ([`wall_forces`], four at a time).
+/// the same to the bit). The pairs' sums are written first; the wall contacts of the whole
+/// range are then evaluated together ([`wall_forces_each`], four at a time) and each added
+/// to its grain's sums as it comes (a grain's wall contacts are consecutive, in the order of
+/// its walls); the obstacles last, grain by grain.
 #[allow(clippy::too_many_arguments)]
-pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], table_in: &ContactTable, first: usize, out: GatherOut, scratch: &mut GatherScratch) {
+pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList, results: &[PairForce], touching: &[bool], table_in: &ContactTable, first: usize, mut out: GatherOut, scratch: &mut GatherScratch) {
     let n = out.force.len();
-    let GatherScratch { sums, touches, forces } = scratch;
-    sums.clear();
+    let touches = &mut scratch.touches;
     touches.clear();
-    for i in first..first + n {
+    let mc = out.slots.len() / n.max(1);
+    for o in 0..n {
+        let i = first + o;
         let mut s = GrainSum::default();
         add_pairs(g, list, results, touching, i, &mut s);
-        sums.push(s);
+        out.put(o, &s);
+        // an empty list of springs (the walls and obstacles add theirs)
+        SlotWriter::new(&mut out.slots[o * mc..(o + 1) * mc]).finish();
         // the walls in order, only those near at the list's build (`PairList::near_walls`)
         let mut near = list.near_walls[i];
         while near != 0 {
@@ -209,38 +230,41 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
             }
         }
     }
-    wall_forces(p, g, touches, forces);
     let rolling_on = p.rolling_on();
-    let obstacles = !geom.spheres.is_empty() || !geom.boxes.is_empty();
-    let mc = out.slots.len() / n.max(1);
-    let mut t = 0;
-    for (o, mut s) in sums.iter().copied().enumerate() {
-        let i = first + o;
-        let terms = list.grain_terms[i];
-        let obstacle: &mut [DVec3] = if out.obstacle.is_empty() { &mut [] } else { &mut out.obstacle[o * MAX_OBSTACLES..(o + 1) * MAX_OBSTACLES] };
-        obstacle.fill(DVec3::ZERO);
-        let mut writer = SlotWriter::new(&mut out.slots[o * mc..(o + 1) * mc]);
-        while t < touches.len() && touches[t].grain as usize == i {
-            let (cf, rolling) = &forces[t];
-            s.add(cf, rolling_on.then_some(*rolling), &terms);
-            if p.static_friction {
-                writer.push(touches[t].partner, cf.spring, &mut s.overflow);
-            }
-            t += 1;
+    // the grain of the last wall contact and the springs stored for it
+    let (mut last, mut stored) = (usize::MAX, 0);
+    let touches = &scratch.touches;
+    wall_forces_each(p, g, touches, #[inline(always)] |t, cf, rolling| {
+        let (i, partner) = (touches[t].grain as usize, touches[t].partner);
+        let o = i - first;
+        if o != last {
+            (last, stored) = (o, 0);
         }
-        if obstacles {
-            // (a copy of the sum: a sum borrowed by the closure would live in memory
-            // through the whole loop)
-            let mut so = s;
-            for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut so, obstacle, &mut writer));
-            s = so;
+        let mut s = out.sum(o);
+        s.add(cf, rolling_on.then_some(rolling), &list.grain_terms[i]);
+        if p.static_friction {
+            let mut writer = SlotWriter::resume(&mut out.slots[o * mc..(o + 1) * mc], stored);
+            writer.push(partner, cf.spring, &mut s.overflow);
+            stored = writer.stored();
+            writer.finish();
         }
-        writer.finish();
-        out.force[o] = s.force;
-        out.torque[o] = s.torque;
-        out.damping[o] = s.damping;
-        out.count[o] = s.count;
-        out.overflow[o] = s.overflow;
+        out.put(o, &s);
+    });
+    if !geom.spheres.is_empty() || !geom.boxes.is_empty() {
+        for o in 0..n {
+            let i = first + o;
+            let terms = list.grain_terms[i];
+            let obstacle: &mut [DVec3] = if out.obstacle.is_empty() { &mut [] } else { &mut out.obstacle[o * MAX_OBSTACLES..(o + 1) * MAX_OBSTACLES] };
+            obstacle.fill(DVec3::ZERO);
+            let slots = &mut out.slots[o * mc..(o + 1) * mc];
+            // after the walls' springs
+            let walls = slots.iter().position(|c| c.partner == EMPTY).unwrap_or(slots.len());
+            let mut writer = SlotWriter::resume(slots, walls);
+            let mut s = GrainSum { force: out.force[o], torque: out.torque[o], damping: out.damping[o], count: out.count[o], overflow: out.overflow[o] };
+            for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
+            writer.finish();
+            out.put(o, &s);
+        }
     }
 }
 
