@@ -37,10 +37,13 @@ impl Grid {
         self.n_bins as usize
     }
 
-    /// Integer cell coordinates of a position (clamped to the grid).
+    /// Integer cell coordinates of a position (clamped to the grid): `floor((p - origin) /
+    /// cell_size)`. Truncation gives the same clamped value (they differ only below 0, which
+    /// clamps to 0 either way, and NaN gives 0 in both) without a call to `floor`.
+    #[inline]
     pub fn coords(&self, p: DVec3) -> [i32; 3] {
         let q = (p - self.origin) / self.cell_size;
-        [0, 1, 2].map(|a| (q[a].floor() as i64).clamp(0, self.dims[a] as i64 - 1) as i32)
+        [0, 1, 2].map(|a| (q[a] as i64).clamp(0, self.dims[a] as i64 - 1) as i32)
     }
 
     /// Bin of cell coordinates: the linear cell index where all cells have a bin of their

@@ -71,6 +71,27 @@ pub fn scatter_cells(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     }
 }
 
+/// The binning passes in order for grains whose cells' coordinates are known (`cells[i]`,
+/// `Grid::coords` of grain i): the same bins as [`bin_particles`], each grain's cell found
+/// once.
+pub fn bin_cells(bins: &mut CellBins, grid: &Grid, cells: &[[i32; 3]]) {
+    clear_cells(bins, grid);
+    for &c in cells {
+        bins.cell_count[grid.index(c)] += 1;
+    }
+    scan_blocks(bins);
+    scan_block_sums(bins);
+    add_block_offsets(bins);
+    bins.sorted.clear();
+    bins.sorted.resize(cells.len(), [0, 0]);
+    for (i, &c) in cells.iter().enumerate() {
+        let b = grid.index(c);
+        let slot = bins.cell_start[b] + bins.cell_count[b];
+        bins.cell_count[b] += 1;
+        bins.sorted[slot as usize] = [i as u32, grid.linear(c)];
+    }
+}
+
 /// The binning passes in order.
 pub fn bin_particles(bins: &mut CellBins, grid: &Grid, grains: &Grains) {
     clear_cells(bins, grid);

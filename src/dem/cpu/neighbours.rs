@@ -7,7 +7,7 @@
 
 use glam::DVec3;
 
-use super::bin::bin_particles;
+use super::bin::bin_cells;
 use super::contacts::{GrainTerms, PairConstants};
 use crate::dem::geometry::Wall;
 use crate::dem::params::DemParams;
@@ -167,12 +167,12 @@ impl PairList {
         std::mem::swap(&mut self.row_start, &mut self.old_row_start);
         std::mem::swap(&mut self.springs[0], &mut self.old_springs);
         let grid = self.grid;
-        bin_particles(&mut self.bins, &grid, g);
-        // the grains' cells, and the box of cells that hold grains (the cells around a grain
-        // outside it hold none: a column between walls closer than two cells fills one
-        // layer of cells of the two)
+        // the grains' cells, their bins, and the box of cells that hold grains (the cells
+        // around a grain outside it hold none: a column between walls closer than two cells
+        // fills one layer of cells of the two)
         self.cells.clear();
         self.cells.extend(g.x.iter().map(|x| grid.coords(x[0])));
+        bin_cells(&mut self.bins, &grid, &self.cells);
         let mut within = [[i32::MAX, i32::MIN]; 3];
         for c in &self.cells {
             for a in 0..3 {
@@ -184,10 +184,10 @@ impl PairList {
 
     /// The middle part of a build for the grains `range` (any thread, after
     /// [`Self::begin_build`]): their rows of pairs with the pairs' constants and the springs
-    /// carried over, and their near walls, into `part`.
+    /// carried over, their near walls, positions and terms, into `part`.
     pub fn build_rows(&self, p: &DemParams, g: &Grains, walls: &[Wall], range: std::ops::Range<usize>, part: &mut RowsPart) {
         assert!(walls.len() <= 32, "a pair list marks at most 32 walls ({} given)", walls.len());
-        let RowsPart { range: r, row_len, pairs, constants, springs, near_walls } = part;
+        let RowsPart { range: r, row_len, pairs, constants, springs, near_walls, built_at, grain_terms } = part;
         *r = range.clone();
         row_len.clear();
         pairs.clear();
@@ -210,7 +210,11 @@ impl PairList {
             row_len.push((pairs.len() - len) as u32);
         }
         near_walls.clear();
-        near_walls.extend(range.map(|i| near_walls_of(walls, g.x[i][0], g.radius[i], skin)));
+        near_walls.extend(range.clone().map(|i| near_walls_of(walls, g.x[i][0], g.radius[i], skin)));
+        built_at.clear();
+        built_at.extend(range.clone().map(|i| g.x[i][0]));
+        grain_terms.clear();
+        grain_terms.extend(range.map(|i| GrainTerms::new(g, i)));
         constants.clear();
         constants.extend(pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
         // springs of pairs that were listed before
@@ -245,11 +249,15 @@ impl PairList {
         std::mem::swap(&mut self.constants, &mut first.constants);
         std::mem::swap(&mut self.springs[0], &mut first.springs);
         std::mem::swap(&mut self.near_walls, &mut first.near_walls);
+        std::mem::swap(&mut self.built_at, &mut first.built_at);
+        std::mem::swap(&mut self.grain_terms, &mut first.grain_terms);
         for part in rest.iter() {
             self.pairs.extend_from_slice(&part.pairs);
             self.constants.extend_from_slice(&part.constants);
             self.springs[0].extend_from_slice(&part.springs);
             self.near_walls.extend_from_slice(&part.near_walls);
+            self.built_at.extend_from_slice(&part.built_at);
+            self.grain_terms.extend_from_slice(&part.grain_terms);
         }
         self.row_start.clear();
         let mut start = 0u32;
@@ -260,10 +268,6 @@ impl PairList {
             }
         }
         self.row_start.push(start);
-        self.built_at.clear();
-        self.built_at.extend(g.x.iter().map(|x| x[0]));
-        self.grain_terms.clear();
-        self.grain_terms.extend((0..n).map(|i| GrainTerms::new(g, i)));
         self.renumbered.clear();
         self.springs[1].clear();
         self.springs[1].resize(self.pairs.len(), DVec3::ZERO);
@@ -300,7 +304,8 @@ pub fn near_walls_of(walls: &[Wall], x: DVec3, r: f64, skin: f64) -> u32 {
 }
 
 /// What [`PairList::build_rows`] finds for a range of grains: the length of each grain's
-/// row, the rows' pairs with their constants and carried springs, the grains' near walls.
+/// row, the rows' pairs with their constants and carried springs, the grains' near walls,
+/// positions and terms (`PairList::built_at`, `grain_terms`).
 #[derive(Debug, Clone, Default)]
 pub struct RowsPart {
     range: std::ops::Range<usize>,
@@ -309,4 +314,6 @@ pub struct RowsPart {
     constants: Vec<PairConstants>,
     springs: Vec<DVec3>,
     near_walls: Vec<u32>,
+    built_at: Vec<DVec3>,
+    grain_terms: Vec<GrainTerms>,
 }
