@@ -202,7 +202,7 @@ fn contact_lanes_equal_the_scalar_functions() {
         for (k, w) in geom.walls.iter().enumerate() {
             if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
                 let partner = WALL_ID + k as u32;
-                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old: table.spring(i, partner) });
+                touches.push(WallTouch::new(&p, g, i, partner, -w.normal, xi, w.friction, table.spring(i, partner)));
             }
         }
     }

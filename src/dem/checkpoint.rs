@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 use super::cpu::contacts::{GrainTerms, PairConstants};
-use super::cpu::neighbours::PairList;
+use super::cpu::neighbours::{wall_coefficients_of, PairList};
 use super::cpu::sort_grains::GrainOrder;
 use super::geometry::Wall;
 use super::params::DemParams;
@@ -122,6 +122,7 @@ impl PairList {
         }
         self.constants = self.pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)).collect();
         self.grain_terms = (0..g.len()).map(|i| GrainTerms::new(g, i)).collect();
+        wall_coefficients_of(p, g, 0..g.len(), &mut self.wall_coefficients);
         if !self.built_at.is_empty() && self.built_at.len() != g.len() {
             // (an empty list was never built: the next step builds it)
             return Err(Error::Input(format!("checkpoint: the pair list was built for {} grains, {} restored", self.built_at.len(), g.len())));

@@ -23,7 +23,7 @@ use wide::f64x4;
 
 use super::contacts::{contact_force, fixed_contact, separation, ContactForce, PairConstants};
 use super::pairs::{pair_force, PairForce};
-use crate::dem::contact_law::{normal_stiffness, rolling_moment, tangential_stiffness, Coefficients, ROLLING_CAP};
+use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
 use crate::dem::params::DemParams;
 use crate::dem::state::Grains;
 
@@ -478,23 +478,6 @@ struct LaneCoefficients<L> {
     c_t: L,
 }
 
-impl<L: Lane> LaneCoefficients<L> {
-    #[inline(always)]
-    fn new(c: [Coefficients; LANES]) -> Self {
-        Self { k_n: L::from_array(c.map(|c| c.k_n)), c_n: L::from_array(c.map(|c| c.c_n)), k_t: L::from_array(c.map(|c| c.k_t)), c_t: L::from_array(c.map(|c| c.c_t)) }
-    }
-
-    /// `Coefficients::at` of a law whose stiffnesses do not depend on the overlap
-    /// (`Coefficients::constant`) for effective masses `m` [kg], operation for operation:
-    /// `c = 2 alpha sqrt(k m)`.
-    #[inline(always)]
-    fn constant(p: &DemParams, m: L) -> Self {
-        // (the overlap and radius are not read where the stiffness is constant)
-        let (kn, kt) = (L::splat(normal_stiffness(p, 0.0, 0.0)), L::splat(tangential_stiffness(p, 0.0, 0.0)));
-        Self { k_n: kn, c_n: L::splat(2.0 * p.alpha_n) * (kn * m).sqrt(), k_t: kt, c_t: L::splat(2.0 * p.alpha_t) * (kt * m).sqrt() }
-    }
-}
-
 /// What `contact_force` returns, by lane.
 struct LaneForce<L> {
     force: V3<L>,
@@ -579,6 +562,23 @@ pub struct WallTouch {
     pub mu: f64,
     /// The contact's spring at the step's start [m].
     pub eps_old: DVec3,
+    /// The contact's coefficients at its overlap (`Coefficients::at` of the grain's mass and
+    /// radius, as `fixed_contact` finds them).
+    pub coef: Coefficients,
+    /// The grain's `1 / J` [1/(kg m^2)].
+    pub inv_j: f64,
+}
+
+impl WallTouch {
+    /// The contact of grain `grain` with the wall of partner id `partner` (normal `n` towards
+    /// it, overlap `xi` [m], friction `mu`, spring `eps_old` [m]), its coefficients and the
+    /// grain's `1 / J` computed here (the gather takes both from the pair list's per-grain
+    /// values, the same to the bit).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(p: &DemParams, g: &Grains, grain: usize, partner: u32, n: DVec3, xi: f64, mu: f64, eps_old: DVec3) -> Self {
+        let coef = Coefficients::at(p, xi, g.mass[grain], g.radius[grain]);
+        Self { grain: grain as u32, partner, n, xi, mu, eps_old, coef, inv_j: 1.0 / g.inertia[grain] }
+    }
 }
 
 /// The force of each wall contact of `touches` on its grain, and its rolling moment and
@@ -628,19 +628,16 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut
     for (b, t) in touches[..whole].chunks_exact(LANES).enumerate() {
         let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
         let i = t.map(|t| t.grain as usize);
-        // the coefficients of the linear law depend on the grain's mass only: their two
-        // square roots in lanes
-        let coef = if Coefficients::constant(p) {
-            LaneCoefficients::<L>::constant(p, L::from_array(i.map(|i| g.mass[i])))
-        } else {
-            LaneCoefficients::<L>::new(t.map(|t| Coefficients::at(p, t.xi, g.mass[t.grain as usize], g.radius[t.grain as usize])))
-        };
+        // (`Coefficients` is `repr(C)`: k_n, then [c_n, k_t, c_t])
+        // SAFETY: three f64 in a row of each touch
+        let [c_n, k_t, c_t] = unsafe { L::load3(t.each_ref().map(|t| std::ptr::addr_of!(t.coef.c_n))) };
+        let coef = LaneCoefficients { k_n: L::from_array(t.map(|t| t.coef.k_n)), c_n, k_t, c_t };
         let n = V3::<L>::load(t.each_ref().map(|t| &t.n));
         let wi = V3::load(i.map(|i| &g.w[i][0]));
         let c = contact_lanes(p, g, i, wi, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::load(t.each_ref().map(|t| &t.eps_old)));
         let (m, c_r) = if rolling {
             let ri = L::from_array(i.map(|i| g.radius[i]));
-            let inv_j = L::from_array(i.map(|i| 1.0 / g.inertia[i]));
+            let inv_j = L::from_array(t.map(|t| t.inv_j));
             rolling_lanes(p, wi.sub(V3::zero()), c.f_n, ri, inv_j)
         } else {
             (V3::zero(), L::splat(0.0))

@@ -9,6 +9,7 @@ use glam::DVec3;
 
 use super::bin::bin_cells;
 use super::contacts::{GrainTerms, PairConstants};
+use crate::dem::contact_law::Coefficients;
 use crate::dem::geometry::Wall;
 use crate::dem::params::DemParams;
 use crate::dem::grid::{CellBins, Grid};
@@ -36,6 +37,10 @@ pub struct PairList {
     pub constants: Vec<PairConstants>,
     /// What each grain's contact sums divide by, computed at the build.
     pub grain_terms: Vec<GrainTerms>,
+    /// Each grain's coefficients against fixed geometry (effective mass and radius the
+    /// grain's) where the law's stiffnesses are constant (`Coefficients::constant`: the
+    /// same for every overlap, to the bit); empty otherwise.
+    pub wall_coefficients: Vec<Coefficients>,
     /// First pair of each i, n + 1 entries.
     pub row_start: Vec<u32>,
     /// Start of each grain's adjacency, n + 1 entries.
@@ -79,6 +84,7 @@ impl PairList {
             pairs: Vec::new(),
             constants: Vec::new(),
             grain_terms: Vec::new(),
+            wall_coefficients: Vec::new(),
             row_start: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
@@ -187,7 +193,7 @@ impl PairList {
     /// carried over, their near walls, positions and terms, into `part`.
     pub fn build_rows(&self, p: &DemParams, g: &Grains, walls: &[Wall], range: std::ops::Range<usize>, part: &mut RowsPart) {
         assert!(walls.len() <= 32, "a pair list marks at most 32 walls ({} given)", walls.len());
-        let RowsPart { range: r, row_len, pairs, constants, springs, near_walls, built_at, grain_terms } = part;
+        let RowsPart { range: r, row_len, pairs, constants, springs, near_walls, built_at, grain_terms, wall_coefficients } = part;
         *r = range.clone();
         row_len.clear();
         pairs.clear();
@@ -214,7 +220,8 @@ impl PairList {
         built_at.clear();
         built_at.extend(range.clone().map(|i| g.x[i][0]));
         grain_terms.clear();
-        grain_terms.extend(range.map(|i| GrainTerms::new(g, i)));
+        grain_terms.extend(range.clone().map(|i| GrainTerms::new(g, i)));
+        wall_coefficients_of(p, g, range, wall_coefficients);
         constants.clear();
         constants.extend(pairs.iter().map(|&[i, j]| PairConstants::new(p, g, i as usize, j as usize)));
         // springs of pairs that were listed before
@@ -251,6 +258,7 @@ impl PairList {
         std::mem::swap(&mut self.near_walls, &mut first.near_walls);
         std::mem::swap(&mut self.built_at, &mut first.built_at);
         std::mem::swap(&mut self.grain_terms, &mut first.grain_terms);
+        std::mem::swap(&mut self.wall_coefficients, &mut first.wall_coefficients);
         for part in rest.iter() {
             self.pairs.extend_from_slice(&part.pairs);
             self.constants.extend_from_slice(&part.constants);
@@ -258,6 +266,7 @@ impl PairList {
             self.near_walls.extend_from_slice(&part.near_walls);
             self.built_at.extend_from_slice(&part.built_at);
             self.grain_terms.extend_from_slice(&part.grain_terms);
+            self.wall_coefficients.extend_from_slice(&part.wall_coefficients);
         }
         self.row_start.clear();
         let mut start = 0u32;
@@ -296,6 +305,16 @@ impl PairList {
     }
 }
 
+/// Into `out`, the coefficients of the grains `range` against fixed geometry (effective
+/// mass and radius the grain's: `Coefficients::at` as `contacts::fixed_contact` gives it)
+/// where the law's stiffnesses are constant; nothing otherwise (`PairList::wall_coefficients`).
+pub fn wall_coefficients_of(p: &DemParams, g: &Grains, range: std::ops::Range<usize>, out: &mut Vec<Coefficients>) {
+    out.clear();
+    if Coefficients::constant(p) {
+        out.extend(range.map(|i| Coefficients::at(p, 0.0, g.mass[i], g.radius[i])));
+    }
+}
+
 /// The walls (bit k: wall k) among `walls` that are active and nearer than `r + skin` [m]
 /// to a grain of radius `r` at `x` [m].
 #[inline]
@@ -305,7 +324,8 @@ pub fn near_walls_of(walls: &[Wall], x: DVec3, r: f64, skin: f64) -> u32 {
 
 /// What [`PairList::build_rows`] finds for a range of grains: the length of each grain's
 /// row, the rows' pairs with their constants and carried springs, the grains' near walls,
-/// positions and terms (`PairList::built_at`, `grain_terms`).
+/// positions, terms and coefficients against walls (`PairList::built_at`, `grain_terms`,
+/// `wall_coefficients`).
 #[derive(Debug, Clone, Default)]
 pub struct RowsPart {
     range: std::ops::Range<usize>,
@@ -316,4 +336,5 @@ pub struct RowsPart {
     near_walls: Vec<u32>,
     built_at: Vec<DVec3>,
     grain_terms: Vec<GrainTerms>,
+    wall_coefficients: Vec<Coefficients>,
 }

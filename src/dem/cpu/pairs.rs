@@ -16,7 +16,7 @@ use super::contact_lanes::{lanes_apply, wall_forces_each, WallTouch, LANES};
 use super::contacts::{add_contact, contact_force, for_each_obstacle_contact, pair_contact, separation, wall_overlap, GrainSum, GrainTerms, PairConstants, SlotWriter};
 use super::neighbours::{PairList, PAIR_INDEX, SECOND};
 use super::on_pool;
-use crate::dem::contact_law::rolling_moment;
+use crate::dem::contact_law::{rolling_moment, Coefficients};
 use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
 use crate::dem::params::DemParams;
 use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
@@ -226,7 +226,9 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
             if let Some(xi) = wall_overlap(w, g.x[i][0], g.radius[i]) {
                 let partner = WALL_ID + k as u32;
                 let eps_old = if p.static_friction { table_in.spring(i, partner) } else { DVec3::ZERO };
-                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old });
+                // the coefficients and 1/J as `WallTouch::new` computes them, from the list
+                let coef = list.wall_coefficients.get(i).copied().unwrap_or_else(|| Coefficients::at(p, xi, g.mass[i], g.radius[i]));
+                touches.push(WallTouch { grain: i as u32, partner, n: -w.normal, xi, mu: w.friction, eps_old, coef, inv_j: list.grain_terms[i].inv_j });
             }
         }
     }
