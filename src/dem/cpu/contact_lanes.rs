@@ -21,7 +21,7 @@ use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
 use glam::DVec3;
 use wide::f64x4;
 
-use super::contacts::{contact_force, fixed_contact, separation, ContactForce, PairConstants};
+use super::contacts::{contact_force, fixed_contact, ContactForce, PairConstants};
 use super::pairs::{pair_force, PairForce};
 use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
 use crate::dem::params::DemParams;
@@ -377,6 +377,43 @@ unsafe fn touching_pairs_avx2(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], con
     touching_pairs::<avx::F64x4>(p, g, pairs, constants, old, results, flags, new, touching)
 }
 
+/// The grains' positions, angular velocities and radii, read without bounds checks by the
+/// pair lanes once the indices they use were checked against `len` (`touching_pairs`).
+#[derive(Clone, Copy)]
+struct GrainView<'a> {
+    x: &'a [[DVec3; 6]],
+    w: &'a [[DVec3; 6]],
+    radius: &'a [f64],
+    len: usize,
+}
+
+impl<'a> GrainView<'a> {
+    #[inline(always)]
+    fn new(g: &'a Grains) -> Self {
+        let len = g.radius.len();
+        assert!(g.x.len() == len && g.w.len() == len, "the grains' vectors must be as long");
+        Self { x: &g.x, w: &g.w, radius: &g.radius, len }
+    }
+    /// # Safety
+    /// `i < self.len`.
+    #[inline(always)]
+    unsafe fn x(&self, i: usize) -> &'a [DVec3; 6] {
+        self.x.get_unchecked(i)
+    }
+    /// # Safety
+    /// `i < self.len`.
+    #[inline(always)]
+    unsafe fn w(&self, i: usize) -> &'a [DVec3; 6] {
+        self.w.get_unchecked(i)
+    }
+    /// # Safety
+    /// `i < self.len`.
+    #[inline(always)]
+    unsafe fn radius(&self, i: usize) -> f64 {
+        *self.radius.get_unchecked(i)
+    }
+}
+
 /// The lanes part of [`lanes_apply`]: mark the touching pairs, evaluate them `LANES` at a
 /// time in lanes `L`, the last few by [`pair_force`].
 #[inline(always)]
@@ -388,31 +425,43 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
     if touching.len() < pairs.len() {
         touching.resize(pairs.len(), 0);
     }
+    // every slice as long as `pairs`, and every grain a pair names below the grains'
+    // count: checked once here, so that the loops below read without bounds checks
+    let n = pairs.len();
+    assert!(results.len() == n && new.len() == n && old.len() == n && constants.len() == n && flags.len() == n && touching.len() >= n);
+    let view = GrainView::new(g);
+    assert!(pairs.iter().fold(0u32, |m, q| m.max(q[0]).max(q[1])) < view.len as u32 || pairs.is_empty(), "a pair names a grain past the last");
     let mut m = 0;
-    for (k, &[i, j]) in pairs.iter().enumerate() {
-        let (_, dist2) = separation(g, i as usize, j as usize);
-        // `constants[k].reach` from the radii (the same sum; the radii stay in the nearest
-        // cache, the constants would stream through it)
-        let reach = g.radius[i as usize] + g.radius[j as usize];
-        let touches = !(dist2 >= reach * reach || dist2 <= 0.0);
-        flags[k] = touches;
-        new[k] = DVec3::ZERO;
-        touching[m] = k as u32;
-        m += touches as usize;
+    for k in 0..n {
+        // SAFETY: k < n and the pair's grains below the count (both checked above)
+        unsafe {
+            let [i, j] = *pairs.get_unchecked(k);
+            let (i, j) = (i as usize, j as usize);
+            // `separation`
+            let d = view.x(j)[0] - view.x(i)[0];
+            let dist2 = d.length_squared();
+            // `constants[k].reach` from the radii (the same sum; the radii stay in the
+            // nearest cache, the constants would stream through it)
+            let reach = view.radius(i) + view.radius(j);
+            let touches = !(dist2 >= reach * reach || dist2 <= 0.0);
+            *flags.get_unchecked_mut(k) = touches;
+            *new.get_unchecked_mut(k) = DVec3::ZERO;
+            *touching.get_unchecked_mut(m) = k as u32;
+            m += touches as usize;
+        }
     }
     let touching = &touching[..m];
     let whole = touching.len() - touching.len() % LANES;
     let rolling = p.rolling_on();
-    assert!(results.len() == pairs.len() && new.len() == pairs.len() && old.len() == pairs.len() && constants.len() == pairs.len());
     for ks in touching[..whole].chunks_exact(LANES) {
         let ks: [usize; LANES] = std::array::from_fn(|l| ks[l] as usize);
         // SAFETY: the four indices are distinct touching pairs of these slices (asserted as
-        // long as `pairs`)
+        // long as `pairs`), whose grains lie below the count (checked above)
         unsafe {
             if rolling {
-                block::<L, true>(p, g, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+                block::<L, true>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
             } else {
-                block::<L, false>(p, g, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+                block::<L, false>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
             }
         }
     }
@@ -427,19 +476,21 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
 ///
 /// # Safety
 /// `ks` are four distinct indices below the length of `pairs`, `constants`, `old` and the
-/// slices at `results` and `new`.
+/// slices at `results` and `new`; the grains of those pairs lie below the count of `g`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES], results: *mut PairForce, new: *mut DVec3) {
-    let i = ks.map(|k| pairs[k][0] as usize);
-    let j = ks.map(|k| pairs[k][1] as usize);
-    let k = ks.map(|k| &constants[k]);
-    let xi0 = V3::<L>::load(i.map(|i| &g.x[i][0]));
-    let xj0 = V3::load(j.map(|j| &g.x[j][0]));
-    let xj1 = V3::load(j.map(|j| &g.x[j][1]));
-    let wi = V3::load(i.map(|i| &g.w[i][0]));
-    let wj = V3::load(j.map(|j| &g.w[j][0]));
-    let rj = L::from_array(j.map(|j| g.radius[j]));
+unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: GrainView, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES], results: *mut PairForce, new: *mut DVec3) {
+    let i = ks.map(|k| pairs.get_unchecked(k)[0] as usize);
+    let j = ks.map(|k| pairs.get_unchecked(k)[1] as usize);
+    let k = ks.map(|k| constants.get_unchecked(k));
+    let xi0 = V3::<L>::load(i.map(|i| &g.x(i)[0]));
+    let xi1 = V3::load(i.map(|i| &g.x(i)[1]));
+    let xj0 = V3::load(j.map(|j| &g.x(j)[0]));
+    let xj1 = V3::load(j.map(|j| &g.x(j)[1]));
+    let wi = V3::load(i.map(|i| &g.w(i)[0]));
+    let wj = V3::load(j.map(|j| &g.w(j)[0]));
+    let ri = L::from_array(i.map(|i| g.radius(i)));
+    let rj = L::from_array(j.map(|j| g.radius(j)));
     // the constants three f64 at a time (`PairConstants` and `Coefficients` are `repr(C)`):
     // [reach, m_eff, r_eff], [inv_j_i, inv_j_j, k_n], [c_n, k_t, c_t]
     let [reach, _, r_eff] = L::load3(k.map(|k| std::ptr::addr_of!(k.reach)));
@@ -453,7 +504,7 @@ unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: &Grains, pairs: 
     let xi = reach - dist;
     let n = d.scale(L::splat(1.0) / dist);
     let u_partner = xj1.scale(L::splat(p.inv_dt)).add(wj.cross(n.scale(-rj)));
-    let c = contact_lanes(p, g, i, wi, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::load(ks.map(|k| &old[k])));
+    let c = contact_lanes(p, ri, xi1, wi, n, xi, &coef, u_partner, L::splat(p.mu_p), V3::load(ks.map(|k| old.get_unchecked(k))));
 
     // `pair_force`
     let arm = n.cross(c.force.add(n.scale(c.f_n)));
@@ -488,16 +539,14 @@ struct LaneForce<L> {
     c_t: L,
 }
 
-/// `contact_force` of grains `i` (grain 1 of each lane), of angular velocities `wi`, with unit normals `n`, overlaps
-/// `xi`, the partners' surface velocities `u_partner`, friction coefficients `mu` and
-/// springs `eps0`: `normal_force_and_damping` and `cundall_strack`, as their scalar code
-/// does them.
+/// `contact_force` of grains of radii `ri`, velocities times dt `xi1` and angular
+/// velocities `wi` (grain 1 of each lane), with unit normals `n`, overlaps `xi`, the
+/// partners' surface velocities `u_partner`, friction coefficients `mu` and springs `eps0`:
+/// `normal_force_and_damping` and `cundall_strack`, as their scalar code does them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_lanes<L: Lane>(p: &DemParams, g: &Grains, i: [usize; LANES], wi: V3<L>, n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
+fn contact_lanes<L: Lane>(p: &DemParams, ri: L, xi1: V3<L>, wi: V3<L>, n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
     let zero = L::splat(0.0);
-    let ri = L::from_array(i.map(|i| g.radius[i]));
-    let xi1 = V3::load(i.map(|i| &g.x[i][1]));
     let u_i = xi1.scale(L::splat(p.inv_dt)).add(wi.cross(n.scale(ri)));
     let u_rel = u_partner.sub(u_i);
     let un = u_rel.dot(n);
@@ -634,9 +683,9 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut
         let coef = LaneCoefficients { k_n: L::from_array(t.map(|t| t.coef.k_n)), c_n, k_t, c_t };
         let n = V3::<L>::load(t.each_ref().map(|t| &t.n));
         let wi = V3::load(i.map(|i| &g.w[i][0]));
-        let c = contact_lanes(p, g, i, wi, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::load(t.each_ref().map(|t| &t.eps_old)));
+        let (ri, xi1) = (L::from_array(i.map(|i| g.radius[i])), V3::load(i.map(|i| &g.x[i][1])));
+        let c = contact_lanes(p, ri, xi1, wi, n, L::from_array(t.map(|t| t.xi)), &coef, V3::zero(), L::from_array(t.map(|t| t.mu)), V3::load(t.each_ref().map(|t| &t.eps_old)));
         let (m, c_r) = if rolling {
-            let ri = L::from_array(i.map(|i| g.radius[i]));
             let inv_j = L::from_array(t.map(|t| t.inv_j));
             rolling_lanes(p, wi.sub(V3::zero()), c.f_n, ri, inv_j)
         } else {
