@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use granflow::dem::cpu::bin::bin_particles;
+use granflow::dem::cpu::bin::{bin_cells, bin_particles};
 use granflow::dem::cpu::contacts::{contacts, CellWalk};
 use granflow::dem::cpu::neighbours::PairList;
 use granflow::dem::cpu::pairs::{contacts_from_pairs, pair_forces, GatherScratch, PairForce, PairResults};
@@ -69,6 +69,33 @@ fn pair_path_matches_the_gather_twin() {
         }
         if static_friction {
             assert!(list.springs[0].iter().any(|e| e.length() > 0.0), "pairs must carry springs");
+        }
+    }
+}
+
+/// Binning from the grains' cells (`bin_cells`, the pair list's build) gives the bins of the
+/// shader's passes (`bin_particles`), on a grid with a bin per cell and on one whose cells
+/// share hashed bins, with grains outside the box clamped to its border cells.
+#[test]
+fn binning_from_cells_equals_the_binning_passes() {
+    let (mut g, _) = scene();
+    g.x[0][0] = DVec3::new(-0.01, 0.5, -3e-3);
+    g.x[1][0] = DVec3::new(f64::NAN, 0.0, 0.0);
+    for size in [SIZE, [10.0, 10.0, 10.0]] {
+        let (_, r_max) = g.radius_range();
+        let grid = Grid::new(size, r_max, g.len());
+        let (mut a, mut b) = (CellBins::default(), CellBins::default());
+        bin_particles(&mut a, &grid, &g);
+        let cells: Vec<[i32; 3]> = g.x.iter().map(|x| grid.coords(x[0])).collect();
+        bin_cells(&mut b, &grid, &cells);
+        assert_eq!(a.cell_start, b.cell_start, "grid of {} bins, direct {}", grid.n_bins, grid.direct());
+        assert_eq!(a.sorted, b.sorted);
+        assert_eq!(a.cell_count, b.cell_count);
+        // the cells as `floor` gives them, clamped to the grid
+        for p in g.x.iter().map(|x| x[0]).chain([DVec3::new(-0.5e-3, -2.0, 1e9), DVec3::splat(-1e-300), DVec3::new(grid.cell_size, 3.0 * grid.cell_size - 1e-18, f64::INFINITY)]) {
+            let q = (p - grid.origin) / grid.cell_size;
+            let want = [0, 1, 2].map(|a| (q[a].floor() as i64).clamp(0, grid.dims[a] as i64 - 1) as i32);
+            assert_eq!(grid.coords(p), want, "cell of {p:?}");
         }
     }
 }

@@ -227,8 +227,6 @@ pub mod avx {
         }
     }
 
-    // the transposes read and write `DVec3` as three packed f64
-    const _: () = assert!(std::mem::size_of::<glam::DVec3>() == 24 && std::mem::align_of::<glam::DVec3>() == 8);
 }
 
 // the lanes read and write a `DVec3` as three f64 in a row
@@ -251,7 +249,8 @@ impl<L: Lane> V3<L> {
     /// The vectors `v` by lane.
     #[inline(always)]
     fn load(v: [&DVec3; LANES]) -> Self {
-        // SAFETY: a `DVec3` is three f64 in a row (`repr(C)`, checked below)
+        // SAFETY: a `DVec3` is three f64 in a row (`repr(C)`; its size and alignment are
+        // checked above `V3`)
         let [x, y, z] = unsafe { L::load3(v.map(|v| (v as *const DVec3).cast::<f64>())) };
         Self { x, y, z }
     }

@@ -252,7 +252,8 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
         }
         out.put(o, &s);
     });
-    if !geom.spheres.is_empty() || !geom.boxes.is_empty() {
+    // (the obstacle forces are written wherever the output holds them)
+    if !out.obstacle.is_empty() || !geom.spheres.is_empty() || !geom.boxes.is_empty() {
         for o in 0..n {
             let i = first + o;
             let terms = list.grain_terms[i];
