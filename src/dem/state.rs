@@ -147,6 +147,13 @@ impl GrainForces {
 /// Partner id of an empty contact-table slot.
 pub const EMPTY: u32 = 0xFFFF_FFFF;
 
+/// How many of a grain's slots `slots` are in use: those before the first empty one (all
+/// of them where none is empty).
+#[inline]
+pub fn slots_in_use(slots: &[ContactSlot]) -> usize {
+    slots.iter().position(|c| c.partner == EMPTY).unwrap_or(slots.len())
+}
+
 /// One slot of the per-grain contact table: the partner and the Cundall-Strack spring.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactSlot {
@@ -182,8 +189,7 @@ impl ContactTable {
     /// ends a grain's list with an empty slot where it has room).
     pub fn active(&self, i: usize) -> &[ContactSlot] {
         let s = &self.slots[i * self.max_contacts..(i + 1) * self.max_contacts];
-        let n = s.iter().position(|c| c.partner == EMPTY).unwrap_or(s.len());
-        &s[..n]
+        &s[..slots_in_use(s)]
     }
 
     /// The spring stored for the pair (i, partner), or zero for a new contact.

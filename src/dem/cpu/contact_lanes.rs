@@ -418,9 +418,6 @@ impl<'a> GrainView<'a> {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    // every pair's index written, kept where it touches (no branch: about a third touch, in
-    // no order a predictor could learn); the new spring zeroed, overwritten below where it
-    // touches
     if touching.len() < pairs.len() {
         touching.resize(pairs.len(), 0);
     }
@@ -430,6 +427,9 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
     assert!(results.len() == n && new.len() == n && old.len() == n && constants.len() == n && flags.len() == n && touching.len() >= n);
     let view = GrainView::new(g);
     assert!(pairs.iter().fold(0u32, |m, q| m.max(q[0]).max(q[1])) < view.len as u32 || pairs.is_empty(), "a pair names a grain past the last");
+    // every pair's index written, kept where it touches (no branch: about a third touch, in
+    // no order a predictor could learn); the new spring zeroed, overwritten below where it
+    // touches
     let mut m = 0;
     for k in 0..n {
         // SAFETY: k < n and the pair's grains below the count (both checked above)

@@ -19,7 +19,7 @@ use super::on_pool;
 use crate::dem::contact_law::{rolling_moment, Coefficients};
 use crate::dem::geometry::{Geometry, MAX_OBSTACLES, WALL_ID};
 use crate::dem::params::DemParams;
-use crate::dem::state::{ContactSlot, ContactTable, GrainForces, Grains, EMPTY};
+use crate::dem::state::{slots_in_use, ContactSlot, ContactTable, GrainForces, Grains};
 
 /// What one pair (i, j) does, seen from its first grain i (physics.md 1.4, 1.5).
 #[derive(Debug, Clone, Copy, Default)]
@@ -257,13 +257,13 @@ pub fn gather_range(p: &DemParams, geom: &Geometry, g: &Grains, list: &PairList,
         for o in 0..n {
             let i = first + o;
             let terms = list.grain_terms[i];
+            let mut s = out.sum(o);
             let obstacle: &mut [DVec3] = if out.obstacle.is_empty() { &mut [] } else { &mut out.obstacle[o * MAX_OBSTACLES..(o + 1) * MAX_OBSTACLES] };
             obstacle.fill(DVec3::ZERO);
             let slots = &mut out.slots[o * mc..(o + 1) * mc];
             // after the walls' springs
-            let walls = slots.iter().position(|c| c.partner == EMPTY).unwrap_or(slots.len());
+            let walls = slots_in_use(slots);
             let mut writer = SlotWriter::resume(slots, walls);
-            let mut s = GrainSum { force: out.force[o], torque: out.torque[o], damping: out.damping[o], count: out.count[o], overflow: out.overflow[o] };
             for_each_obstacle_contact(p, geom, g, i, |c| add_contact(p, g, table_in, i, c, &terms, &mut s, obstacle, &mut writer));
             writer.finish();
             out.put(o, &s);
