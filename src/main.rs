@@ -307,6 +307,15 @@ fn main() -> ExitCode {
             if let Some(path) = &d.prepared_path {
                 if d.needs_settling {
                     println!("preparation: grid grains settle behind the gate first, stored as {}", path.display());
+                    let sc = &l.config.scene;
+                    let ramp = granflow::dem::run::stiffness_ramp(sc.settle_stiffness_scale);
+                    println!(
+                        "settling: at critical_ratio {} (scene.settle_critical_ratio), contact stiffness {} of the run's (scene.settle_stiffness_scale), at most {} s, until E_kin / E_pot < {:.1e}",
+                        if sc.settle_critical_ratio > 0.0 { sc.settle_critical_ratio } else { l.config.dem.critical_ratio },
+                        ramp.iter().map(|s| format!("{s:.3}")).collect::<Vec<_>>().join(", then "),
+                        sc.settle_max_time,
+                        sc.settle_energy_ratio
+                    );
                 } else {
                     println!("preparation: settled state loaded from {}", path.display());
                 }

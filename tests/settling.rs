@@ -1,7 +1,8 @@
 //! The settled column is an input: settling with the cheap setting of the column configs
-//! (velocity Verlet with implicit damping at critical_ratio 0.05) gives the packing of the
-//! reference setting (Gear at 0.01 with two corrector iterations) within the scatter over
-//! seeds: height and contacts per grain (scenes.md section 1, preparation).
+//! (velocity Verlet with implicit damping at critical_ratio 0.05, the fall on contacts 0.2
+//! times as stiff) gives the packing of the reference setting (Gear at 0.01 with two
+//! corrector iterations, the full stiffness throughout) within the scatter over seeds:
+//! height and contacts per grain (scenes.md section 1, preparation).
 
 use std::path::Path;
 
@@ -37,8 +38,8 @@ fn settle(dir: &Path, seed: u64, sets: &[&str]) -> (f64, f64) {
 #[test]
 fn cheap_settling_gives_the_reference_packing() {
     let dir = tempfile::tempdir().unwrap();
-    let reference = ["dem.integrator=\"gear\"", "dem.critical_ratio=0.01", "scene.settle_critical_ratio=0.01", "dem.corrector_iterations=2"];
-    let cheap = ["dem.integrator=\"verlet\"", "dem.critical_ratio=0.05", "scene.settle_critical_ratio=0.05"];
+    let reference = ["dem.integrator=\"gear\"", "dem.critical_ratio=0.01", "scene.settle_critical_ratio=0.01", "dem.corrector_iterations=2", "scene.settle_stiffness_scale=1.0"];
+    let cheap = ["dem.integrator=\"verlet\"", "dem.critical_ratio=0.05", "scene.settle_critical_ratio=0.05", "scene.settle_stiffness_scale=0.2"];
     let (mut h_ref, mut c_ref, mut h_cheap, mut c_cheap) = (vec![], vec![], vec![], vec![]);
     for seed in [1, 2, 3] {
         let (h, c) = settle(dir.path(), seed, &reference);
@@ -56,4 +57,22 @@ fn cheap_settling_gives_the_reference_packing() {
     let c_scatter = spread(&c_ref).max(spread(&c_cheap)).max(0.1);
     assert!((mean(&h_ref) - mean(&h_cheap)).abs() <= h_scatter, "height: {} against {} (scatter {h_scatter})", mean(&h_cheap), mean(&h_ref));
     assert!((mean(&c_ref) - mean(&c_cheap)).abs() <= c_scatter, "contacts: {} against {} (scatter {c_scatter})", mean(&c_cheap), mean(&c_ref));
+}
+
+#[test]
+fn the_stiffness_ramp_ends_at_the_full_stiffness_in_bounded_steps() {
+    use granflow::dem::run::{stiffness_ramp, STIFFNESS_STEP};
+    assert_eq!(stiffness_ramp(1.0), vec![1.0]);
+    for scale in [0.9, 0.4, 0.2, 0.1, 0.01, 1e-4] {
+        let r = stiffness_ramp(scale);
+        assert_eq!(r[0], scale, "{r:?}");
+        assert_eq!(*r.last().unwrap(), 1.0, "{r:?}");
+        for w in r.windows(2) {
+            assert!(w[1] > w[0] && w[1] / w[0] <= STIFFNESS_STEP * (1.0 + 1e-12), "scale {scale}: {r:?}");
+        }
+        // no more stages than the step requires
+        let fewest = ((1.0 / scale).ln() / STIFFNESS_STEP.ln()).ceil() as usize + 1;
+        assert_eq!(r.len(), fewest.max(2), "scale {scale}: {r:?}");
+    }
+    assert_eq!(stiffness_ramp(0.2).len(), 3);
 }

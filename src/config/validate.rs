@@ -94,6 +94,12 @@ pub fn validate(l: &LoadedConfig) -> std::result::Result<(), String> {
     check(s.scale > 0.0, "scene.scale", s.scale, "must be positive")?;
     check(s.jitter_x >= 0.0 && s.jitter_y >= 0.0, "scene.jitter_x", s.jitter_x, "jitters must be >= 0")?;
     check(s.settle_critical_ratio >= 0.0 && s.settle_critical_ratio <= 0.5, "scene.settle_critical_ratio", s.settle_critical_ratio, "must lie in [0, 0.5]")?;
+    check(
+        s.settle_stiffness_scale > 0.0 && s.settle_stiffness_scale <= 1.0,
+        "scene.settle_stiffness_scale",
+        s.settle_stiffness_scale,
+        "must lie in (0, 1]: a fraction of the contact stiffness",
+    )?;
     check(s.settle_max_time > 0.0, "scene.settle_max_time", s.settle_max_time, "must be positive: settling ends there at the latest")?;
     check(s.settle_energy_ratio > 0.0, "scene.settle_energy_ratio", s.settle_energy_ratio, "must be positive")?;
     if s.kind == SceneKind::Column {

@@ -53,11 +53,19 @@ pub struct Derived {
 }
 
 fn params_for(l: &LoadedConfig, g: &Grains, critical_ratio: f64) -> DemParams {
+    params_scaled(l, g, critical_ratio, 1.0)
+}
+
+/// [`params_for`] with the contact stiffness scaled by `stiffness_scale` (k_n of the linear
+/// law, Young's modulus of Hertz's; the step follows from the contact time).
+fn params_scaled(l: &LoadedConfig, g: &Grains, critical_ratio: f64, stiffness_scale: f64) -> DemParams {
     let (r_min, _) = g.radius_range();
     let h = (0..g.len()).map(|i| g.pos(i).z + g.radius[i]).fold(0.0, f64::max);
     let gmag = DVec3::from(l.config.run.gravity).length();
     let mut dem = l.config.dem.clone();
     dem.critical_ratio = critical_ratio;
+    dem.linear_stiffness *= stiffness_scale;
+    dem.young_modulus *= stiffness_scale;
     let gravity = if l.config.solvers.body_forces { l.config.run.gravity } else { [0.0; 3] };
     DemParams::new(&dem, gravity, r_min, (2.0 * gmag * h).sqrt())
 }
@@ -144,34 +152,97 @@ const MIN_SETTLE_S: f64 = 0.05;
 
 /// Settle the grid grains behind the gate until at rest; store the settled state at `path`
 /// and reload it from there (so that this run and later runs start from the same file).
+/// With `scene.settle_stiffness_scale` below 1 the grains fall and come to rest on softer
+/// contacts first (a larger step), then settle again at stiffer and stiffer contacts up to
+/// the full stiffness ([`stiffness_ramp`]).
 fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc: &Scene, path: &Path) -> Result<(Grains, f64)> {
     let s = &l.config.scene;
     let ratio = if s.settle_critical_ratio > 0.0 { s.settle_critical_ratio } else { l.config.dem.critical_ratio };
-    let params = params_for(l, &sc.grains, ratio);
-    let (_, r_max) = sc.grains.radius_range();
-    let grid = Grid::new(l.config.domain.size, r_max, sc.grains.len());
+    let t0 = Instant::now();
+    let ramp = stiffness_ramp(s.settle_stiffness_scale);
+    let stages = ramp.iter().enumerate().map(|(k, &scale)| SettleStage { stiffness_scale: scale, min_time: if k == 0 { MIN_SETTLE_S } else { 0.0 }, last: k + 1 == ramp.len() });
+    let mut grains = sc.grains.clone();
+    let mut t = 0.0;
+    for stage in stages {
+        grains = settle_stage(l, opts, ctx, sc, grains, ratio, &stage, &mut t, t0)?;
+    }
+    std::fs::create_dir_all(path.parent().unwrap()).map_err(|e| Error::Io(format!("creating {}", path.display()), e))?;
+    particle_file::write(path, &grains)?;
+    let g = particle_file::read_prepared(path, l.config.dem.density)?;
+    Ok((g, t0.elapsed().as_secs_f64()))
+}
+
+/// Largest ratio of the contact stiffness between two stages of [`settle`]. Each stiffer
+/// stage pushes the grains apart where they overlapped on the softer contacts (the elastic
+/// energy of an overlap grows as the square of the ratio); from 0.2 straight to 1 the
+/// column settled 0.7 mm lower after a slip in one of five seeds, through 0.45 it did not.
+pub const STIFFNESS_STEP: f64 = 2.5;
+
+/// The stiffness of each stage of [`settle`], as fractions of the config's: `scale`, then
+/// equal ratios of at most [`STIFFNESS_STEP`] up to 1 (just `[1]` for `scale` = 1).
+pub fn stiffness_ramp(scale: f64) -> Vec<f64> {
+    if scale >= 1.0 {
+        return vec![1.0];
+    }
+    let n = ((1.0 / scale).ln() / STIFFNESS_STEP.ln()).ceil().max(1.0) as i32;
+    let ratio = (1.0 / scale).powf(1.0 / n as f64);
+    (0..n).map(|k| scale * ratio.powi(k)).chain([1.0]).collect()
+}
+
+/// One stage of [`settle`]: the contact stiffness it settles at, and when it may end.
+struct SettleStage {
+    /// Fraction of the config's contact stiffness.
+    stiffness_scale: f64,
+    /// Settling time of this stage before the grains may count as at rest [s].
+    min_time: f64,
+    /// The stage whose rest ends the preparation (its messages say "settled").
+    last: bool,
+}
+
+/// Run one [`SettleStage`] from `grains` in chunks of 0.01 s until the kinetic energy is
+/// below `scene.settle_energy_ratio` of the potential energy, or until the settling time
+/// `t` [s] (summed over the stages) reaches `scene.settle_max_time` (a stage after the
+/// first runs one chunk even then, so that the state is settled a little at each
+/// stiffness); returns the grains.
+#[allow(clippy::too_many_arguments)]
+fn settle_stage(
+    l: &LoadedConfig,
+    opts: &RunOptions,
+    ctx: &Option<Arc<GpuContext>>,
+    sc: &Scene,
+    grains: Grains,
+    ratio: f64,
+    stage: &SettleStage,
+    t: &mut f64,
+    t0: Instant,
+) -> Result<Grains> {
+    let s = &l.config.scene;
+    let params = params_scaled(l, &grains, ratio, stage.stiffness_scale);
+    let (_, r_max) = grains.radius_range();
+    let grid = Grid::new(l.config.domain.size, r_max, grains.len());
     let dt = params.dt;
     let gravity = params.gravity;
-    let mut b = make_backend(opts, ctx, params, sc.geom.clone(), grid, sc.grains.clone(), l.config.run.steps_per_submit)?;
-    let t0 = Instant::now();
-    let chunk = ((0.01 / dt).round() as u64).max(1);
-    let mut t = 0.0;
-    let gap = 0.1 * s.diameter;
     if !opts.quiet {
-        eprintln!("settling {} grains behind the gate (dt = {dt:.3e} s) ...", sc.grains.len());
+        let how = if stage.stiffness_scale < 1.0 { format!(" on contacts {:.3} times as stiff", stage.stiffness_scale) } else if !stage.last || *t > 0.0 { " at the full stiffness".to_string() } else { String::new() };
+        eprintln!("settling {} grains behind the gate{how} (dt = {dt:.3e} s) ...", grains.len());
     }
+    let mut b = make_backend(opts, ctx, params, sc.geom.clone(), grid, grains, l.config.run.steps_per_submit)?;
+    let chunk = ((0.01 / dt).round() as u64).max(1);
+    let start = *t;
+    let gap = 0.1 * s.diameter;
     loop {
-        // chunks of 0.01 s, the last one cut at settle_max_time
-        let k = chunk.min(((s.settle_max_time - t) / dt).ceil().max(1.0) as u64);
+        // chunks of 0.01 s, the last one cut at settle_max_time (not the first of a stiffer stage)
+        let k = if *t == start && start > 0.0 { chunk } else { chunk.min(((s.settle_max_time - *t) / dt).ceil().max(1.0) as u64) };
         b.advance(k)?;
-        t += k as f64 * dt;
+        *t += k as f64 * dt;
         let snap = b.snapshot()?;
-        check_finite(&snap, t)?;
+        check_finite(&snap, *t)?;
         let m = measure(&snap.grains, gravity, gap, l.config.domain.size);
         // progress: one line per 0.05 s of settling (its end is not known in advance)
-        if !opts.quiet && ((t / 0.05).round() - t / 0.05).abs() < 0.5 * chunk as f64 * dt / 0.05 {
+        if !opts.quiet && ((*t / 0.05).round() - *t / 0.05).abs() < 0.5 * chunk as f64 * dt / 0.05 {
             eprintln!(
-                "  settling t = {t:.2} s of at most {:.2} s: H = {:.4} m, E_kin / E_pot = {:.2e} (target {:.1e}), {:.0} s elapsed",
+                "  settling t = {:.2} s of at most {:.2} s: H = {:.4} m, E_kin / E_pot = {:.2e} (target {:.1e}), {:.0} s elapsed",
+                *t,
                 s.settle_max_time,
                 m.height,
                 m.kinetic() / m.potential,
@@ -179,29 +250,28 @@ fn settle(l: &LoadedConfig, opts: &RunOptions, ctx: &Option<Arc<GpuContext>>, sc
                 t0.elapsed().as_secs_f64()
             );
         }
-        let at_rest = t > MIN_SETTLE_S && m.kinetic() < s.settle_energy_ratio * m.potential;
-        if at_rest || t >= s.settle_max_time {
+        let at_rest = *t - start > stage.min_time && m.kinetic() < s.settle_energy_ratio * m.potential;
+        if at_rest || *t >= s.settle_max_time {
+            let ratio = m.kinetic() / m.potential;
             if !at_rest {
-                let ratio = m.kinetic() / m.potential;
                 let why = if ratio < s.settle_energy_ratio {
-                    format!("E_kin / E_pot = {ratio:.2e} is below scene.settle_energy_ratio = {:.1e}, but a settled state needs at least {MIN_SETTLE_S} s", s.settle_energy_ratio)
+                    format!("E_kin / E_pot = {ratio:.2e} is below scene.settle_energy_ratio = {:.1e}, but a settled state needs at least {} s", s.settle_energy_ratio, stage.min_time)
                 } else {
                     format!("E_kin / E_pot = {ratio:.2e}, above scene.settle_energy_ratio = {:.1e}", s.settle_energy_ratio)
                 };
-                eprintln!("warning: settling stopped at scene.settle_max_time = {} s before the grains came to rest: {why}; the run starts from this state", s.settle_max_time);
+                if stage.last {
+                    eprintln!("warning: settling stopped at scene.settle_max_time = {} s before the grains came to rest: {why}; the run starts from this state", s.settle_max_time);
+                } else {
+                    eprintln!("warning: the grains did not come to rest on contacts {:.3} times as stiff by scene.settle_max_time = {} s: {why}; each stiffer stage runs 0.01 s", stage.stiffness_scale, s.settle_max_time);
+                }
             } else if !opts.quiet {
-                eprintln!("settled at t = {t:.3} s: H_i = {:.4} m, E_kin / E_pot = {:.2e}", m.height, m.kinetic() / m.potential);
+                let what = if stage.last { "settled" } else { "at rest" };
+                eprintln!("{what} at t = {:.3} s: H_i = {:.4} m, E_kin / E_pot = {ratio:.2e}", *t, m.height);
             }
-            std::fs::create_dir_all(path.parent().unwrap()).map_err(|e| Error::Io(format!("creating {}", path.display()), e))?;
-            particle_file::write(path, &snap.grains)?;
-            break;
+            return Ok(snap.grains);
         }
     }
-    let g = particle_file::read_prepared(path, l.config.dem.density)?;
-    Ok((g, t0.elapsed().as_secs_f64()))
 }
-
-
 
 /// A DEM run as the run driver sees it.
 pub struct DemRun {

@@ -81,6 +81,9 @@ pub fn preparation_key(l: &LoadedConfig) -> String {
     if d.implicit_damping {
         text.push_str("|implicit");
     }
+    if s.settle_stiffness_scale != 1.0 {
+        text.push_str(&format!("|soft{}x{}", s.settle_stiffness_scale, crate::dem::run::STIFFNESS_STEP));
+    }
     if s.layers != 1 {
         text.push_str(&format!("|layers{}", s.layers));
     }

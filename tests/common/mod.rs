@@ -118,6 +118,7 @@ pub fn small_column_sets(dir: &std::path::Path) -> Vec<String> {
         "run.particle_output_interval=0.01",
         "dem.critical_ratio=0.01",
         "scene.settle_critical_ratio=0.01",
+        "scene.settle_stiffness_scale=1.0",
     ]
     .iter()
     .map(|s| s.to_string())
