@@ -299,22 +299,6 @@ fn grain_acceleration(x1: vec3<f32>, shape: vec4<f32>, force: vec3<f32>) -> vec3
     return (force - vel * (params.drag * 2.0 * shape.x)) / shape.y + vec3<f32>(params.gx, params.gy, params.gz);
 }
 
-// net force [N] on a grain: contact force, Stokes drag and weight, m a (src/dem/cpu/mod.rs,
-// net_force)
-fn net_force(x1: vec3<f32>, shape: vec4<f32>, force: vec3<f32>) -> vec3<f32> {
-    let vel = x1 / params.dt;
-    return force - vel * (params.drag * 2.0 * shape.x) + shape.y * vec3<f32>(params.gx, params.gy, params.gz);
-}
-
-// 1 + c dt Lambda of translation and rotation with the integrator's weights c, or 1 with
-// implicit damping off (src/dem/cpu/mod.rs, damping_denominators)
-fn damping_denominators(weights: vec2<f32>, rates: vec2<f32>) -> vec2<f32> {
-    if (params.implicit_damping == 0u) {
-        return vec2<f32>(1.0);
-    }
-    return vec2<f32>(1.0) + weights * params.dt * rates;
-}
-
 // 1 / (1 + c dt Lambda) of translation and rotation with the integrator's weights c, or 1
 // with implicit damping off (src/dem/cpu/mod.rs, damping_factors)
 fn damping_factors(weights: vec2<f32>, rates: vec2<f32>) -> vec2<f32> {

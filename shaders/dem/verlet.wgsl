@@ -4,7 +4,7 @@
 //   point), w0 += w1 / 2, then the skin check of the neighbour lists (skin.wgsl);
 // - verlet_kick: second half kick, a = F/m + g - 3 pi eta d u / m, x2 = dt^2/2 a, x1 += x2,
 //   w1 = dt M/J, w0 += w1 / 2; with implicit_damping both kicks scaled by
-//   1 / (1 + dt/2 Lambda), folded into m and J: x2 = dt^2/2 (m a) / (m (1 + dt/2 Lambda));
+//   1 / (1 + dt/2 Lambda);
 // - verlet_kick_drift: verlet_kick of one step and verlet_drift of the next in one pass
 //   (each grain's own data only), one dispatch fewer per step within a submission.
 // CPU twins: src/dem/cpu/verlet_drift.rs, src/dem/cpu/verlet_kick.rs (verlet_kick,
@@ -29,12 +29,12 @@ fn kick_grain(i: u32) {
     let dt = params.dt;
     let shape = grains[i].shape;
     let x1 = grains[i].x[0].xyz;
-    // the implicit factors folded into the mass and the moment of inertia (verlet::kick_by_force)
-    let den = damping_denominators(vec2<f32>(0.5), f.damping.xy);
-    let x2 = net_force(x1, shape, f.force.xyz) * (0.5 * dt * dt / (shape.y * den.x));
+    let a = grain_acceleration(x1, shape, f.force.xyz);
+    let fac = damping_factors(vec2<f32>(0.5), f.damping.xy);
+    let x2 = a * (0.5 * dt * dt * fac.x);
     grains[i].x[1] = vec4<f32>(x2, 0.0);
     grains[i].x[0] = vec4<f32>(x1 + x2, 0.0);
-    let w1 = vec4<f32>(f.torque.xyz * (dt / (shape.z * den.y)), 0.0);
+    let w1 = vec4<f32>(f.torque.xyz / shape.z * (dt * fac.y), 0.0);
     grains[i].w[1] = w1;
     grains[i].w[0] = grains[i].w[0] + 0.5 * w1;
 }

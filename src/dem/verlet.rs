@@ -24,20 +24,6 @@ pub fn drift(x: &mut [DVec3; 6], w: &mut [DVec3; 6]) {
     w[0] += 0.5 * w[1];
 }
 
-/// [`kick`] from the grain's net force `force` [N] (contacts, drag and weight: `m a`) and
-/// moment `moment` [N m], with `m_eff = m (1 + dt/2 Lambda_v)` [kg] and
-/// `j_eff = J (1 + dt/2 Lambda_w)` [kg m^2] (the implicit factors folded into the mass and
-/// the moment of inertia): `x2 = dt^2/2 F / m_eff`, `w1 = dt M / j_eff`. The terms of
-/// `kick(F / m, M / J, dt, m / m_eff, J / j_eff)` in two divisions instead of eight, rounded
-/// differently (what `verlet_kick` runs on both paths).
-#[inline]
-pub fn kick_by_force(x: &mut [DVec3; 6], w: &mut [DVec3; 6], force: DVec3, moment: DVec3, m_eff: f64, j_eff: f64, dt: f64) {
-    x[2] = force * (0.5 * dt * dt / m_eff);
-    x[1] += x[2];
-    w[1] = moment * (dt / j_eff);
-    w[0] += 0.5 * w[1];
-}
-
 /// Second half kick of one grain with acceleration `accel` [m/s^2] and angular
 /// acceleration `alpha` [rad/s^2], scaled by the implicit factors `fv`, `fw`
 /// (`gear::implicit_factor` with [`IMPLICIT_WEIGHT`], or 1).

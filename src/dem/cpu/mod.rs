@@ -36,32 +36,12 @@ pub const TEAM_MIN: usize = 512;
 
 /// Translational acceleration of a grain of radius [m] and mass [kg] under its contact
 /// force [N], gravity and the Stokes drag `3 pi eta d u` (`dem.numerical_viscosity`), with
-/// `x1 = dt u`: `a = (F - 3 pi eta d u) / m + g`, what `gear_correct` takes (`verlet_kick`
-/// takes [`net_force`]; WGSL twin: `grain_acceleration` in `shaders/dem/common.wgsl`).
+/// `x1 = dt u`: `a = (F - 3 pi eta d u) / m + g`. Shared by `gear_correct` and
+/// `verlet_kick` (WGSL twin: `grain_acceleration` in `shaders/dem/common.wgsl`).
 #[inline]
 pub fn acceleration(p: &crate::dem::params::DemParams, radius: f64, mass: f64, force: glam::DVec3, x1: glam::DVec3) -> glam::DVec3 {
     let drag = x1 * (p.inv_dt * p.drag * 2.0 * radius);
     (force - drag) / mass + p.gravity
-}
-
-/// Net force [N] on a grain of radius [m] and mass [kg]: its contact force, the Stokes drag
-/// and its weight, `m a = F - 3 pi eta d u + m g` ([`acceleration`] times the mass; WGSL
-/// twin: `net_force` in `shaders/dem/common.wgsl`), what `verlet_kick` divides once.
-#[inline]
-pub fn net_force(p: &crate::dem::params::DemParams, radius: f64, mass: f64, force: glam::DVec3, x1: glam::DVec3) -> glam::DVec3 {
-    let drag = x1 * (p.inv_dt * p.drag * 2.0 * radius);
-    force - drag + p.gravity * mass
-}
-
-/// The denominators `1 + c dt Lambda` of [`damping_factors`], or 1 with
-/// `dem.implicit_damping` off (WGSL twin: `damping_denominators`).
-#[inline]
-pub fn damping_denominators(p: &crate::dem::params::DemParams, weights: [f64; 2], rates: [f64; 2]) -> [f64; 2] {
-    if p.implicit_damping {
-        [1.0 + weights[0] * p.dt * rates[0], 1.0 + weights[1] * p.dt * rates[1]]
-    } else {
-        [1.0, 1.0]
-    }
 }
 
 /// The implicit factors `1 / (1 + c dt Lambda)` of translation and rotation for the
