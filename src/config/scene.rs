@@ -78,9 +78,11 @@ pub struct SceneConfig {
     pub settle_critical_ratio: f64,
     /// Contact stiffness while the grid grains fall and first come to rest, as a fraction of
     /// `dem.linear_stiffness` (Hertz: of `dem.young_modulus`); below 1 the column then
-    /// settles again at the full stiffness until at rest. A softer contact is a longer
-    /// contact time, t_coll ~ k^-1/2, so the fall takes sqrt(1 / scale) times fewer steps
-    /// (physics.md 1.6; the packing it gives: tests/settling.rs). 1 = off.
+    /// settles again at stiffer contacts up to the full stiffness, each stage until at rest
+    /// (`dem::run::stiffness_ramp`). A softer contact lasts longer (linear law: t_coll ~
+    /// k^-1/2, physics.md 1.2), and the step is `critical_ratio * t_coll` (1.7), so the fall
+    /// takes sqrt(1 / scale) times fewer steps (the packing it gives: tests/settling.rs).
+    /// 1 = off.
     #[serde(default = "one")]
     pub settle_stiffness_scale: f64,
     /// `particleFile`: grains to load instead of generating (for `column`: the settled
