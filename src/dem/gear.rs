@@ -63,6 +63,7 @@ pub fn implicit_factor(weight: f64, dt: f64, rate: f64) -> f64 {
 }
 
 /// Pascal-triangle predictor on 6 scaled derivatives (any element type with + and scalar *).
+#[inline(always)]
 pub fn predict<T>(x: &mut [T; 6])
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f64, Output = T>,
@@ -83,6 +84,7 @@ where
 }
 
 /// [`correct_second`] with `Delta` scaled by `factor` ([`implicit_factor`]).
+#[inline(always)]
 pub fn correct_second_damped<T>(x: &mut [T; 6], accel: T, dt: f64, c0: f64, factor: f64)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
@@ -103,6 +105,7 @@ where
 }
 
 /// [`correct_first`] with `Delta` scaled by `factor` ([`implicit_factor`]).
+#[inline(always)]
 pub fn correct_first_damped<T>(w: &mut [T; 6], rate: T, dt: f64, factor: f64)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
