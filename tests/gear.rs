@@ -1,6 +1,10 @@
 //! Gear predictor-corrector: order of accuracy and the choice of c_0 (physics.md 1.6).
 
+use glam::DVec3;
 use granflow::dem::gear::{correct_first, correct_second, predict, GEAR_C0};
+use rand::{Rng, SeedableRng};
+
+mod common;
 
 /// Integrate x'' = -w^2 x - 2 zeta w x' from x = 1, x' = 0 to t_end with one force
 /// evaluation per step from the predicted state; returns the error in x at t_end.
@@ -342,4 +346,91 @@ fn verlet_order_of_accuracy() {
     assert!((1.9..2.2).contains(&undamped), "undamped order {undamped}");
     assert!((0.9..1.2).contains(&explicit), "explicit damped order {explicit}");
     assert!((1.9..2.2).contains(&implicit), "implicit damped order {implicit}");
+}
+
+/// Gear values of one grain with the magnitudes a step meets (position, then ever smaller
+/// scaled derivatives), some of them exactly +0, -0 or subnormal.
+fn random_values(rng: &mut rand_chacha::ChaCha8Rng) -> [DVec3; 6] {
+    std::array::from_fn(|k| {
+        DVec3::from_array(std::array::from_fn(|_| match rng.random_range(0..12) {
+            0 => 0.0,
+            1 => -0.0,
+            2 => f64::from_bits(rng.random_range(1..1u64 << 52)) * if rng.random() { 1.0 } else { -1.0 },
+            _ => rng.random_range(-1.0..1.0) * 10f64.powi(-(4 * k as i32) + rng.random_range(-3..3)),
+        }))
+    })
+}
+
+/// The bits of a grain's values.
+fn bits(x: &[DVec3; 6]) -> Vec<u64> {
+    x.iter().flat_map(|v| v.to_array()).map(f64::to_bits).collect()
+}
+
+#[test]
+fn gear_lanes_equal_the_generic_functions() {
+    // the lanes of `gear_lanes` (the predictor and corrector of the CPU passes) against
+    // `gear::predict`, `correct_second_damped` and `correct_first_damped`, bit for bit, in
+    // the portable lanes and in the passes (AVX2 where this processor has it)
+    use granflow::dem::cpu::{gear_correct, gear_lanes, gear_predict};
+    use granflow::dem::gear;
+    use granflow::dem::state::{GrainForces, Grains};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let n = 1000;
+    let p = common::params([0.0, 0.0, -9.81], 1e-3, |c| c.implicit_damping = true);
+    let mut g = Grains::default();
+    for _ in 0..n {
+        g.push(DVec3::ZERO, rng.random_range(0.9e-3..1.1e-3), common::RHO, DVec3::ZERO, DVec3::ZERO);
+    }
+    g.set_dt(p.dt);
+    for i in 0..n {
+        g.x[i] = random_values(&mut rng);
+        g.w[i] = random_values(&mut rng);
+    }
+    let mut f = GrainForces::new(n);
+    for i in 0..n {
+        f.force[i] = DVec3::from_array(std::array::from_fn(|_| rng.random_range(-1e-3..1e-3)));
+        f.torque[i] = DVec3::from_array(std::array::from_fn(|_| rng.random_range(-1e-7..1e-7)));
+        f.damping[i] = [rng.random_range(0.0..1e4), rng.random_range(0.0..1e5)];
+    }
+    let generic_predict = |x: &mut [DVec3; 6]| predict(x);
+    let generic_correct = |g: &mut Grains| {
+        for i in 0..n {
+            let a = granflow::dem::cpu::acceleration(&p, g.radius[i], g.mass[i], f.force[i], g.x[i][1]);
+            let (fv, fw) = granflow::dem::cpu::damping_factors(&p, [gear::IMPLICIT_WEIGHT_VELOCITY, gear::IMPLICIT_WEIGHT_ANGULAR], f.damping[i]);
+            gear::correct_second_damped(&mut g.x[i], a, p.dt, p.gear_c0, fv);
+            gear::correct_first_damped(&mut g.w[i], f.torque[i] / g.inertia[i], p.dt, fw);
+        }
+    };
+    let all_bits = |g: &Grains| g.x.iter().chain(&g.w).flat_map(bits).collect::<Vec<u64>>();
+    // one grain's values in the portable lanes
+    for i in 0..n {
+        let (mut a, mut b) = (g.x[i], g.x[i]);
+        generic_predict(&mut a);
+        gear_lanes::predict::<wide::f64x4>(&mut b);
+        assert_eq!(bits(&a), bits(&b), "predictor, grain {i}");
+        let d = DVec3::from_array(std::array::from_fn(|_| rng.random_range(-1e-9..1e-9)));
+        let (mut a, mut b) = (g.w[i], g.w[i]);
+        for (k, c) in gear::GEAR1_C.iter().enumerate() {
+            a[k] += d * *c;
+        }
+        gear_lanes::update::<wide::f64x4>(&mut b, d, &gear::GEAR1_C);
+        assert_eq!(bits(&a), bits(&b), "update, grain {i}");
+    }
+    // the passes
+    let mut reference = g.clone();
+    for x in reference.x.iter_mut().chain(reference.w.iter_mut()) {
+        generic_predict(x);
+    }
+    let mut lanes = g.clone();
+    gear_predict::gear_predict(&mut lanes);
+    assert_eq!(all_bits(&reference), all_bits(&lanes), "gear_predict");
+    generic_correct(&mut reference);
+    gear_correct::gear_correct(&p, &mut lanes, &f);
+    assert_eq!(all_bits(&reference), all_bits(&lanes), "gear_correct");
+    generic_correct(&mut reference);
+    for x in reference.x.iter_mut().chain(reference.w.iter_mut()) {
+        generic_predict(x);
+    }
+    gear_correct::gear_correct_predict(&p, &mut lanes, &f);
+    assert_eq!(all_bits(&reference), all_bits(&lanes), "gear_correct_predict");
 }

@@ -89,7 +89,7 @@ pub fn correct_second_damped<T>(x: &mut [T; 6], accel: T, dt: f64, c0: f64, fact
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
 {
-    let delta = (accel * (0.5 * dt * dt) - x[2]) * factor;
+    let delta = second_delta(x[2], accel, dt, factor);
     x[0] = x[0] + delta * c0;
     for k in 1..6 {
         x[k] = x[k] + delta * GEAR2_C[k - 1];
@@ -110,10 +110,35 @@ pub fn correct_first_damped<T>(w: &mut [T; 6], rate: T, dt: f64, factor: f64)
 where
     T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
 {
-    let delta = (rate * dt - w[1]) * factor;
+    let delta = first_delta(w[1], rate, dt, factor);
     for k in 0..6 {
         w[k] = w[k] + delta * GEAR1_C[k];
     }
+}
+
+/// The second-order corrector's `Delta = (dt^2/2 a - x2_p) factor` from the predicted
+/// `x2` [m] and the acceleration `accel` [m/s^2] (`factor`: [`implicit_factor`], or 1).
+#[inline(always)]
+pub fn second_delta<T>(x2: T, accel: T, dt: f64, factor: f64) -> T
+where
+    T: Copy + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
+{
+    (accel * (0.5 * dt * dt) - x2) * factor
+}
+
+/// The first-order corrector's `Delta = (dt w' - w1_p) factor` from the predicted `w1`
+/// [rad/s] and the angular acceleration `rate` [rad/s^2].
+#[inline(always)]
+pub fn first_delta<T>(w1: T, rate: T, dt: f64, factor: f64) -> T
+where
+    T: Copy + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
+{
+    (rate * dt - w1) * factor
+}
+
+/// The second-order set's coefficients c_0..c_5 with `c0` (`DemParams::gear_c0`) first.
+pub fn second_coefficients(c0: f64) -> [f64; 6] {
+    [c0, GEAR2_C[0], GEAR2_C[1], GEAR2_C[2], GEAR2_C[3], GEAR2_C[4]]
 }
 
 /// Rescale the scaled derivatives when the step changes from `dt_old` to `dt_new`:

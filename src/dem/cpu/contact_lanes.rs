@@ -332,7 +332,7 @@ pub fn lanes_apply_portable(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], const
 /// Whether the processor has AVX2 (detected once; the result is cached by the standard
 /// library).
 #[inline]
-fn avx2() -> bool {
+pub(crate) fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2")

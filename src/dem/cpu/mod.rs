@@ -4,6 +4,7 @@
 pub mod bin;
 pub mod contacts;
 pub mod gear_correct;
+pub mod gear_lanes;
 pub mod gear_predict;
 pub mod list_neighbours;
 pub mod neighbours;
@@ -56,9 +57,24 @@ pub fn damping_factors(p: &crate::dem::params::DemParams, weights: [f64; 2], rat
     }
 }
 
+/// Run `f(first, x, w)` over the grains' Gear values of position and angular velocity in
+/// ranges (`x[k]`, `w[k]` of grain `first + k`): all in one on a single thread, in chunks on
+/// the thread pool from [`PARALLEL_MIN`] grains. The loop of the passes that run a grain's
+/// values through lanes (`gear_predict`, `gear_correct`).
+pub fn for_each_range(x: &mut [[glam::DVec3; 6]], w: &mut [[glam::DVec3; 6]], f: impl Fn(usize, &mut [[glam::DVec3; 6]], &mut [[glam::DVec3; 6]]) + Sync + Send) {
+    use rayon::prelude::*;
+    /// Grains per chunk on the pool.
+    const CHUNK: usize = 256;
+    if on_pool(x.len()) {
+        x.par_chunks_mut(CHUNK).zip(w.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (x, w))| f(c * CHUNK, x, w));
+    } else {
+        f(0, x, w);
+    }
+}
+
 /// Run `f(i, x_i, w_i)` for every grain (its Gear values of position and angular velocity),
 /// on the thread pool from [`PARALLEL_MIN`] grains: the loop of the per-grain passes
-/// (`gear_predict`, `gear_correct`, `verlet_drift`, `verlet_kick`).
+/// `verlet_drift` and `verlet_kick`.
 /// `x` and `w` are `Grains::x` and `Grains::w`, borrowed apart from the grains' other fields
 /// so that `f` may read those.
 pub fn for_each_grain(x: &mut [[glam::DVec3; 6]], w: &mut [[glam::DVec3; 6]], f: impl Fn(usize, &mut [glam::DVec3; 6], &mut [glam::DVec3; 6]) + Sync + Send) {

@@ -19,7 +19,8 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::gear_correct::gear_correct_grain;
+use super::gear_correct::{gear_correct_range, GrainConstants};
+use super::gear_predict::gear_predict_range;
 use super::contact_lanes::lanes_apply;
 use super::pairs::{gather_range, GatherOut, GatherScratch, PairForce};
 use super::verlet_kick::verlet_kick_grain;
@@ -28,7 +29,7 @@ use crate::dem::geometry::MAX_OBSTACLES;
 use super::neighbours::{PairList, RowsPart};
 use crate::dem::state::ContactSlot;
 use crate::dem::step::CpuDem;
-use crate::dem::{gear, verlet};
+use crate::dem::verlet;
 use crate::parallel::SpinBarrier;
 
 /// Raw pointers to the solver's buffers, shared by the team. In every phase below each
@@ -256,6 +257,15 @@ fn own(sh: &Shared, t: usize) -> Range<usize> {
     sh.bounds[t].load(Ordering::Acquire)..sh.bounds[t + 1].load(Ordering::Acquire)
 }
 
+/// The Gear values of position and angular velocity of the grains `mine`.
+///
+/// # Safety
+/// Only the thread that owns `mine` may hold them, in a phase where it writes its grains.
+#[allow(clippy::mut_from_ref)]
+unsafe fn own_values<'a>(sh: &'a Shared, mine: &Range<usize>) -> (&'a mut [[DVec3; 6]], &'a mut [[DVec3; 6]]) {
+    (std::slice::from_raw_parts_mut(sh.x.add(mine.start), mine.len()), std::slice::from_raw_parts_mut(sh.w.add(mine.start), mine.len()))
+}
+
 /// Thread t's range of pair-list rows.
 fn own_rows(sh: &Shared, t: usize) -> Range<usize> {
     sh.rows[t].load(Ordering::Acquire)..sh.rows[t + 1].load(Ordering::Acquire)
@@ -290,21 +300,20 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
         times[stage] += (now - lap).as_secs_f64();
         lap = now;
     };
-    // predict or drift grain i (the first of each step)
-    let advance_grain = |i: usize| unsafe {
-        if verlet_on {
-            verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i));
-        } else {
-            gear::predict(&mut *sh.x.add(i));
-            gear::predict(&mut *sh.w.add(i));
-        }
-    };
+    // drift grain i (the first of each Verlet step)
+    let advance_grain = |i: usize| unsafe { verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i)) };
     for step in 0..steps {
         // predict or drift own grains; after the first step each grain was, right after its
         // correction or kick of the step before (the same operations per grain, while its
         // values are at hand: the drift's time counts in the kick's stage)
         if step == 0 {
-            mine.clone().for_each(advance_grain);
+            if verlet_on {
+                mine.clone().for_each(advance_grain);
+            } else {
+                // SAFETY: the phase discipline of `Shared`
+                let (x, w) = unsafe { own_values(sh, &mine) };
+                gear_predict_range(x, w);
+            }
         }
         mark(0, &mut times);
         for it in 0..k {
@@ -408,16 +417,17 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
             let next = it + 1 == k && step + 1 < steps;
             unsafe {
                 let (p, g, f) = (&(*d).params, &(*d).grains, &(*d).forces);
-                for i in mine.clone() {
-                    let (r, m, j) = (g.radius[i], g.mass[i], g.inertia[i]);
-                    if verlet_on {
-                        verlet_kick_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
-                    } else {
-                        gear_correct_grain(p, r, m, j, f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
+                if verlet_on {
+                    for i in mine.clone() {
+                        verlet_kick_grain(p, g.radius[i], g.mass[i], g.inertia[i], f, i, &mut *sh.x.add(i), &mut *sh.w.add(i));
+                        if next {
+                            advance_grain(i);
+                        }
                     }
-                    if next {
-                        advance_grain(i);
-                    }
+                } else {
+                    let (x, w) = own_values(sh, &mine);
+                    let c = GrainConstants { radius: &g.radius, mass: &g.mass, inertia: &g.inertia };
+                    gear_correct_range(p, c, f, mine.start, x, w, next);
                 }
             }
             mark(3, &mut times);
