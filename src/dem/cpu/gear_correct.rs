@@ -73,7 +73,12 @@ fn correct_in<L: Lane>(p: &DemParams, g: GrainConstants, f: &GrainForces, first:
         // `gear::correct_second_damped` and `gear::correct_first_damped`, value by value
         gear_lanes::update::<L>(x, dx, &cx);
         gear_lanes::update::<L>(w, dw, &gear::GEAR1_C);
-        if predict_next {
+    }
+    // the prediction in a loop of its own: its loads straddle the update's stores, which a
+    // processor hands on from store to load only when one store holds the whole load, so
+    // grain by grain each would wait for the stores to reach the cache
+    if predict_next {
+        for (x, w) in x.iter_mut().zip(w.iter_mut()) {
             gear_lanes::predict::<L>(x);
             gear_lanes::predict::<L>(w);
         }
