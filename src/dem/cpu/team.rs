@@ -303,9 +303,10 @@ fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &Atom
     // drift grain i (the first of each Verlet step)
     let advance_grain = |i: usize| unsafe { verlet::drift(&mut *sh.x.add(i), &mut *sh.w.add(i)) };
     for step in 0..steps {
-        // predict or drift own grains; after the first step each grain was, right after its
-        // correction or kick of the step before (the same operations per grain, while its
-        // values are at hand: the drift's time counts in the kick's stage)
+        // predict or drift own grains; after the first step they were, right after their
+        // correction or kick of the step before (the same operations per grain: the drift
+        // grain by grain after its kick, the prediction in a loop over the thread's grains
+        // after their corrections, `gear_correct_range`; the time counts in that stage)
         if step == 0 {
             if verlet_on {
                 mine.clone().for_each(advance_grain);
