@@ -19,8 +19,9 @@ pub fn gear_correct(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
     super::for_each_range(x, w, |first, x, w| gear_correct_range(p, g, f, first, x, w, false));
 }
 
-/// `gear_correct_predict`: [`gear_correct`] of one step, then `gear_predict` of the next,
-/// grain by grain (what the GPU runs between two steps of one submission).
+/// `gear_correct_predict`: [`gear_correct`] of one step, then `gear_predict` of the next
+/// (what the GPU runs between two steps of one submission, grain by grain; here the
+/// predictions follow the corrections of a range, [`gear_correct_range`]).
 pub fn gear_correct_predict(p: &DemParams, grains: &mut Grains, f: &GrainForces) {
     let Grains { radius, mass, inertia, x, w, .. } = grains;
     let g = GrainConstants { radius, mass, inertia };
@@ -78,10 +79,7 @@ fn correct_in<L: Lane>(p: &DemParams, g: GrainConstants, f: &GrainForces, first:
     // processor hands on from store to load only when one store holds the whole load, so
     // grain by grain each would wait for the stores to reach the cache
     if predict_next {
-        for (x, w) in x.iter_mut().zip(w.iter_mut()) {
-            gear_lanes::predict::<L>(x);
-            gear_lanes::predict::<L>(w);
-        }
+        super::gear_predict::predict_in::<L>(x, w);
     }
 }
 

@@ -33,9 +33,10 @@ unsafe fn predict_avx2(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
     predict_in::<super::contact_lanes::avx::F64x4>(x, w)
 }
 
-/// [`gear_predict_range`] in lanes `L`.
+/// [`gear_predict_range`] in lanes `L` (also the prediction that follows the corrections of
+/// `gear_correct_predict`).
 #[inline(always)]
-fn predict_in<L: Lane>(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
+pub(crate) fn predict_in<L: Lane>(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
     for (x, w) in x.iter_mut().zip(w.iter_mut()) {
         gear_lanes::predict::<L>(x);
         gear_lanes::predict::<L>(w);
