@@ -392,7 +392,6 @@ fn gear_lanes_equal_the_generic_functions() {
         f.torque[i] = DVec3::from_array(std::array::from_fn(|_| rng.random_range(-1e-7..1e-7)));
         f.damping[i] = [rng.random_range(0.0..1e4), rng.random_range(0.0..1e5)];
     }
-    let generic_predict = |x: &mut [DVec3; 6]| predict(x);
     let generic_correct = |g: &mut Grains| {
         for i in 0..n {
             let a = granflow::dem::cpu::acceleration(&p, g.radius[i], g.mass[i], f.force[i], g.x[i][1]);
@@ -405,7 +404,7 @@ fn gear_lanes_equal_the_generic_functions() {
     // one grain's values in the portable lanes
     for i in 0..n {
         let (mut a, mut b) = (g.x[i], g.x[i]);
-        generic_predict(&mut a);
+        predict(&mut a);
         gear_lanes::predict::<wide::f64x4>(&mut b);
         assert_eq!(bits(&a), bits(&b), "predictor, grain {i}");
         let d = DVec3::from_array(std::array::from_fn(|_| rng.random_range(-1e-9..1e-9)));
@@ -419,7 +418,7 @@ fn gear_lanes_equal_the_generic_functions() {
     // the passes
     let mut reference = g.clone();
     for x in reference.x.iter_mut().chain(reference.w.iter_mut()) {
-        generic_predict(x);
+        predict(x);
     }
     let mut lanes = g.clone();
     gear_predict::gear_predict(&mut lanes);
@@ -429,7 +428,7 @@ fn gear_lanes_equal_the_generic_functions() {
     assert_eq!(all_bits(&reference), all_bits(&lanes), "gear_correct");
     generic_correct(&mut reference);
     for x in reference.x.iter_mut().chain(reference.w.iter_mut()) {
-        generic_predict(x);
+        predict(x);
     }
     gear_correct::gear_correct_predict(&p, &mut lanes, &f);
     assert_eq!(all_bits(&reference), all_bits(&lanes), "gear_correct_predict");

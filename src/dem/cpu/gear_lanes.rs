@@ -1,11 +1,13 @@
-//! Gear's predictor (`crate::dem::gear::predict`, physics.md 1.6) on one grain's six values
-//! as 18 f64 in a row (`[DVec3; 6]` is `x_0.x, x_0.y, x_0.z, x_1.x, ...`), [`LANES`] at a
-//! time.
+//! Gear's predictor and the correctors' update (`crate::dem::gear`, physics.md 1.6) on one
+//! grain's six values as 18 f64 in a row (`[DVec3; 6]` is `x_0.x, x_0.y, x_0.z, x_1.x,
+//! ...`), [`LANES`] at a time.
 //!
-//! Every value gets the operations of `gear::predict`, in its order: row k is
-//! `x_k + x_{k+1} C(k+1, k) + ... + x_5 C(5, k)` summed left to right. A lane whose row has
-//! fewer terms adds `-0 * (+0)`, which leaves every value as it is, so the bits are those of
-//! `gear::predict` (`tests/gear.rs`, `gear_lanes_predict_equals_gear_predict`).
+//! Every value gets the operations of the generic functions, in their order: the
+//! predictor's row k is `x_k + x_{k+1} C(k+1, k) + ... + x_5 C(5, k)` summed left to right,
+//! the update `x_k + Delta c_k`. A lane whose row has fewer terms adds `-0 * (+0)`, which
+//! leaves every value as it is, so the bits are those of `gear::predict`,
+//! `gear::correct_second_damped` and `gear::correct_first_damped` (`tests/gear.rs`,
+//! `gear_lanes_equal_the_generic_functions`).
 
 use glam::DVec3;
 
