@@ -264,6 +264,35 @@ fn contacts_gpu_matches_cpu_with_and_without_history() {
     }
 }
 
+/// The contacts pass reads a row of the previous step's table only up to its first empty
+/// slot, whatever the slots after it hold: the CPU leaves them as they were, and the GPU's
+/// `find_spring` looks first at the slot where the contact is about to be stored. Rows of
+/// the GPU's own table (its contacts in its order) with the first slot emptied and every
+/// spring after it scaled by 1e3 give the forces of an empty table, as on the CPU.
+#[test]
+fn contacts_read_a_row_of_the_table_only_up_to_its_first_empty_slot() {
+    let Some(mut s) = pair(true, 0.0) else { return };
+    let n = s.cpu.grains.len();
+    let mc = s.cpu.params.max_contacts;
+    let (cf, _) = cpu_forces(&mut s, &ContactTable::new(n, mc));
+    gpu_forces(&mut s);
+    let mut stale = s.gpu.read_table().unwrap();
+    let mut hidden = 0;
+    for row in stale.slots.chunks_mut(mc) {
+        if row[1].partner != granflow::dem::state::EMPTY && row[1].spring.length() > 0.0 {
+            hidden += 1;
+        }
+        row[0].partner = granflow::dem::state::EMPTY;
+        for slot in row.iter_mut() {
+            slot.spring *= 1e3;
+        }
+    }
+    assert!(hidden > 20, "rows with a spring past the emptied slot: {hidden}");
+    s.gpu.upload_table(&stale);
+    s.gpu.run_pass(Pass::Contacts).unwrap();
+    compare_forces(&s.gpu.read_forces().unwrap(), &cf);
+}
+
 /// The contacts pass with rolling resistance (c = 0.02) folded in: moments and damping
 /// rates agree, and the rolling moments change them against c = 0.
 #[test]

@@ -25,17 +25,36 @@ var<private> acc_damping: vec2<f32>;
 var<private> acc_count: u32;
 var<private> acc_stored: u32;
 var<private> acc_overflow: u32;
+var<private> acc_known: u32;
 
-fn find_spring(i: u32, partner: u32) -> vec3<f32> {
+// The spring of (i, partner) in grain i's row of the previous step's table, or zero for a new
+// contact: the row's slots are scanned up to the first EMPTY one (rows are compact, and a
+// partner is in a row once; what follows the first EMPTY slot is left over, see below).
+// The slot `hint` (where this contact is about to be stored) holds the pair whenever the
+// grain's contacts before it are those of the previous step, so it is read first, and taken
+// only where the slots before it are known to be in use (`acc_known`: found at earlier
+// lookups of this grain), so that the result is always the scan's. On lavapipe every
+// word a shader reads or writes at a per-invocation address costs a loop over the lanes,
+// so the words are what this pass keeps few.
+fn find_spring(i: u32, partner: u32, hint: u32) -> vec3<f32> {
     let base = i * params.max_contacts;
+    if (hint < params.max_contacts && hint <= acc_known) {
+        let s = table_in[base + hint];
+        if (s.partner == partner) {
+            acc_known = max(acc_known, hint + 1u);
+            return s.spring;
+        }
+    }
     for (var k = 0u; k < params.max_contacts; k = k + 1u) {
         let s = table_in[base + k];
         if (s.partner == partner) {
+            acc_known = max(acc_known, k + 1u);
             return s.spring;
         }
         if (s.partner == EMPTY) {
             break;
         }
+        acc_known = max(acc_known, k + 1u);
     }
     return vec3<f32>(0.0);
 }
@@ -54,7 +73,7 @@ fn apply_contact(i: u32, ri: f32, inv_m: f32, r2_over_j: f32, vi: vec3<f32>, wi:
     let k_t = tangential_stiffness(xi, r_eff);
     var fr: Friction;
     if (params.static_friction != 0u) {
-        fr = cundall_strack(find_spring(i, partner), n, u_t, f_n, mu, k_t, m_eff);
+        fr = cundall_strack(find_spring(i, partner, acc_stored), n, u_t, f_n, mu, k_t, m_eff);
         if (acc_stored < params.max_contacts) {
             table_out[i * params.max_contacts + acc_stored] = ContactSlot(fr.spring, partner);
             acc_stored = acc_stored + 1u;
@@ -112,19 +131,40 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     acc_count = 0u;
     acc_stored = 0u;
     acc_overflow = 0u;
-    for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
-        obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(0.0);
+    acc_known = 0u;
+    if (params.n_spheres + params.n_boxes != 0u) {
+        for (var k = 0u; k < MAX_OBSTACLES; k = k + 1u) {
+            obstacle_force[i * MAX_OBSTACLES + k] = vec4<f32>(0.0);
+        }
     }
     let row = i * (params.max_neighbours + 1u);
     let listed = neighbours[row];
-    for (var k = 0u; k < min(listed, params.max_neighbours); k = k + 1u) {
-        let j = neighbours[row + 1u + k];
+    // The candidates are walked in list order, but each round of the outer loop first skips
+    // to the invocation's next touching candidate on positions and radii alone: the contact
+    // law below then runs once per touching pair of the invocation (as often as the busiest
+    // invocation of a SIMD group needs it), not once per candidate of the list.
+    let listed_here = min(listed, params.max_neighbours);
+    var k = 0u;
+    loop {
+        var j = 0u;
+        var d = vec3<f32>(0.0);
+        var dist = 0.0;
+        var xi = 0.0;
+        var touching = false;
+        for (; k < listed_here; k = k + 1u) {
+            j = neighbours[row + 1u + k];
+            d = fix_diff(grains[j].pos_lo.xyz, grains[j].pos_hi.xyz, gi.lo, gi.hi);
+            dist = length(d);
+            xi = ri + grains[j].shape.x - dist;
+            if (xi > 0.0 && dist > 0.0) {
+                touching = true;
+                break;
+            }
+        }
+        if (!touching) { break; }
+        k = k + 1u;
         let gj = load_body(j);
-        let d = pos_diff(gi, gj);
-        let dist = length(d);
         let rj = gj.shape.x;
-        let xi = ri + rj - dist;
-        if (xi <= 0.0 || dist <= 0.0) { continue; }
         let n = d / dist;
         let mj = gj.shape.y;
         let wj = gj.w;
@@ -163,10 +203,10 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                           vec3<f32>(0.0), 0.0, ri);
         }
     }
-    if (params.static_friction != 0u) {
-        for (var k = acc_stored; k < params.max_contacts; k = k + 1u) {
-            table_out[i * params.max_contacts + k] = ContactSlot(vec3<f32>(0.0), EMPTY);
-        }
+    // the row ends with one EMPTY slot where it has room, as on the CPU; the slots after it
+    // keep what an earlier step left there and are never read
+    if (params.static_friction != 0u && acc_stored < params.max_contacts) {
+        table_out[i * params.max_contacts + acc_stored].partner = EMPTY;
     }
     forces[i] = GrainForce(vec4<f32>(acc_force, f32(acc_count)), vec4<f32>(acc_torque, f32(acc_overflow)),
                            vec4<f32>(acc_damping, 0.0, 0.0));
