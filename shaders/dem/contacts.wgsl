@@ -174,16 +174,25 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                       wj, 1.0 / gj.shape.z, r_eff);
     }
     acc_overflow = acc_overflow + (listed - min(listed, params.max_neighbours));
-    for (var k = 0u; k < params.n_walls; k = k + 1u) {
-        let w = params.walls[k];
-        if (w.enabled == 0u) { continue; }
-        let nw = vec3<f32>(w.nx, w.ny, w.nz);
-        let dist = dot(nw, rel_to_wall(gi, w));
-        let xi = ri - dist;
-        if (xi > 0.0) {
-            apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + k, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES,
-                          vec3<f32>(0.0), 0.0, ri);
+    // the walls the same way: the next touching wall of the invocation, then its contact
+    var kw = 0u;
+    loop {
+        var nw = vec3<f32>(0.0);
+        var xi = 0.0;
+        var mu = 0.0;
+        for (; kw < params.n_walls; kw = kw + 1u) {
+            let w = params.walls[kw];
+            nw = vec3<f32>(w.nx, w.ny, w.nz);
+            xi = ri - dot(nw, rel_to_wall(gi, w));
+            mu = w.friction;
+            if (w.enabled != 0u && xi > 0.0) {
+                break;
+            }
         }
+        if (kw >= params.n_walls) { break; }
+        apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + kw, -nw, xi, mi, ri, vec3<f32>(0.0), mu, MAX_OBSTACLES,
+                      vec3<f32>(0.0), 0.0, ri);
+        kw = kw + 1u;
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
