@@ -87,7 +87,7 @@ enum Cmd {
         #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["out", "set", "backend", "adapter"])]
         resume: Option<PathBuf>,
         /// Solver path: `auto` takes a hardware GPU adapter when there is one, else the CPU
-        /// path (a software adapter such as lavapipe is a correctness check, 15-40x slower
+        /// path (a software adapter such as lavapipe is a correctness check, 10-25x slower
         /// than the CPU path on the DEM column; `--backend gpu` still picks it).
         #[arg(long, value_enum, default_value = "auto")]
         backend: BackendChoice,
