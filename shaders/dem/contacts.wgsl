@@ -173,7 +173,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
         apply_contact(i, ri, inv_m, r2_over_j, vi, wi, j, n, xi, mi * mj / (mi + mj), r_eff, u_j, params.mu_p, MAX_OBSTACLES,
                       wj, 1.0 / gj.shape.z, r_eff);
     }
-    acc_overflow = acc_overflow + (listed - min(listed, params.max_neighbours));
+    acc_overflow = acc_overflow + (listed - listed_here);
     // the walls the same way: the next touching wall of the invocation, then its contact
     var kw = 0u;
     loop {
