@@ -174,25 +174,25 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
                       wj, 1.0 / gj.shape.z, r_eff);
     }
     acc_overflow = acc_overflow + (listed - listed_here);
-    // the walls the same way: the next touching wall of the invocation, then its contact
-    var kw = 0u;
-    loop {
-        var nw = vec3<f32>(0.0);
-        var xi = 0.0;
-        var mu = 0.0;
-        for (; kw < params.n_walls; kw = kw + 1u) {
-            let w = params.walls[kw];
-            nw = vec3<f32>(w.nx, w.ny, w.nz);
-            xi = ri - dot(nw, rel_to_wall(gi, w));
-            mu = w.friction;
-            if (w.enabled != 0u && xi > 0.0) {
-                break;
-            }
+    // the walls: which of them the grain touches, from a loop over the walls that every
+    // invocation takes alike (uniform reads of the walls), then their contacts one by one
+    var touched = 0u;
+    for (var kw = 0u; kw < params.n_walls; kw = kw + 1u) {
+        let w = params.walls[kw];
+        let xi = ri - dot(vec3<f32>(w.nx, w.ny, w.nz), rel_to_wall(gi, w));
+        if (w.enabled != 0u && xi > 0.0) {
+            touched = touched | (1u << kw);
         }
-        if (kw >= params.n_walls) { break; }
-        apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + kw, -nw, xi, mi, ri, vec3<f32>(0.0), mu, MAX_OBSTACLES,
+    }
+    loop {
+        if (touched == 0u) { break; }
+        let kw = firstTrailingBit(touched);
+        touched = touched & (touched - 1u);
+        let w = params.walls[kw];
+        let nw = vec3<f32>(w.nx, w.ny, w.nz);
+        let xi = ri - dot(nw, rel_to_wall(gi, w));
+        apply_contact(i, ri, inv_m, r2_over_j, vi, wi, WALL_ID + kw, -nw, xi, mi, ri, vec3<f32>(0.0), w.friction, MAX_OBSTACLES,
                       vec3<f32>(0.0), 0.0, ri);
-        kw = kw + 1u;
     }
     for (var k = 0u; k < params.n_spheres; k = k + 1u) {
         let s = spheres[k];
