@@ -176,6 +176,7 @@ fn contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
     acc_overflow = acc_overflow + (listed - listed_here);
     // the walls: which of them the grain touches, from a loop over the walls that every
     // invocation takes alike (uniform reads of the walls), then their contacts one by one
+    // (the overlap computed again there: an array of them would be indexed per invocation)
     var touched = 0u;
     for (var kw = 0u; kw < params.n_walls; kw = kw + 1u) {
         let w = params.walls[kw];
