@@ -17,7 +17,7 @@ use granflow::dem::gpu::layout::{grains_from_gpu, grains_to_gpu};
 use granflow::dem::gpu::{GpuDem, Pass};
 use granflow::dem::geometry::Geometry;
 use granflow::dem::grid::Grid;
-use granflow::dem::state::{ContactTable, GrainForces, Grains};
+use granflow::dem::state::{ContactTable, GrainForces, Grains, EMPTY};
 use granflow::dem::step::{CpuDem, DemBackend};
 
 const SIZE: [f64; 3] = PILE_BOX;
@@ -279,10 +279,10 @@ fn contacts_read_a_row_of_the_table_only_up_to_its_first_empty_slot() {
     let mut stale = s.gpu.read_table().unwrap();
     let mut hidden = 0;
     for row in stale.slots.chunks_mut(mc) {
-        if row[1].partner != granflow::dem::state::EMPTY && row[1].spring.length() > 0.0 {
+        if row[1].partner != EMPTY && row[1].spring.length() > 0.0 {
             hidden += 1;
         }
-        row[0].partner = granflow::dem::state::EMPTY;
+        row[0].partner = EMPTY;
         for slot in row.iter_mut() {
             slot.spring *= 1e3;
         }

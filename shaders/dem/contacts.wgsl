@@ -47,14 +47,13 @@ fn find_spring(i: u32, partner: u32, hint: u32) -> vec3<f32> {
     }
     for (var k = 0u; k < params.max_contacts; k = k + 1u) {
         let s = table_in[base + k];
-        if (s.partner == partner) {
-            acc_known = max(acc_known, k + 1u);
-            return s.spring;
-        }
         if (s.partner == EMPTY) {
             break;
         }
         acc_known = max(acc_known, k + 1u);
+        if (s.partner == partner) {
+            return s.spring;
+        }
     }
     return vec3<f32>(0.0);
 }
