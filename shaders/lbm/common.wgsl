@@ -137,6 +137,11 @@ override TILE_Y: u32;
 override TILE_Z: u32;
 override TILES_X: u32;
 override TILES_Y: u32;
+// Slip faces with a non-zero slip coefficient (src/lbm/features.rs Features::slip_faces):
+// without them the partial-slip links are compiled out (an adapter that runs both arms of a
+// branch, as lavapipe does, would otherwise pay for them on every link that leaves the
+// lattice and on every other link too).
+override SLIP_FACES: bool;
 
 fn lattice_dims() -> vec3<u32> {
     return vec3<u32>(NX, NY, NZ);

@@ -40,20 +40,17 @@ fn slot_store(k: u32, x: u32, v: f32) {
 
 // Node m's post-collision population of direction k of the last step; dest: the node
 // m + c_k, or negative where that step leaves the lattice.
+// (The slot is chosen and then read once: a branch between two reads would read both on
+// an adapter that runs both arms of a branch, as lavapipe does.)
 fn f_post(k: u32, m: u32, dest: i32) -> f32 {
-    if (STREAMED && dest >= 0) {
-        return slot_load(k, u32(dest));
-    }
-    return slot_load(opposite(k), m);
+    let far = STREAMED && dest >= 0;
+    return slot_load(select(opposite(k), k, far), select(m, u32(dest), far));
 }
 
 // Write node n's new post-collision population of direction k (dest: n + c_k, as f_post).
 fn f_put(k: u32, n: u32, dest: i32, v: f32) {
-    if (!STREAMED && dest >= 0) {
-        slot_store(k, u32(dest), v);
-    } else {
-        slot_store(opposite(k), n, v);
-    }
+    let far = !STREAMED && dest >= 0;
+    slot_store(select(opposite(k), k, far), select(n, u32(dest), far), v);
 }
 
 // Write the rest population (direction 0) of node n after the step.

@@ -41,14 +41,13 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
         if (FREE_SURFACE || OBSTACLES) {
             st = node_type(su);
         }
-        var nb = vec4<f32>(0.0);
         if (FREE_SURFACE) {
-            nb = cell[su];
-            acc_ex += nb.z;
+            // the words used, not the cell's four (each word read costs on lavapipe)
+            acc_ex += cell[su].z;
             if (st == LIQUID && su != self_n) {
                 saw_liquid = true;
             } else if (st == INTERFACE) {
-                neighbour_fill += nb.y;
+                neighbour_fill += cell[su].y;
                 interface_links += 1.0;
             }
         }
@@ -64,7 +63,7 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
         return f_post(i, su, i32(self_n));
     }
     let code = u32(-1 - s);
-    if ((code & 8u) != 0u && P.gravity.w > 0.0) {
+    if (SLIP_FACES && (code & 8u) != 0u && P.gravity.w > 0.0) {
         return slip_pull(own_o, c, code);
     }
     return own_o;

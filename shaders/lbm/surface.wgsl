@@ -55,7 +55,7 @@ fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         } else {
             let code = u32(-1 - s);
-            if ((code & 8u) != 0u && P.gravity.w > 0.0) {
+            if (SLIP_FACES && (code & 8u) != 0u && P.gravity.w > 0.0) {
                 let src = slip_source(pos, dir(i), code);
                 if (src.x >= 0) {
                     let su = u32(src.x);

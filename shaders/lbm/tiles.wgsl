@@ -16,18 +16,24 @@ fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let stamp = atomicLoad(&tile_state[2]);
-    let c = vec3<i32>(i32(t % u32(g.x)), i32((t / u32(g.x)) % u32(g.y)), i32(t / u32(g.x * g.y)));
+    // (the tiles along x and y as pipeline constants: the divisions become multiplications)
+    let c = vec3<i32>(i32(t % TILES_X), i32((t / TILES_X) % TILES_Y), i32(t / (TILES_X * TILES_Y)));
     let periodic = P.bnd_lo.xyz == vec3<u32>(B_PERIODIC);
     var near = false;
-    for (var dz = -1; dz <= 1; dz++) {
-        for (var dy = -1; dy <= 1; dy++) {
-            for (var dx = -1; dx <= 1; dx++) {
+    // the distinct offsets along each axis: along a periodic axis of one tile only 0, of
+    // two tiles -1 and 0 (+1 is the tile -1 is)
+    let lo = select(vec3<i32>(-1), vec3<i32>(0), periodic & (g == vec3<i32>(1)));
+    let hi = select(vec3<i32>(1), vec3<i32>(0), periodic & (g <= vec3<i32>(2)));
+    for (var dz = lo.z; dz <= hi.z; dz++) {
+        for (var dy = lo.y; dy <= hi.y; dy++) {
+            for (var dx = lo.x; dx <= hi.x; dx++) {
                 var q = c + vec3<i32>(dx, dy, dz);
                 let outside = (q < vec3<i32>(0)) | (q >= g);
                 if (any(outside & !periodic)) {
                     continue;
                 }
-                q = (q + g) % g;
+                q = select(q, q + g, q < vec3<i32>(0));
+                q = select(q, q - g, q >= g);
                 if (atomicLoad(&holds[u32(q.x + g.x * (q.y + g.y * q.z))]) == stamp) {
                     near = true;
                 }

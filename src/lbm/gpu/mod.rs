@@ -318,7 +318,7 @@ impl GpuLbm {
         let layout_list = bind_layout(d, "lbm tile list", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
         let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
         let stored = params.population_storage;
-        let geometry = geometry_constants(&pu);
+        let geometry = geometry_constants(&pu, crate::lbm::features::Features::of(&params).slip_faces);
         let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_overriding(d, pass, lbm_source(pass, stored, one_copy), layouts, entries, &geometry);
         let nodes = [&layout, &layout_nodes];
         // the variant with the scene's parts only (src/lbm/features.rs)
@@ -521,8 +521,9 @@ impl GpuLbm {
 }
 
 /// The `override` constants of `shaders/lbm/common.wgsl`: the lattice's nodes along x, y, z,
-/// the nodes per tile and the tiles along x and y ([`Tiles::geometry`]).
-pub fn geometry_constants(pu: &LbmParamsU) -> Vec<(&'static str, f64)> {
+/// the nodes per tile and the tiles along x and y ([`Tiles::geometry`]), and whether the
+/// scene has slip faces ([`crate::lbm::features::Features::slip_faces`]).
+pub fn geometry_constants(pu: &LbmParamsU, slip_faces: bool) -> Vec<(&'static str, f64)> {
     let (d, t, g) = (pu.dims, pu.tiles, pu.tile_grid);
     vec![
         ("NX", d[0] as f64),
@@ -533,6 +534,7 @@ pub fn geometry_constants(pu: &LbmParamsU) -> Vec<(&'static str, f64)> {
         ("TILE_Z", t[2] as f64),
         ("TILES_X", g[0] as f64),
         ("TILES_Y", g[1] as f64),
+        ("SLIP_FACES", if slip_faces { 1.0 } else { 0.0 }),
     ]
 }
 
