@@ -114,10 +114,12 @@ fn three_hundred_steps_of_a_collapse_agree() {
     assert!(((mg - m0) / m0).abs() < 1e-5, "GPU mass changed by {}", (mg - m0) / m0);
 }
 
-/// The GPU's active tiles (`tiles_rebuild`, `tiles_args` in `shaders/lbm/tiles.wgsl`)
-/// against their CPU twin `Tiles::rebuild` on the same types, and the GPU step over the
-/// active tiles against the GPU step over every node, bit for bit: a collapse with walls,
-/// and one with a periodic pair along x, where the material crosses the seam.
+/// The GPU's lists of tiles (`tiles_rebuild`, `tiles_args` in `shaders/lbm/tiles.wgsl`:
+/// the active tiles, those holding liquid or interface cells, those holding interface
+/// cells) against their CPU twins `Tiles::rebuild` and `Tiles::material_and_surface` on the
+/// same types, and the GPU step over the lists against the GPU step over every node, bit
+/// for bit: a collapse with walls, and one with a periodic pair along x, where the material
+/// crosses the seam.
 #[test]
 fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
     use granflow::lbm::state::{GAS, TYPE_MASK};
@@ -134,10 +136,16 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
     for text in cases {
         let (p, lat) = scene(&config(&text));
         eprintln!("lattice {:?}", lat.topo.dims);
-        let start = Tiles::new(lat.topo, &lat.flags, false).active().to_vec();
+        let lists = |flags: &[u32]| {
+            let t = Tiles::new(lat.topo, flags, false);
+            let (material, surface) = t.material_and_surface(flags);
+            vec![t.active().to_vec(), material, surface]
+        };
+        let start = lists(&lat.flags);
         let mut tiled = GpuLbm::new(ctx.clone(), p.clone(), lat.clone(), 100).unwrap();
-        let mut dense = GpuLbm::dense(ctx.clone(), p, lat, 100).unwrap();
-        assert_eq!(tiled.active_tiles().unwrap(), start, "the uploaded list");
+        let mut dense = GpuLbm::dense(ctx.clone(), p, lat.clone(), 100).unwrap();
+        assert_eq!(tiled.tile_lists().unwrap(), start, "the uploaded lists");
+        assert!(start[2].len() <= start[1].len() && start[1].len() < start[0].len(), "each list no longer than the one before: {:?}", start.iter().map(Vec::len).collect::<Vec<_>>());
         let mut changed = false;
         for round in 1..=6 {
             tiled.advance(250).unwrap();
@@ -158,9 +166,13 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
             for n in 0..fa.len() {
                 assert_eq!(fa[n], fb[n], "step {step}, node {n}: output fields");
             }
-            let cpu = Tiles::new(a.topo, &a.flags, false).active().to_vec();
-            assert_eq!(tiled.active_tiles().unwrap(), cpu, "step {step}: active tiles");
-            changed |= cpu != start;
+            let cpu = lists(&a.flags);
+            let gpu = tiled.tile_lists().unwrap();
+            for (k, what) in ["active tiles", "tiles with liquid or interface cells", "tiles with interface cells"].iter().enumerate() {
+                assert_eq!(gpu[k], cpu[k], "step {step}: {what}");
+            }
+            assert_eq!(tiled.active_tiles().unwrap(), cpu[0], "step {step}: active tiles");
+            changed |= cpu[0] != start[0] && cpu[2] != start[2];
         }
         assert!(changed, "the active tiles never followed the material");
     }

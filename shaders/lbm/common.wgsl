@@ -48,13 +48,32 @@ struct Params {
 // pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
 @group(0) @binding(9) var<storage, read_write> pressure: array<f32>;
 // Active tiles (group 1, src/lbm/tiles.rs; passes `tiles_rebuild`, `tiles_args` in
-// tiles.wgsl). active_tiles[0 .. count): the tiles the node passes visit, in no order.
+// tiles.wgsl). Three lists of T tiles each (T: the lattice's tiles), in no order:
+// active_tiles[L T ..] for L = LIST_ACTIVE (the tiles that hold liquid or interface cells
+// and the tiles beside them), LIST_MATERIAL (the tiles that hold liquid or interface cells)
+// and LIST_SURFACE (those that hold interface cells). A pass visits the shortest list that
+// holds every node it works on: on an adapter that runs every lane of a SIMD group through
+// all of a pass's code, as lavapipe does, a node a pass has nothing to do at costs as much
+// as one it works on.
 @group(1) @binding(0) var<storage, read_write> active_tiles: array<u32>;
-// tile_state[0]: count of `active_tiles`; [1]: tiles appended by `tiles_rebuild`; [2]: the stamp
-// of this step (a tile holds material in this step when holds[t] equals it).
+// tile_state[count_slot(L)]: the length of list L in this step; [count_slot(L) + 1]: tiles
+// appended to it by `tiles_rebuild` for the next step; [2]: the stamp of this step (a tile
+// holds material in this step when holds[t] equals it, interface cells when holds[T + t] does).
 @group(1) @binding(1) var<storage, read_write> tile_state: array<atomic<u32>>;
-// holds[t]: stamp of the last step after which tile t held liquid or interface cells
+// holds[t], holds[T + t]: stamp of the last step after which tile t held liquid or interface
+// cells, and interface cells
 @group(1) @binding(2) var<storage, read_write> holds: array<atomic<u32>>;
+const LIST_ACTIVE: u32 = 0u;
+const LIST_MATERIAL: u32 = 1u;
+const LIST_SURFACE: u32 = 2u;
+// The slot of tile_state that holds the length of list L (0, 3, 5; src/lbm/gpu/mod.rs).
+fn count_slot(list: u32) -> u32 {
+    return select(2u * list + 1u, 0u, list == LIST_ACTIVE);
+}
+// The tiles of the lattice (T).
+fn tile_total() -> u32 {
+    return TILES_X * TILES_Y * P.tile_grid.z;
+}
 
 const GAS: u32 = 0u;
 const INTERFACE: u32 = 1u;
@@ -151,19 +170,25 @@ fn lattice_dims() -> vec3<u32> {
 const NO_NODE: u32 = 0xffffffffu;
 
 // The node a node pass visits in invocation gid: with active tiles, invocation k takes the
-// node k % nodes-per-tile of the active tile k / nodes-per-tile (x fastest within the
-// tile, as src/lbm/tiles.rs lists them); else node k itself. NO_NODE when there is none.
+// node k % nodes-per-tile of the tile k / nodes-per-tile of the active tiles (x fastest
+// within the tile, as src/lbm/tiles.rs lists them); else node k itself. NO_NODE when there
+// is none.
 fn visited_node(gid: vec3<u32>) -> u32 {
+    return visited_node_in(gid, LIST_ACTIVE);
+}
+
+// The same over the tiles of list L (LIST_ACTIVE, LIST_MATERIAL, LIST_SURFACE).
+fn visited_node_in(gid: vec3<u32>, list: u32) -> u32 {
     let k = node_index(gid);
     if (P.tiles.w == 0u) {
         return select(NO_NODE, k, k < P.dims.w);
     }
     let per_tile = TILE_X * TILE_Y * TILE_Z;
     let slot = k / per_tile;
-    if (slot >= atomicLoad(&tile_state[0])) {
+    if (slot >= atomicLoad(&tile_state[count_slot(list)])) {
         return NO_NODE;
     }
-    let t = active_tiles[slot];
+    let t = active_tiles[list * tile_total() + slot];
     let l = k % per_tile;
     let tc = vec3<u32>(t % TILES_X, (t / TILES_X) % TILES_Y, t / (TILES_X * TILES_Y));
     let q = tc * vec3<u32>(TILE_X, TILE_Y, TILE_Z) + vec3<u32>(l % TILE_X, (l / TILE_X) % TILE_Y, l / (TILE_X * TILE_Y));
@@ -185,44 +210,21 @@ fn coords(n: u32) -> vec3<i32> {
 
 // The node at p + d across periodic faces (>= 0), or -1 - code when the step leaves the
 // domain: code bits 0..2 = axes left through, bit 3 = every face crossed is a slip face.
+// d: a lattice velocity, or one with some of its components set to 0 (each -1, 0 or 1).
 fn step_to(p: vec3<i32>, d: vec3<i32>) -> i32 {
+    // without branches (an adapter that runs both arms of each, as lavapipe does, pays less)
     let dims = vec3<i32>(lattice_dims());
-    var q = p + d;
-    var out = 0u;
-    var slip = true;
-    if (q.x < 0 || q.x >= dims.x) {
-        let face = select(P.bnd_lo.x, P.bnd_hi.x, q.x >= dims.x);
-        if (face == B_PERIODIC) {
-            q.x = (q.x + dims.x) % dims.x;
-        } else {
-            out |= 1u;
-            slip = slip && face == B_SLIP;
-        }
-    }
-    if (q.y < 0 || q.y >= dims.y) {
-        let face = select(P.bnd_lo.y, P.bnd_hi.y, q.y >= dims.y);
-        if (face == B_PERIODIC) {
-            q.y = (q.y + dims.y) % dims.y;
-        } else {
-            out |= 2u;
-            slip = slip && face == B_SLIP;
-        }
-    }
-    if (q.z < 0 || q.z >= dims.z) {
-        let face = select(P.bnd_lo.z, P.bnd_hi.z, q.z >= dims.z);
-        if (face == B_PERIODIC) {
-            q.z = (q.z + dims.z) % dims.z;
-        } else {
-            out |= 4u;
-            slip = slip && face == B_SLIP;
-        }
-    }
-    if (out != 0u) {
-        return -1 - i32(out | select(0u, 8u, slip));
-    }
-    return q.x + dims.x * (q.y + dims.y * q.z);
+    let q = p + d;
+    let below = q < vec3<i32>(0);
+    let above = q >= dims;
+    let face = select(P.bnd_lo.xyz, P.bnd_hi.xyz, above);
+    let wrap = (below | above) & (face == vec3<u32>(B_PERIODIC));
+    let left = (below | above) & !wrap;
+    let r = select(q, select(q + dims, q - dims, above), wrap);
+    let out = select(0u, 1u, left.x) | select(0u, 2u, left.y) | select(0u, 4u, left.z);
+    let slip = all(!left | (face == vec3<u32>(B_SLIP)));
+    return select(r.x + dims.x * (r.y + dims.y * r.z), -1 - i32(out | select(0u, 8u, slip)), out != 0u);
 }
-
 // The axes one node wide with periodic faces: the neighbour across them is the node itself.
 fn one_wide_periodic() -> vec3<bool> {
     return (lattice_dims() == vec3<u32>(1u)) & (P.bnd_lo.xyz == vec3<u32>(B_PERIODIC));

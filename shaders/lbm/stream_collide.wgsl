@@ -30,9 +30,9 @@ var<private> self_pos: vec3<i32>;
 var<private> self_inner: bool;
 var<private> self_strides: vec3<i32>;
 
-// The population of direction i (velocity c, weight w, opposite o) arriving at this node.
-fn pull(i: u32, o: u32, w: f32, c: vec3<i32>) -> f32 {
-    let s = toward(-c);
+// The population of direction i (velocity c, weight w, opposite o) arriving at this node
+// from s = toward(c_o) (its source n - c, or the code of the face crossed).
+fn pull(i: u32, o: u32, w: f32, c: vec3<i32>, s: i32) -> f32 {
     // what this node sent towards its source in the last step (towards s = n + c_o)
     let own_o = f_post(o, self_n, s);
     if (s >= 0) {
@@ -178,7 +178,8 @@ fn relaxation_time_of_flux(rho: f32, p: f32, q: f32, usq: f32, tau_prev: f32) ->
 
 @compute @workgroup_size(64)
 fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let n = visited_node(gid);
+    // only liquid and interface cells do work: the tiles that hold them
+    let n = visited_node_in(gid, LIST_MATERIAL);
     let N = P.dims.w;
     if (n >= N) {
         return;
@@ -208,24 +209,44 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     interface_links = 0.0;
 
     let f0 = f_post(0u, n, i32(n));
-    let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0));
-    let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0));
-    let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0));
-    let f4 = pull(4u, 3u, WF, vec3<i32>(0, -1, 0));
-    let f5 = pull(5u, 6u, WF, vec3<i32>(0, 0, 1));
-    let f6 = pull(6u, 5u, WF, vec3<i32>(0, 0, -1));
-    let f7 = pull(7u, 8u, WE, vec3<i32>(1, 1, 0));
-    let f8 = pull(8u, 7u, WE, vec3<i32>(-1, -1, 0));
-    let f9 = pull(9u, 10u, WE, vec3<i32>(1, -1, 0));
-    let f10 = pull(10u, 9u, WE, vec3<i32>(-1, 1, 0));
-    let f11 = pull(11u, 12u, WE, vec3<i32>(0, 1, 1));
-    let f12 = pull(12u, 11u, WE, vec3<i32>(0, -1, -1));
-    let f13 = pull(13u, 14u, WE, vec3<i32>(0, 1, -1));
-    let f14 = pull(14u, 13u, WE, vec3<i32>(0, -1, 1));
-    let f15 = pull(15u, 16u, WE, vec3<i32>(1, 0, 1));
-    let f16 = pull(16u, 15u, WE, vec3<i32>(-1, 0, -1));
-    let f17 = pull(17u, 18u, WE, vec3<i32>(1, 0, -1));
-    let f18 = pull(18u, 17u, WE, vec3<i32>(-1, 0, 1));
+    // the node n + c_k of each direction (or the code of the face crossed), once for the
+    // pull (the source of direction i is n + c_opp(i)) and the put
+    let t1 = toward(vec3<i32>(1, 0, 0));
+    let t2 = toward(vec3<i32>(-1, 0, 0));
+    let t3 = toward(vec3<i32>(0, 1, 0));
+    let t4 = toward(vec3<i32>(0, -1, 0));
+    let t5 = toward(vec3<i32>(0, 0, 1));
+    let t6 = toward(vec3<i32>(0, 0, -1));
+    let t7 = toward(vec3<i32>(1, 1, 0));
+    let t8 = toward(vec3<i32>(-1, -1, 0));
+    let t9 = toward(vec3<i32>(1, -1, 0));
+    let t10 = toward(vec3<i32>(-1, 1, 0));
+    let t11 = toward(vec3<i32>(0, 1, 1));
+    let t12 = toward(vec3<i32>(0, -1, -1));
+    let t13 = toward(vec3<i32>(0, 1, -1));
+    let t14 = toward(vec3<i32>(0, -1, 1));
+    let t15 = toward(vec3<i32>(1, 0, 1));
+    let t16 = toward(vec3<i32>(-1, 0, -1));
+    let t17 = toward(vec3<i32>(1, 0, -1));
+    let t18 = toward(vec3<i32>(-1, 0, 1));
+    let f1 = pull(1u, 2u, WF, vec3<i32>(1, 0, 0), t2);
+    let f2 = pull(2u, 1u, WF, vec3<i32>(-1, 0, 0), t1);
+    let f3 = pull(3u, 4u, WF, vec3<i32>(0, 1, 0), t4);
+    let f4 = pull(4u, 3u, WF, vec3<i32>(0, -1, 0), t3);
+    let f5 = pull(5u, 6u, WF, vec3<i32>(0, 0, 1), t6);
+    let f6 = pull(6u, 5u, WF, vec3<i32>(0, 0, -1), t5);
+    let f7 = pull(7u, 8u, WE, vec3<i32>(1, 1, 0), t8);
+    let f8 = pull(8u, 7u, WE, vec3<i32>(-1, -1, 0), t7);
+    let f9 = pull(9u, 10u, WE, vec3<i32>(1, -1, 0), t10);
+    let f10 = pull(10u, 9u, WE, vec3<i32>(-1, 1, 0), t9);
+    let f11 = pull(11u, 12u, WE, vec3<i32>(0, 1, 1), t12);
+    let f12 = pull(12u, 11u, WE, vec3<i32>(0, -1, -1), t11);
+    let f13 = pull(13u, 14u, WE, vec3<i32>(0, 1, -1), t14);
+    let f14 = pull(14u, 13u, WE, vec3<i32>(0, -1, 1), t13);
+    let f15 = pull(15u, 16u, WE, vec3<i32>(1, 0, 1), t16);
+    let f16 = pull(16u, 15u, WE, vec3<i32>(-1, 0, -1), t15);
+    let f17 = pull(17u, 18u, WE, vec3<i32>(1, 0, -1), t18);
+    let f18 = pull(18u, 17u, WE, vec3<i32>(-1, 0, 1), t17);
 
     // excess mass of the neighbours goes into the mass, never the populations (CPU twin);
     // an interface cell's mass holds this step's exchange already (surface_exchange)
@@ -295,31 +316,31 @@ fn stream_collide(@builtin(global_invocation_id) gid: vec3<u32>) {
     let it = 1.0 / tau;
     inv_tau_b = select(it, 1.0 / P.misc2.w, P.misc2.w > 0.0);
     f_put_rest(n, collide(f0, W0, vec3<f32>(0.0, 0.0, 0.0), drho, u, it, fr));
-    f_put_pair(1u, n, toward(vec3<i32>(1, 0, 0)), toward(vec3<i32>(-1, 0, 0)),
+    f_put_pair(1u, n, t1, t2,
         collide(f1, WF, vec3<f32>(1.0, 0.0, 0.0), drho, u, it, fr),
         collide(f2, WF, vec3<f32>(-1.0, 0.0, 0.0), drho, u, it, fr));
-    f_put_pair(3u, n, toward(vec3<i32>(0, 1, 0)), toward(vec3<i32>(0, -1, 0)),
+    f_put_pair(3u, n, t3, t4,
         collide(f3, WF, vec3<f32>(0.0, 1.0, 0.0), drho, u, it, fr),
         collide(f4, WF, vec3<f32>(0.0, -1.0, 0.0), drho, u, it, fr));
-    f_put_pair(5u, n, toward(vec3<i32>(0, 0, 1)), toward(vec3<i32>(0, 0, -1)),
+    f_put_pair(5u, n, t5, t6,
         collide(f5, WF, vec3<f32>(0.0, 0.0, 1.0), drho, u, it, fr),
         collide(f6, WF, vec3<f32>(0.0, 0.0, -1.0), drho, u, it, fr));
-    f_put_pair(7u, n, toward(vec3<i32>(1, 1, 0)), toward(vec3<i32>(-1, -1, 0)),
+    f_put_pair(7u, n, t7, t8,
         collide(f7, WE, vec3<f32>(1.0, 1.0, 0.0), drho, u, it, fr),
         collide(f8, WE, vec3<f32>(-1.0, -1.0, 0.0), drho, u, it, fr));
-    f_put_pair(9u, n, toward(vec3<i32>(1, -1, 0)), toward(vec3<i32>(-1, 1, 0)),
+    f_put_pair(9u, n, t9, t10,
         collide(f9, WE, vec3<f32>(1.0, -1.0, 0.0), drho, u, it, fr),
         collide(f10, WE, vec3<f32>(-1.0, 1.0, 0.0), drho, u, it, fr));
-    f_put_pair(11u, n, toward(vec3<i32>(0, 1, 1)), toward(vec3<i32>(0, -1, -1)),
+    f_put_pair(11u, n, t11, t12,
         collide(f11, WE, vec3<f32>(0.0, 1.0, 1.0), drho, u, it, fr),
         collide(f12, WE, vec3<f32>(0.0, -1.0, -1.0), drho, u, it, fr));
-    f_put_pair(13u, n, toward(vec3<i32>(0, 1, -1)), toward(vec3<i32>(0, -1, 1)),
+    f_put_pair(13u, n, t13, t14,
         collide(f13, WE, vec3<f32>(0.0, 1.0, -1.0), drho, u, it, fr),
         collide(f14, WE, vec3<f32>(0.0, -1.0, 1.0), drho, u, it, fr));
-    f_put_pair(15u, n, toward(vec3<i32>(1, 0, 1)), toward(vec3<i32>(-1, 0, -1)),
+    f_put_pair(15u, n, t15, t16,
         collide(f15, WE, vec3<f32>(1.0, 0.0, 1.0), drho, u, it, fr),
         collide(f16, WE, vec3<f32>(-1.0, 0.0, -1.0), drho, u, it, fr));
-    f_put_pair(17u, n, toward(vec3<i32>(1, 0, -1)), toward(vec3<i32>(-1, 0, 1)),
+    f_put_pair(17u, n, t17, t18,
         collide(f17, WE, vec3<f32>(1.0, 0.0, -1.0), drho, u, it, fr),
         collide(f18, WE, vec3<f32>(-1.0, 0.0, 1.0), drho, u, it, fr));
 

@@ -19,7 +19,7 @@ fn neighbour(n: u32, p: vec3<i32>, i: u32) -> i32 {
 // The node that invocation gid visits when it is an interface cell, else NO_NODE (the
 // passes that only interface cells work in).
 fn visited_interface(gid: vec3<u32>) -> u32 {
-    let n = visited_node(gid);
+    let n = visited_node_in(gid, LIST_SURFACE);
     if (n >= P.dims.w || node_type(n) != INTERFACE) {
         return NO_NODE;
     }
@@ -277,8 +277,13 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         c.y = 0.0;
     }
     cell[n] = c;
-    // its tile holds material after this step
+    // its tile holds material after this step, and interface cells
     if (P.tiles.w != 0u && (next == LIQUID || next == INTERFACE)) {
-        atomicStore(&holds[tile_of(n)], atomicLoad(&tile_state[2]));
+        let stamp = atomicLoad(&tile_state[2]);
+        let t = tile_of(n);
+        atomicStore(&holds[t], stamp);
+        if (next == INTERFACE) {
+            atomicStore(&holds[tile_total() + t], stamp);
+        }
     }
 }

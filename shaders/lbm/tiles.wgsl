@@ -1,9 +1,12 @@
-// Active tiles of the free surface (src/lbm/tiles.rs, CPU twin `Tiles::rebuild`): after
-// each step the list of tiles the node passes visit becomes the tiles that hold liquid or
-// interface cells (stamped by surface_finalize) and their 26 neighbours, wrapped across
-// periodic faces; then the indirect dispatch arguments of the next step's node passes.
+// Active tiles of the free surface (src/lbm/tiles.rs, CPU twins `Tiles::rebuild` and
+// `Tiles::material_and_surface`): after each step the list of tiles the node passes visit
+// becomes the tiles that hold liquid or interface cells (stamped by surface_finalize) and
+// their 26 neighbours, wrapped across periodic faces, and the lists of the tiles that hold
+// liquid or interface cells and that hold interface cells are made anew; then the indirect
+// dispatch arguments of the next step's node passes over each list.
 
 // (x, y, z) workgroups of the node passes' indirect dispatch (wgpu DispatchIndirectArgs)
+// over list L at args[3 L ..]
 @group(1) @binding(3) var<storage, read_write> args: array<u32>;
 
 // One invocation per tile of the lattice: appended to the list when a tile within one tile
@@ -43,24 +46,41 @@ fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (near) {
         active_tiles[atomicAdd(&tile_state[1], 1u)] = t;
     }
+    let total = u32(g.x * g.y * g.z);
+    if (atomicLoad(&holds[t]) == stamp) {
+        active_tiles[total + atomicAdd(&tile_state[count_slot(LIST_MATERIAL) + 1u], 1u)] = t;
+    }
+    if (atomicLoad(&holds[total + t]) == stamp) {
+        active_tiles[2u * total + atomicAdd(&tile_state[count_slot(LIST_SURFACE) + 1u], 1u)] = t;
+    }
 }
 
-// One invocation: the new list becomes the list of the next step, with its dispatch
-// arguments (64 invocations per workgroup, at most 65535 workgroups along x, as
-// src/gpu/pipeline.rs `groups`), and the stamp moves on.
+// The tiles appended to list L become its length for the next step, and the workgroups of
+// the node passes over it (64 invocations per workgroup, at most 65535 along x, as
+// src/gpu/pipeline.rs `groups`) go to args[3 L ..].
+fn take_list(list: u32) {
+    let c = count_slot(list);
+    let count = atomicLoad(&tile_state[c + 1u]);
+    atomicStore(&tile_state[c], count);
+    atomicStore(&tile_state[c + 1u], 0u);
+    let groups = max(1u, (count * P.tile_grid.w + 63u) / 64u);
+    let a = 3u * list;
+    if (groups <= 65535u) {
+        args[a] = groups;
+        args[a + 1u] = 1u;
+    } else {
+        args[a] = 65535u;
+        args[a + 1u] = (groups + 65534u) / 65535u;
+    }
+    args[a + 2u] = 1u;
+}
+
+// One invocation: the new lists become the lists of the next step, with their dispatch
+// arguments, and the stamp moves on.
 @compute @workgroup_size(1)
 fn tiles_args() {
-    let count = atomicLoad(&tile_state[1]);
-    atomicStore(&tile_state[0], count);
-    atomicStore(&tile_state[1], 0u);
+    take_list(LIST_ACTIVE);
+    take_list(LIST_MATERIAL);
+    take_list(LIST_SURFACE);
     atomicStore(&tile_state[2], atomicLoad(&tile_state[2]) + 1u);
-    let groups = max(1u, (count * P.tile_grid.w + 63u) / 64u);
-    if (groups <= 65535u) {
-        args[0] = groups;
-        args[1] = 1u;
-    } else {
-        args[0] = 65535u;
-        args[1] = (groups + 65534u) / 65535u;
-    }
-    args[2] = 1u;
 }

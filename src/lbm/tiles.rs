@@ -77,6 +77,38 @@ impl Tiles {
         (self.active.len(), self.holds.len())
     }
 
+    /// Of the active tiles, those that hold liquid or interface cells in `flags` and those
+    /// that hold interface cells, ascending: the CPU twin of the two shorter lists of the
+    /// GPU's `tiles_rebuild` (`shaders/lbm/tiles.wgsl`; the passes that work on liquid and
+    /// interface cells only, or on interface cells only, visit those).
+    pub fn material_and_surface(&self, flags: &[u32]) -> (Vec<u32>, Vec<u32>) {
+        let [gx, gy, _] = self.grid;
+        let [nx, ny, nz] = self.topo.dims;
+        let (mut material, mut surface) = (Vec::new(), Vec::new());
+        for &t in &self.active {
+            let t = t as usize;
+            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
+            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
+            let (mut m, mut s) = (false, false);
+            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
+                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
+                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
+                        let ty = flags[self.topo.index([x, y, z])] & TYPE_MASK;
+                        m |= matches!(ty, LIQUID | INTERFACE);
+                        s |= ty == INTERFACE;
+                    }
+                }
+            }
+            if m {
+                material.push(t as u32);
+            }
+            if s {
+                surface.push(t as u32);
+            }
+        }
+        (material, surface)
+    }
+
     /// The nodes of the active tiles, tile by tile, and where each tile starts.
     fn list_nodes(&mut self) {
         let [gx, gy, _] = self.grid;

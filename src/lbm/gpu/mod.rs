@@ -136,11 +136,19 @@ pub fn needs(p: &LbmParams) -> Needs {
 /// type and marks in 16 bits, [`node_bits`]), cell and rho_u (vec4 each), and the link
 /// forces (2 x vec4) where there are obstacles. With two copies the output fields use the
 /// copy that the next step writes; with one the host computes them from the node state.
-/// The active tiles add 8 B per tile.
+/// The lists of tiles add 20 B per tile (three lists and two stamps, [`TILE_LISTS`]).
 pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: bool) -> u64 {
     let copies = if one_copy { 1 } else { 2 };
     copies * storage::copy_bytes_per_node(s) + node_bits::BYTES_PER_NODE + 16 + 16 + if obstacles { 32 } else { 0 }
 }
+
+/// The lists of tiles the GPU keeps (`shaders/lbm/common.wgsl`): the active tiles, those
+/// that hold liquid or interface cells, those that hold interface cells.
+pub const TILE_LISTS: usize = 3;
+
+/// The word of the tile state that holds the length of each list (`count_slot` of
+/// `shaders/lbm/common.wgsl`).
+const TILE_COUNT_SLOT: [usize; TILE_LISTS] = [0, 3, 5];
 
 /// A pass of one LBM step, for running passes one at a time in tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -161,6 +169,19 @@ pub enum LbmPass {
     TilesRebuild,
     /// `tiles_args` of `tiles.wgsl` (the node passes' dispatch arguments).
     TilesArgs,
+}
+
+impl LbmPass {
+    /// The list of tiles a node pass visits with active tiles (`LIST_ACTIVE`,
+    /// `LIST_MATERIAL`, `LIST_SURFACE` of `shaders/lbm/common.wgsl`): the mass exchange and
+    /// the marks work on interface cells only, stream-collide on liquid and interface cells.
+    pub fn tile_list(self) -> usize {
+        match self {
+            LbmPass::SurfaceExchange | LbmPass::SurfaceMark => 2,
+            LbmPass::StreamCollide => 1,
+            _ => 0,
+        }
+    }
 }
 
 /// The LBM on the GPU (f32 deviations from the weights).
@@ -278,25 +299,37 @@ impl GpuLbm {
         let force = storage(d, "force", bytemuck::cast_slice(&fv4));
         let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
         let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
-        // the active tiles as the CPU path lists them; holds 0 and stamp 1: no tile is
-        // stamped before the first step's surface_finalize
-        let (tile_count, mut list) = if tiles_on {
+        // the three lists of tiles (common.wgsl, LIST_ACTIVE ...) as the CPU path makes
+        // them; holds 0 and stamp 1: no tile is stamped before the first step's
+        // surface_finalize
+        let (tile_count, lists) = if tiles_on {
             let start = Tiles::new(lattice.topo, &lattice.flags, false);
-            (start.counts().1, start.active().to_vec())
+            let (material, surface) = start.material_and_surface(&lattice.flags);
+            (start.counts().1, [start.active().to_vec(), material, surface])
         } else {
-            (0, Vec::new())
+            (0, [Vec::new(), Vec::new(), Vec::new()])
         };
-        let count = list.len() as u32;
-        list.resize(tile_count.max(1), 0);
-        let active = storage(d, "active tiles", bytemuck::cast_slice(&list));
-        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&[count, 0, 1, 0]));
-        let holds = storage(d, "holds", bytemuck::cast_slice(&vec![0u32; tile_count.max(1)]));
-        let (gx, gy) = groups(count as usize * pu.tile_grid[3] as usize);
+        let per_list = tile_count.max(1);
+        let mut list = vec![0u32; TILE_LISTS * per_list];
+        for (k, l) in lists.iter().enumerate() {
+            list[k * per_list..k * per_list + l.len()].copy_from_slice(l);
+        }
+        let count = lists.each_ref().map(|l| l.len() as u32);
+        let active = storage(d, "tile lists", bytemuck::cast_slice(&list));
+        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&[count[0], 0, 1, count[1], 0, count[2], 0, 0]));
+        let holds = storage(d, "holds", bytemuck::cast_slice(&vec![0u32; 2 * per_list]));
+        let dispatch: Vec<u32> = count
+            .iter()
+            .flat_map(|&c| {
+                let (gx, gy) = groups(c as usize * pu.tile_grid[3] as usize);
+                [gx, gy, 1]
+            })
+            .collect();
         let args = {
             use wgpu::util::DeviceExt;
             d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("tile dispatch"),
-                contents: bytemuck::cast_slice(&[gx, gy, 1, 0]),
+                contents: bytemuck::cast_slice(&dispatch),
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             })
         };
@@ -399,8 +432,9 @@ impl GpuLbm {
             LbmPass::Overburden => self.params.dims[0] * self.params.dims[1],
             LbmPass::TilesRebuild => self.tile_count,
             LbmPass::TilesArgs => 1,
-            // the node passes: over the active tiles, as many workgroups as `tiles_args` said
-            _ if self.tiles_on => return cp.dispatch_workgroups_indirect(&self.args, 0),
+            // the node passes: over the tiles of their list, as many workgroups as
+            // `tiles_args` said
+            _ if self.tiles_on => return cp.dispatch_workgroups_indirect(&self.args, 12 * pass.tile_list() as u64),
             _ => self.n,
         };
         let (gx, gy) = groups(items);
@@ -409,11 +443,23 @@ impl GpuLbm {
 
     /// The active tiles, ascending (as [`Tiles::active`] lists them).
     pub fn active_tiles(&self) -> Result<Vec<u32>> {
+        Ok(self.tile_lists()?.swap_remove(0))
+    }
+
+    /// The three lists of tiles of this step, each ascending: the active tiles, those that
+    /// hold liquid or interface cells, those that hold interface cells (as [`Tiles::active`]
+    /// and [`Tiles::material_and_surface`] list them).
+    pub fn tile_lists(&self) -> Result<Vec<Vec<u32>>> {
         let state: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.tile_state)?;
-        let mut list: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.active)?;
-        list.truncate(state[0] as usize);
-        list.sort_unstable();
-        Ok(list)
+        let all: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.active)?;
+        let per_list = all.len() / TILE_LISTS;
+        Ok((0..TILE_LISTS)
+            .map(|k| {
+                let mut l = all[k * per_list..k * per_list + state[TILE_COUNT_SLOT[k]] as usize].to_vec();
+                l.sort_unstable();
+                l
+            })
+            .collect())
     }
 
     /// The passes of one step.
