@@ -46,7 +46,7 @@ fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (near) {
         active_tiles[atomicAdd(&tile_state[1], 1u)] = t;
     }
-    let total = u32(g.x * g.y * g.z);
+    let total = tile_total();
     if (atomicLoad(&holds[t]) == stamp) {
         active_tiles[total + atomicAdd(&tile_state[count_slot(LIST_MATERIAL) + 1u], 1u)] = t;
     }

@@ -82,53 +82,50 @@ impl Tiles {
     /// GPU's `tiles_rebuild` (`shaders/lbm/tiles.wgsl`; the passes that work on liquid and
     /// interface cells only, or on interface cells only, visit those).
     pub fn material_and_surface(&self, flags: &[u32]) -> (Vec<u32>, Vec<u32>) {
-        let [gx, gy, _] = self.grid;
-        let [nx, ny, nz] = self.topo.dims;
         let (mut material, mut surface) = (Vec::new(), Vec::new());
         for &t in &self.active {
-            let t = t as usize;
-            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
-            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
             let (mut m, mut s) = (false, false);
-            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
-                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
-                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
-                        let ty = flags[self.topo.index([x, y, z])] & TYPE_MASK;
-                        m |= matches!(ty, LIQUID | INTERFACE);
-                        s |= ty == INTERFACE;
-                    }
-                }
-            }
+            self.each_node_of(t as usize, |n| {
+                let ty = flags[n] & TYPE_MASK;
+                m |= matches!(ty, LIQUID | INTERFACE);
+                s |= ty == INTERFACE;
+            });
             if m {
-                material.push(t as u32);
+                material.push(t);
             }
             if s {
-                surface.push(t as u32);
+                surface.push(t);
             }
         }
         (material, surface)
     }
 
-    /// The nodes of the active tiles, tile by tile, and where each tile starts.
-    fn list_nodes(&mut self) {
+    /// Call `f` with each node of tile `t` (x fastest, as the GPU's `visited_node` takes them).
+    fn each_node_of(&self, t: usize, mut f: impl FnMut(usize)) {
         let [gx, gy, _] = self.grid;
         let [nx, ny, nz] = self.topo.dims;
-        self.nodes.clear();
-        self.starts.clear();
-        for &t in &self.active {
-            self.starts.push(self.nodes.len() as u32);
-            let t = t as usize;
-            let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
-            let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
-            for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
-                for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
-                    for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
-                        self.nodes.push(self.topo.index([x, y, z]) as u32);
-                    }
+        let c = [t % gx, (t / gx) % gy, t / (gx * gy)];
+        let lo: [usize; 3] = std::array::from_fn(|a| c[a] * self.size[a]);
+        for z in lo[2]..(lo[2] + self.size[2]).min(nz) {
+            for y in lo[1]..(lo[1] + self.size[1]).min(ny) {
+                for x in lo[0]..(lo[0] + self.size[0]).min(nx) {
+                    f(self.topo.index([x, y, z]));
                 }
             }
         }
-        self.starts.push(self.nodes.len() as u32);
+    }
+
+    /// The nodes of the active tiles, tile by tile, and where each tile starts.
+    fn list_nodes(&mut self) {
+        let mut nodes = std::mem::take(&mut self.nodes);
+        nodes.clear();
+        self.starts.clear();
+        for &t in &self.active {
+            self.starts.push(nodes.len() as u32);
+            self.each_node_of(t as usize, |n| nodes.push(n as u32));
+        }
+        self.starts.push(nodes.len() as u32);
+        self.nodes = nodes;
     }
 
     /// Rebuild the list after a step from the types in `flags`, looking only at the active
