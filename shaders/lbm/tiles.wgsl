@@ -15,7 +15,8 @@
 fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
     let t = node_index(gid);
     let g = vec3<i32>(P.tile_grid.xyz);
-    if (t >= u32(g.x * g.y * g.z)) {
+    let total = tile_total();
+    if (t >= total) {
         return;
     }
     let stamp = atomicLoad(&tile_state[2]);
@@ -46,7 +47,6 @@ fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (near) {
         active_tiles[atomicAdd(&tile_state[1], 1u)] = t;
     }
-    let total = tile_total();
     if (atomicLoad(&holds[t]) == stamp) {
         active_tiles[total + atomicAdd(&tile_state[count_slot(LIST_MATERIAL) + 1u], 1u)] = t;
     }

@@ -146,6 +146,13 @@ pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: b
 /// that hold liquid or interface cells, those that hold interface cells.
 pub const TILE_LISTS: usize = 3;
 
+/// The active tiles and the tiles beside them (`LIST_ACTIVE` of `shaders/lbm/common.wgsl`).
+pub const LIST_ACTIVE: usize = 0;
+/// The tiles that hold liquid or interface cells (`LIST_MATERIAL`).
+pub const LIST_MATERIAL: usize = 1;
+/// The tiles that hold interface cells (`LIST_SURFACE`).
+pub const LIST_SURFACE: usize = 2;
+
 /// The word of the tile state that holds the length of each list (`count_slot` of
 /// `shaders/lbm/common.wgsl`).
 const TILE_COUNT_SLOT: [usize; TILE_LISTS] = [0, 3, 5];
@@ -177,9 +184,9 @@ impl LbmPass {
     /// the marks work on interface cells only, stream-collide on liquid and interface cells.
     pub fn tile_list(self) -> usize {
         match self {
-            LbmPass::SurfaceExchange | LbmPass::SurfaceMark => 2,
-            LbmPass::StreamCollide => 1,
-            _ => 0,
+            LbmPass::SurfaceExchange | LbmPass::SurfaceMark => LIST_SURFACE,
+            LbmPass::StreamCollide => LIST_MATERIAL,
+            _ => LIST_ACTIVE,
         }
     }
 }
@@ -316,7 +323,13 @@ impl GpuLbm {
         }
         let count = lists.each_ref().map(|l| l.len() as u32);
         let active = storage(d, "tile lists", bytemuck::cast_slice(&list));
-        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&[count[0], 0, 1, count[1], 0, count[2], 0, 0]));
+        // each list's length, nothing appended yet, and the stamp (word 2) at 1
+        let mut state = [0u32; 8];
+        state[2] = 1;
+        for (k, &c) in count.iter().enumerate() {
+            state[TILE_COUNT_SLOT[k]] = c;
+        }
+        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&state));
         let holds = storage(d, "holds", bytemuck::cast_slice(&vec![0u32; 2 * per_list]));
         let dispatch: Vec<u32> = count
             .iter()
