@@ -114,9 +114,9 @@ fn three_hundred_steps_of_a_collapse_agree() {
     assert!(((mg - m0) / m0).abs() < 1e-5, "GPU mass changed by {}", (mg - m0) / m0);
 }
 
-/// The GPU's lists of tiles (`tiles_rebuild`, `tiles_args` in `shaders/lbm/tiles.wgsl`:
-/// the active tiles, those holding liquid or interface cells, those holding interface
-/// cells) against their CPU twins `Tiles::rebuild` and `Tiles::material_and_surface` on the
+/// The GPU's lists of tiles (built by `surface_finalize` for the next step with
+/// `shaders/lbm/tiles.wgsl`, with their indirect dispatch arguments: the active tiles,
+/// those holding liquid or interface cells, those holding interface cells) against their CPU twins `Tiles::rebuild` and `Tiles::material_and_surface` on the
 /// same types, and the GPU step over the lists against the GPU step over every node, bit
 /// for bit: a collapse with walls, and one with a periodic pair along x, where the material
 /// crosses the seam.

@@ -58,13 +58,19 @@ fn every_generated_plain_kernel_validates_with_naga() {
     }
 }
 
+fn entry_path(name: &str) -> String {
+    format!("{}/shaders/lbm/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
 #[test]
 fn every_lbm_shader_file_is_a_known_pass() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/lbm")).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".wgsl");
         let storage = ["populations_f32", "populations_f16", "populations_one", "populations_two"].contains(&stem);
-        assert!(stem == "common" || storage || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
+        // the lists of tiles are part of the surface passes' source
+        let library = stem == "tiles" && lbm_source("surface", PopulationStorage::F32, true).contains(&std::fs::read_to_string(entry_path(&name)).unwrap());
+        assert!(stem == "common" || storage || library || LBM_PASSES.iter().any(|(p, _)| *p == stem), "{name} is not validated by this test");
     }
 }
 

@@ -47,29 +47,25 @@ struct Params {
 @group(0) @binding(8) var<storage, read_write> force: array<vec4<f32>>;
 // pressure[n]: overburden pressure [lattice] (overburden pass; one element when unused)
 @group(0) @binding(9) var<storage, read_write> pressure: array<f32>;
-// Active tiles (group 1, src/lbm/tiles.rs; passes `tiles_rebuild`, `tiles_args` in
-// tiles.wgsl). Three lists of T tiles each (T: the lattice's tiles), in no order:
-// active_tiles[L T ..] for L = LIST_ACTIVE (the tiles that hold liquid or interface cells
-// and the tiles beside them), LIST_MATERIAL (the tiles that hold liquid or interface cells)
-// and LIST_SURFACE (those that hold interface cells). A pass visits the shortest list that
-// holds every node it works on: on an adapter that runs every lane of a SIMD group through
-// all of a pass's code, as lavapipe does, a node a pass has nothing to do at costs as much
-// as one it works on.
+// Active tiles (group 1, src/lbm/tiles.rs; built by surface_finalize with the functions
+// of tiles.wgsl). Three lists of T tiles each (T: the lattice's tiles), in no order, in two
+// sets: this step's (tile_set.x) and the next step's (tile_set.y), which surface_finalize
+// fills while the passes visit this step's. active_tiles[(3 S + L) T ..] for set S and
+// L = LIST_ACTIVE (the tiles that hold liquid or interface cells and the tiles beside
+// them), LIST_MATERIAL (the tiles that hold liquid or interface cells) and LIST_SURFACE
+// (those that hold interface cells). A pass visits the shortest list that holds every node
+// it works on: on an adapter that runs every lane of a SIMD group through all of a pass's
+// code, as lavapipe does, a node a pass has nothing to do at costs as much as one it works
+// on.
 @group(1) @binding(0) var<storage, read_write> active_tiles: array<u32>;
-// tile_state[count_slot(L)]: the length of list L in this step; [count_slot(L) + 1]: tiles
-// appended to it by `tiles_rebuild` for the next step; [2]: the stamp of this step (a tile
-// holds material in this step when holds[t] equals it, interface cells when holds[T + t] does).
-@group(1) @binding(1) var<storage, read_write> tile_state: array<atomic<u32>>;
-// holds[t], holds[T + t]: stamp of the last step after which tile t held liquid or interface
-// cells, and interface cells
-@group(1) @binding(2) var<storage, read_write> holds: array<atomic<u32>>;
+// tile_counts[4 S + L]: the length of list L of set S.
+@group(1) @binding(1) var<storage, read_write> tile_counts: array<atomic<u32>>;
+// x: the set of this step's lists, y: the set of the next step's (0 or 1; the host binds one
+// of two buffers, src/lbm/gpu/mod.rs).
+@group(1) @binding(4) var<uniform> tile_set: vec4<u32>;
 const LIST_ACTIVE: u32 = 0u;
 const LIST_MATERIAL: u32 = 1u;
 const LIST_SURFACE: u32 = 2u;
-// The slot of tile_state that holds the length of list L (0, 3, 5; src/lbm/gpu/mod.rs).
-fn count_slot(list: u32) -> u32 {
-    return select(2u * list + 1u, 0u, list == LIST_ACTIVE);
-}
 // The tiles of the lattice (T).
 fn tile_total() -> u32 {
     return TILES_X * TILES_Y * P.tile_grid.z;
@@ -185,10 +181,10 @@ fn visited_node_in(gid: vec3<u32>, list: u32) -> u32 {
     }
     let per_tile = TILE_X * TILE_Y * TILE_Z;
     let slot = k / per_tile;
-    if (slot >= atomicLoad(&tile_state[count_slot(list)])) {
+    if (slot >= atomicLoad(&tile_counts[4u * tile_set.x + list])) {
         return NO_NODE;
     }
-    let t = active_tiles[list * tile_total() + slot];
+    let t = active_tiles[(3u * tile_set.x + list) * tile_total() + slot];
     let l = k % per_tile;
     let tc = vec3<u32>(t % TILES_X, (t / TILES_X) % TILES_Y, t / (TILES_X * TILES_Y));
     let q = tc * vec3<u32>(TILE_X, TILE_Y, TILE_Z) + vec3<u32>(l % TILE_X, (l / TILE_X) % TILE_Y, l / (TILE_X * TILE_Y));

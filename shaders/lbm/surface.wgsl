@@ -34,6 +34,10 @@ fn visited_interface(gid: vec3<u32>) -> u32 {
 // rewrites in place with one population copy.
 @compute @workgroup_size(64)
 fn surface_exchange(@builtin(global_invocation_id) gid: vec3<u32>) {
+    // the first pass of a step empties the lists the step's surface_finalize fills
+    if (P.tiles.w != 0u && node_index(gid) == 0u) {
+        next_lists_reset();
+    }
     let n = visited_interface(gid);
     if (n == NO_NODE) {
         return;
@@ -209,8 +213,8 @@ fn receivers(n: u32, pos: vec3<i32>) -> u32 {
 }
 
 // Masses of converted cells, excess mass split over the receiving neighbours, new fill;
-// clears the marks for the next step, makes the new types current and stamps the
-// tiles that hold material (tiles.wgsl).
+// clears the marks for the next step, makes the new types current and builds the next
+// step's lists of tiles (tiles.wgsl).
 @compute @workgroup_size(64)
 fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = visited_node(gid);
@@ -224,6 +228,10 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
     let old = h & TYPE_MASK;
     let next = (h >> NEW_TYPE_SHIFT) & TYPE_MASK;
     node_flip(n, (h & (MARK_BITS << MARK_SHIFT)) | (old ^ next));
+    // the next step's lists of tiles (tiles.wgsl)
+    if (P.tiles.w != 0u) {
+        next_lists_visit(n, next);
+    }
     var c = cell[n];
     if (old == GAS && next == GAS) {
         if (c.z != 0.0 || c.y != 0.0) {
@@ -277,13 +285,4 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         c.y = 0.0;
     }
     cell[n] = c;
-    // its tile holds material after this step, and interface cells
-    if (P.tiles.w != 0u && (next == LIQUID || next == INTERFACE)) {
-        let stamp = atomicLoad(&tile_state[2]);
-        let t = tile_of(n);
-        atomicStore(&holds[t], stamp);
-        if (next == INTERFACE) {
-            atomicStore(&holds[tile_total() + t], stamp);
-        }
-    }
 }

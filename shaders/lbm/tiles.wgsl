@@ -1,29 +1,68 @@
-// Active tiles of the free surface (src/lbm/tiles.rs, CPU twins `Tiles::rebuild` and
-// `Tiles::material_and_surface`): after each step the list of tiles the node passes visit
-// becomes the tiles that hold liquid or interface cells (stamped by surface_finalize) and
-// their 26 neighbours, wrapped across periodic faces, and the lists of the tiles that hold
-// liquid or interface cells and that hold interface cells are made anew; then the indirect
-// dispatch arguments of the next step's node passes over each list.
+// Active tiles of the free surface, built while surface_finalize makes the new types
+// current (CPU twins `Tiles::rebuild` and `Tiles::material_and_surface`,
+// src/lbm/tiles.rs): the next step's lists are the tiles that hold liquid or interface
+// cells after this step and their 26 neighbours (wrapped across periodic faces), the tiles
+// that hold liquid or interface cells, and those that hold interface cells. A tile enters a
+// list once: the first node that finds it sets the tile's bit for that list and appends
+// it. The indirect dispatch arguments of each list grow with it, so that no pass of its
+// own has to build the lists or their arguments between steps (each dispatch on an adapter
+// such as lavapipe costs a hand-over to its threads, whatever it holds). Included after
+// common.wgsl in the surface passes.
 
-// (x, y, z) workgroups of the node passes' indirect dispatch (wgpu DispatchIndirectArgs)
-// over list L at args[3 L ..]
-@group(1) @binding(3) var<storage, read_write> args: array<u32>;
+// tile_bits[S T + t]: the lists of set S that tile t is in (TILE_IN_*), set while the lists
+// of set S are built and cleared in the step that visits them.
+@group(1) @binding(2) var<storage, read_write> tile_bits: array<atomic<u32>>;
+// The next step's (x, y, z) workgroups of the node passes' indirect dispatch over list L
+// at next_args[3 L ..] (wgpu DispatchIndirectArgs; this step's, bound as the indirect
+// buffer, are in another buffer).
+@group(1) @binding(3) var<storage, read_write> next_args: array<atomic<u32>>;
 
-// One invocation per tile of the lattice: appended to the list when a tile within one tile
-// of it held material after this step.
-@compute @workgroup_size(64)
-fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let t = node_index(gid);
-    let g = vec3<i32>(P.tile_grid.xyz);
-    let total = tile_total();
-    if (t >= total) {
+const TILE_IN_ACTIVE: u32 = 1u;
+const TILE_IN_MATERIAL: u32 = 2u;
+const TILE_IN_SURFACE: u32 = 4u;
+
+// The next step's lists empty, their dispatches one workgroup each (a pass over an empty
+// list still runs its first invocation, which the next step's reset needs). Invocation 0
+// of surface_exchange, before surface_finalize appends to them.
+fn next_lists_reset() {
+    for (var l = 0u; l < 3u; l++) {
+        atomicStore(&tile_counts[4u * tile_set.y + l], 0u);
+        atomicStore(&next_args[3u * l], 1u);
+        atomicStore(&next_args[3u * l + 1u], 1u);
+        atomicStore(&next_args[3u * l + 2u], 1u);
+    }
+}
+
+// Append tile t to the next step's list L once (bit: the list's TILE_IN_* bit), with the
+// workgroups that cover its slot (64 invocations per workgroup, at most 65535 along x, as
+// src/gpu/pipeline.rs `groups`). Whether this call appended it.
+fn next_list_add(list: u32, bit: u32, t: u32) -> bool {
+    let had = atomicOr(&tile_bits[tile_set.y * tile_total() + t], bit);
+    if ((had & bit) != 0u) {
+        return false;
+    }
+    let slot = atomicAdd(&tile_counts[4u * tile_set.y + list], 1u);
+    active_tiles[(3u * tile_set.y + list) * tile_total() + slot] = t;
+    // the last workgroup the slot's nodes fall in
+    let per_tile = TILE_X * TILE_Y * TILE_Z;
+    let last = ((slot + 1u) * per_tile + 63u) / 64u - 1u;
+    atomicMax(&next_args[3u * list], min(last + 1u, 65535u));
+    if (last >= 65535u) {
+        atomicMax(&next_args[3u * list + 1u], last / 65535u + 1u);
+    }
+    return true;
+}
+
+// Tile t holds liquid or interface cells after this step: it joins the next step's
+// material list, and it and its neighbours the active list.
+fn next_lists_add_material(t: u32) {
+    // (most nodes of a tile find it listed: a load, no read-modify-write)
+    if ((atomicLoad(&tile_bits[tile_set.y * tile_total() + t]) & TILE_IN_MATERIAL) != 0u || !next_list_add(LIST_MATERIAL, TILE_IN_MATERIAL, t)) {
         return;
     }
-    let stamp = atomicLoad(&tile_state[2]);
-    // (the tiles along x and y as pipeline constants: the divisions become multiplications)
+    let g = vec3<i32>(i32(TILES_X), i32(TILES_Y), i32(P.tile_grid.z));
     let c = vec3<i32>(i32(t % TILES_X), i32((t / TILES_X) % TILES_Y), i32(t / (TILES_X * TILES_Y)));
     let periodic = P.bnd_lo.xyz == vec3<u32>(B_PERIODIC);
-    var near = false;
     // the distinct offsets along each axis: along a periodic axis of one tile only 0, of
     // two tiles -1 and 0 (+1 is the tile -1 is)
     let lo = select(vec3<i32>(-1), vec3<i32>(0), periodic & (g == vec3<i32>(1)));
@@ -38,49 +77,25 @@ fn tiles_rebuild(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
                 q = select(q, q + g, q < vec3<i32>(0));
                 q = select(q, q - g, q >= g);
-                if (atomicLoad(&holds[u32(q.x + g.x * (q.y + g.y * q.z))]) == stamp) {
-                    near = true;
-                }
+                _ = next_list_add(LIST_ACTIVE, TILE_IN_ACTIVE, u32(q.x + g.x * (q.y + g.y * q.z)));
             }
         }
     }
-    if (near) {
-        active_tiles[atomicAdd(&tile_state[1], 1u)] = t;
-    }
-    if (atomicLoad(&holds[t]) == stamp) {
-        active_tiles[total + atomicAdd(&tile_state[count_slot(LIST_MATERIAL) + 1u], 1u)] = t;
-    }
-    if (atomicLoad(&holds[total + t]) == stamp) {
-        active_tiles[2u * total + atomicAdd(&tile_state[count_slot(LIST_SURFACE) + 1u], 1u)] = t;
-    }
 }
 
-// The tiles appended to list L become its length for the next step, and the workgroups of
-// the node passes over it (64 invocations per workgroup, at most 65535 along x, as
-// src/gpu/pipeline.rs `groups`) go to args[3 L ..].
-fn take_list(list: u32) {
-    let c = count_slot(list);
-    let count = atomicLoad(&tile_state[c + 1u]);
-    atomicStore(&tile_state[c], count);
-    atomicStore(&tile_state[c + 1u], 0u);
-    let groups = max(1u, (count * P.tile_grid.w + 63u) / 64u);
-    let a = 3u * list;
-    if (groups <= 65535u) {
-        args[a] = groups;
-        args[a + 1u] = 1u;
-    } else {
-        args[a] = 65535u;
-        args[a + 1u] = (groups + 65534u) / 65535u;
+// What surface_finalize does for the lists at node n, whose type after this step is
+// `next`: the node at a tile's origin clears the tile's bits of this step's set (built in
+// the step before, read by nobody since), and a node of liquid or an interface cell puts
+// its tile in the next step's lists.
+fn next_lists_visit(n: u32, next: u32) {
+    let t = tile_of(n);
+    if (all(coords(n) % vec3<i32>(vec3<u32>(TILE_X, TILE_Y, TILE_Z)) == vec3<i32>(0))) {
+        atomicStore(&tile_bits[tile_set.x * tile_total() + t], 0u);
     }
-    args[a + 2u] = 1u;
-}
-
-// One invocation: the new lists become the lists of the next step, with their dispatch
-// arguments, and the stamp moves on.
-@compute @workgroup_size(1)
-fn tiles_args() {
-    take_list(LIST_ACTIVE);
-    take_list(LIST_MATERIAL);
-    take_list(LIST_SURFACE);
-    atomicStore(&tile_state[2], atomicLoad(&tile_state[2]) + 1u);
+    if (next == LIQUID || next == INTERFACE) {
+        next_lists_add_material(t);
+    }
+    if (next == INTERFACE && (atomicLoad(&tile_bits[tile_set.y * tile_total() + t]) & TILE_IN_SURFACE) == 0u) {
+        _ = next_list_add(LIST_SURFACE, TILE_IN_SURFACE, t);
+    }
 }

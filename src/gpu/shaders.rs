@@ -37,12 +37,11 @@ pub fn dem_source(pass: &str) -> String {
 }
 
 /// The LBM passes: (file stem, entry points).
-pub const LBM_PASSES: [(&str, &[&str]); 5] = [
+pub const LBM_PASSES: [(&str, &[&str]); 4] = [
     ("overburden", &["overburden"]),
     ("stream_collide", &["stream_collide"]),
     ("surface", &["surface_exchange", "surface_mark", "surface_convert", "surface_finalize"]),
     ("macroscopic", &["macroscopic"]),
-    ("tiles", &["tiles_rebuild", "tiles_args"]),
 ];
 
 const LBM_COMMON: &str = include_str!("../../shaders/lbm/common.wgsl");
@@ -68,20 +67,24 @@ pub fn lbm_has_pass(pass: &str, one_copy: bool) -> bool {
 /// loads and stores), after `populations_f32.wgsl` or `populations_f16.wgsl`.
 const LBM_TWO_COPIES: &str = include_str!("../../shaders/lbm/populations_two.wgsl");
 
+/// The lists of active tiles that `surface_finalize` builds for the next step
+/// (`shaders/lbm/tiles.wgsl`), before the surface passes.
+const LBM_TILES: &str = include_str!("../../shaders/lbm/tiles.wgsl");
+
 /// Full WGSL source of an LBM pass: `shaders/lbm/common.wgsl`, the population storage
 /// ([`lbm_populations`]; with two copies followed by `populations_two.wgsl`), then the pass
-/// file.
+/// file (the surface passes after `tiles.wgsl`).
 pub fn lbm_source(pass: &str, s: PopulationStorage, one_copy: bool) -> String {
     let body = match pass {
         "stream_collide" => include_str!("../../shaders/lbm/stream_collide.wgsl"),
         "surface" => include_str!("../../shaders/lbm/surface.wgsl"),
         "macroscopic" => include_str!("../../shaders/lbm/macroscopic.wgsl"),
         "overburden" => include_str!("../../shaders/lbm/overburden.wgsl"),
-        "tiles" => include_str!("../../shaders/lbm/tiles.wgsl"),
         other => panic!("unknown LBM pass {other}"),
     };
     let two = if one_copy { "" } else { LBM_TWO_COPIES };
-    format!("{LBM_COMMON}\n{}\n{two}\n{body}", lbm_populations(s, one_copy))
+    let tiles = if pass == "surface" { LBM_TILES } else { "" };
+    format!("{LBM_COMMON}\n{}\n{two}\n{tiles}\n{body}", lbm_populations(s, one_copy))
 }
 
 /// Parse and validate WGSL with naga (no adapter needed); returns the module and its info.

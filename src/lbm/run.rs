@@ -91,11 +91,12 @@ pub fn check_report(l: &LoadedConfig) -> Vec<String> {
             )
         },
         if p.free_surface {
-            // the GPU follows the active tiles with two more dispatches (shaders/lbm/tiles.wgsl)
+            // the GPU's surface_finalize builds the next step's lists of active tiles
+            // (shaders/lbm/tiles.wgsl): no dispatch of their own
             format!(
-                "passes per step: {} (on the GPU also tiles_rebuild, tiles_args: {} dispatches, the node passes over the active tiles; the CPU path folds surface_exchange into stream_collide)",
+                "passes per step: {} (on the GPU {} dispatches, the node passes over the active tiles, whose lists surface_finalize builds for the next step; the CPU path folds surface_exchange into stream_collide)",
                 passes(p).join(", "),
-                passes(p).len() + 2
+                passes(p).len()
             )
         } else {
             format!("passes per step: {}", passes(p).join(", "))

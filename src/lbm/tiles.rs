@@ -78,9 +78,10 @@ impl Tiles {
     }
 
     /// Of the active tiles, those that hold liquid or interface cells in `flags` and those
-    /// that hold interface cells, ascending: the CPU twin of the two shorter lists of the
-    /// GPU's `tiles_rebuild` (`shaders/lbm/tiles.wgsl`; the passes that work on liquid and
-    /// interface cells only, or on interface cells only, visit those).
+    /// that hold interface cells, ascending: the CPU twin of the two shorter lists that the
+    /// GPU's `surface_finalize` builds for the next step (`shaders/lbm/tiles.wgsl`; the
+    /// passes that work on liquid and interface cells only, or on interface cells only,
+    /// visit those).
     pub fn material_and_surface(&self, flags: &[u32]) -> (Vec<u32>, Vec<u32>) {
         let (mut material, mut surface) = (Vec::new(), Vec::new());
         for &t in &self.active {
@@ -129,7 +130,8 @@ impl Tiles {
     }
 
     /// Rebuild the list after a step from the types in `flags`, looking only at the active
-    /// tiles (material cannot have reached any other).
+    /// tiles (material cannot have reached any other): the CPU twin of the active list that
+    /// the GPU's `surface_finalize` builds for the next step (`shaders/lbm/tiles.wgsl`).
     pub fn rebuild(&mut self, flags: &[u32]) {
         if self.dense {
             return;

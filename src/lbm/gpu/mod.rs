@@ -114,8 +114,8 @@ impl LbmParamsU {
     }
 }
 
-/// Storage buffers an LBM pass binds: 11 in group 0, and in group 1 the active tiles (3;
-/// the tile passes 4, with their dispatch arguments).
+/// Storage buffers an LBM pass binds: 11 in group 0, and in group 1 the lists of tiles,
+/// their lengths, the tiles' bits and the next step's dispatch arguments.
 pub const STORAGE_BUFFERS: u32 = 15;
 
 /// Bytes per node of the general pass's largest binding: the first buffer of a population
@@ -136,7 +136,8 @@ pub fn needs(p: &LbmParams) -> Needs {
 /// type and marks in 16 bits, [`node_bits`]), cell and rho_u (vec4 each), and the link
 /// forces (2 x vec4) where there are obstacles. With two copies the output fields use the
 /// copy that the next step writes; with one the host computes them from the node state.
-/// The lists of tiles add 20 B per tile (three lists and two stamps, [`TILE_LISTS`]).
+/// The lists of tiles add 32 B per tile (two sets of three lists, and a word of bits per set,
+/// [`TILE_LISTS`]).
 pub fn general_bytes_per_node(obstacles: bool, s: PopulationStorage, one_copy: bool) -> u64 {
     let copies = if one_copy { 1 } else { 2 };
     copies * storage::copy_bytes_per_node(s) + node_bits::BYTES_PER_NODE + 16 + 16 + if obstacles { 32 } else { 0 }
@@ -153,9 +154,9 @@ pub const LIST_MATERIAL: usize = 1;
 /// The tiles that hold interface cells (`LIST_SURFACE`).
 pub const LIST_SURFACE: usize = 2;
 
-/// The word of the tile state that holds the length of each list (`count_slot` of
-/// `shaders/lbm/common.wgsl`).
-const TILE_COUNT_SLOT: [usize; TILE_LISTS] = [0, 3, 5];
+/// The sets of lists (`tile_set` of `shaders/lbm/common.wgsl`): a step's passes visit one
+/// while its `surface_finalize` builds the other for the next step.
+const TILE_SETS: usize = 2;
 
 /// A pass of one LBM step, for running passes one at a time in tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -170,12 +171,9 @@ pub enum LbmPass {
     SurfaceMark,
     /// `surface_convert` of `surface.wgsl`.
     SurfaceConvert,
-    /// `surface_finalize` of `surface.wgsl`.
+    /// `surface_finalize` of `surface.wgsl` (with the active tiles, it builds the next
+    /// step's lists of tiles, `tiles.wgsl`).
     SurfaceFinalize,
-    /// `tiles_rebuild` of `tiles.wgsl` (the active tiles of the next step).
-    TilesRebuild,
-    /// `tiles_args` of `tiles.wgsl` (the node passes' dispatch arguments).
-    TilesArgs,
 }
 
 impl LbmPass {
@@ -206,17 +204,17 @@ pub struct GpuLbm {
     bits: wgpu::Buffer,
     /// The node passes visit the active tiles only (free surface, unless made dense).
     tiles_on: bool,
-    /// Tiles of the lattice.
-    tile_count: usize,
-    /// The active tiles, in no order (the first `tile_state[0]`).
+    /// The lists of tiles, [`TILE_SETS`] sets of [`TILE_LISTS`], each in no order.
     active: wgpu::Buffer,
-    /// Count of the active tiles, tiles appended by `tiles_rebuild`, stamp of the step.
-    tile_state: wgpu::Buffer,
-    /// Indirect dispatch arguments of the node passes.
-    args: wgpu::Buffer,
-    /// Group 1 of the node passes (active, tile_state, holds) and of the tile passes (and args).
-    bind_tiles: [wgpu::BindGroup; 2],
-    p_tiles: Vec<wgpu::ComputePipeline>,
+    /// The length of each list of each set (`tile_counts` of `common.wgsl`).
+    tile_counts: wgpu::Buffer,
+    /// Indirect dispatch arguments of the node passes over each set's lists.
+    args: [wgpu::Buffer; TILE_SETS],
+    /// Group 1 of the passes of a step whose lists are set k: the lists, their lengths, the
+    /// tiles' bits, the other set's dispatch arguments and which set is which.
+    bind_tiles: [wgpu::BindGroup; TILE_SETS],
+    /// The set of lists of this step.
+    list_set: usize,
     cell: wgpu::Buffer,
     rho_u: wgpu::Buffer,
     /// Link forces (one element when the lattice has no obstacle node).
@@ -307,8 +305,7 @@ impl GpuLbm {
         let pressure_len = if super::cpu::overburden::runs(&params) { n } else { 1 };
         let pressure = storage(d, "pressure", bytemuck::cast_slice(&vec![0f32; pressure_len]));
         // the three lists of tiles (common.wgsl, LIST_ACTIVE ...) as the CPU path makes
-        // them; holds 0 and stamp 1: no tile is stamped before the first step's
-        // surface_finalize
+        // them, in set 0; set 1 is emptied by the first step, and no tile's bits are set
         let (tile_count, lists) = if tiles_on {
             let start = Tiles::new(lattice.topo, &lattice.flags, false);
             let (material, surface) = start.material_and_surface(&lattice.flags);
@@ -317,35 +314,42 @@ impl GpuLbm {
             (0, [Vec::new(), Vec::new(), Vec::new()])
         };
         let per_list = tile_count.max(1);
-        let mut list = vec![0u32; TILE_LISTS * per_list];
+        let mut list = vec![0u32; TILE_SETS * TILE_LISTS * per_list];
         for (k, l) in lists.iter().enumerate() {
             list[k * per_list..k * per_list + l.len()].copy_from_slice(l);
         }
         let count = lists.each_ref().map(|l| l.len() as u32);
         let active = storage(d, "tile lists", bytemuck::cast_slice(&list));
-        // each list's length, nothing appended yet, and the stamp (word 2) at 1
-        let mut state = [0u32; 8];
-        state[2] = 1;
-        for (k, &c) in count.iter().enumerate() {
-            state[TILE_COUNT_SLOT[k]] = c;
-        }
-        let tile_state = storage(d, "tile state", bytemuck::cast_slice(&state));
-        let holds = storage(d, "holds", bytemuck::cast_slice(&vec![0u32; 2 * per_list]));
-        let dispatch: Vec<u32> = count
-            .iter()
-            .flat_map(|&c| {
-                let (gx, gy) = groups(c as usize * pu.tile_grid[3] as usize);
-                [gx, gy, 1]
-            })
-            .collect();
-        let args = {
+        // each list's length: set 0 at words 0..3, set 1 at 4..7
+        let mut counts = [0u32; 4 * TILE_SETS];
+        counts[..TILE_LISTS].copy_from_slice(&count);
+        let tile_counts = storage(d, "tile counts", bytemuck::cast_slice(&counts));
+        let tile_bits = storage(d, "tile bits", bytemuck::cast_slice(&vec![0u32; TILE_SETS * per_list]));
+        let args = [0, 1].map(|set| {
             use wgpu::util::DeviceExt;
+            // set 0's lists as uploaded, set 1's as the first step's reset leaves them
+            let dispatch: Vec<u32> = count
+                .iter()
+                .flat_map(|&c| {
+                    let (gx, gy) = if set == 0 { groups(c as usize * pu.tile_grid[3] as usize) } else { (1, 1) };
+                    [gx, gy, 1]
+                })
+                .collect();
             d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("tile dispatch"),
                 contents: bytemuck::cast_slice(&dispatch),
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             })
-        };
+        });
+        // which set is this step's (x) and the next step's (y), for each set
+        let tile_set = [0u32, 1].map(|set| {
+            use wgpu::util::DeviceExt;
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("tile set"),
+                contents: bytemuck::cast_slice(&[set, 1 - set, 0, 0]),
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        });
         use BindKind::*;
         // one copy: bindings 1 and 10 are read and written in place
         let src_kind = if one_copy { ReadWrite } else { Read };
@@ -358,11 +362,10 @@ impl GpuLbm {
                 &[&buf_params, &f[k][0], &f[1 - k][0], &bits, &unread, &cell, &rho_u, &unread, &force, &pressure, &f[k][1], &f[1 - k][1]],
             )
         });
-        // group 1: the node passes' tile list, and the tile passes' with the dispatch
-        // arguments (not bound while the node passes dispatch from them)
-        let layout_nodes = bind_layout(d, "lbm tiles", &[ReadWrite, ReadWrite, ReadWrite]);
-        let layout_list = bind_layout(d, "lbm tile list", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite]);
-        let bind_tiles = [bind_group(d, &layout_nodes, &[&active, &tile_state, &holds]), bind_group(d, &layout_list, &[&active, &tile_state, &holds, &args])];
+        // group 1: the lists of tiles; in a step over set k the node passes dispatch from
+        // args[k] and surface_finalize writes args[1 - k] (bound here, never both ways at once)
+        let layout_nodes = bind_layout(d, "lbm tiles", &[ReadWrite, ReadWrite, ReadWrite, ReadWrite, Uniform]);
+        let bind_tiles = [0, 1].map(|set| bind_group(d, &layout_nodes, &[&active, &tile_counts, &tile_bits, &args[1 - set], &tile_set[set]]));
         let stored = params.population_storage;
         let geometry = geometry_constants(&pu, crate::lbm::features::Features::of(&params).slip_faces);
         let make = |pass: &str, layouts: &[&wgpu::BindGroupLayout], entries: &[&str]| pipelines_overriding(d, pass, lbm_source(pass, stored, one_copy), layouts, entries, &geometry);
@@ -390,7 +393,6 @@ impl GpuLbm {
         let p_surface = make("surface", &nodes, &["surface_mark", "surface_finalize"]);
         let p_macro = crate::gpu::shaders::lbm_has_pass("macroscopic", one_copy).then(|| make("macroscopic", &nodes, &["macroscopic"]).remove(0));
         let p_overburden = make("overburden", &nodes, &["overburden"]).remove(0);
-        let p_tiles = make("tiles", &[&layout, &layout_list], &["tiles_rebuild", "tiles_args"]);
         Ok(Self {
             ctx,
             params,
@@ -400,12 +402,11 @@ impl GpuLbm {
             one_copy,
             bits,
             tiles_on,
-            tile_count,
             active,
-            tile_state,
+            tile_counts,
             args,
             bind_tiles,
-            p_tiles,
+            list_set: 0,
             cell,
             rho_u,
             force,
@@ -426,8 +427,7 @@ impl GpuLbm {
 
     fn encode(&self, cp: &mut wgpu::ComputePass, pass: LbmPass, parity: usize) {
         cp.set_bind_group(0, &self.bind[parity], &[]);
-        let tile_pass = matches!(pass, LbmPass::TilesRebuild | LbmPass::TilesArgs);
-        cp.set_bind_group(1, &self.bind_tiles[usize::from(tile_pass)], &[]);
+        cp.set_bind_group(1, &self.bind_tiles[self.list_set], &[]);
         // with one copy, the pipeline of the layout the step starts from
         let v = if self.one_copy { parity } else { 0 };
         let pl = match pass {
@@ -437,17 +437,13 @@ impl GpuLbm {
             LbmPass::SurfaceMark => &self.p_surface[0],
             LbmPass::SurfaceConvert => &self.p_convert[v],
             LbmPass::SurfaceFinalize => &self.p_surface[1],
-            LbmPass::TilesRebuild => &self.p_tiles[0],
-            LbmPass::TilesArgs => &self.p_tiles[1],
         };
         cp.set_pipeline(pl);
         let items = match pass {
             LbmPass::Overburden => self.params.dims[0] * self.params.dims[1],
-            LbmPass::TilesRebuild => self.tile_count,
-            LbmPass::TilesArgs => 1,
-            // the node passes: over the tiles of their list, as many workgroups as
-            // `tiles_args` said
-            _ if self.tiles_on => return cp.dispatch_workgroups_indirect(&self.args, 12 * pass.tile_list() as u64),
+            // the node passes: over the tiles of their list, as many workgroups as the last
+            // step's `surface_finalize` made its list need
+            _ if self.tiles_on => return cp.dispatch_workgroups_indirect(&self.args[self.list_set], 12 * pass.tile_list() as u64),
             _ => self.n,
         };
         let (gx, gy) = groups(items);
@@ -463,12 +459,14 @@ impl GpuLbm {
     /// hold liquid or interface cells, those that hold interface cells (as [`Tiles::active`]
     /// and [`Tiles::material_and_surface`] list them).
     pub fn tile_lists(&self) -> Result<Vec<Vec<u32>>> {
-        let state: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.tile_state)?;
+        let counts: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.tile_counts)?;
         let all: Vec<u32> = read_buffer(&self.ctx.device, &self.ctx.queue, &self.active)?;
-        let per_list = all.len() / TILE_LISTS;
+        let per_list = all.len() / (TILE_SETS * TILE_LISTS);
+        let set = self.list_set;
         Ok((0..TILE_LISTS)
             .map(|k| {
-                let mut l = all[k * per_list..k * per_list + state[TILE_COUNT_SLOT[k]] as usize].to_vec();
+                let at = (TILE_LISTS * set + k) * per_list;
+                let mut l = all[at..at + counts[4 * set + k] as usize].to_vec();
                 l.sort_unstable();
                 l
             })
@@ -502,9 +500,9 @@ impl GpuLbm {
                 for &p in &passes {
                     self.encode(&mut cp, p, self.parity);
                 }
+                // the lists surface_finalize built are the next step's
                 if self.tiles_on {
-                    self.encode(&mut cp, LbmPass::TilesRebuild, self.parity);
-                    self.encode(&mut cp, LbmPass::TilesArgs, self.parity);
+                    self.list_set = 1 - self.list_set;
                 }
                 self.parity = 1 - self.parity;
             }
@@ -635,7 +633,7 @@ impl LbmBackend for GpuLbm {
             let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("macroscopic"), timestamp_writes: None });
             let (gx, gy) = groups(self.n);
             cp.set_bind_group(0, &self.bind[self.parity], &[]);
-            cp.set_bind_group(1, &self.bind_tiles[0], &[]);
+            cp.set_bind_group(1, &self.bind_tiles[self.list_set], &[]);
             cp.set_pipeline(p_macro);
             cp.dispatch_workgroups(gx, gy, 1);
         }
