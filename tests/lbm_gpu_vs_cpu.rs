@@ -132,6 +132,8 @@ fn gpu_active_tiles_are_the_cpu_tiles_and_give_the_dense_gpu_result() {
         // three dimensions (tiles of 4^3, cut at the lattice's edge along y and z): a block
         // 3 cells deep in a box 7 cells deep
         collapse(22, 18, 8, 12, "model = \"newtonian\"\nviscosity = 0.05").replace("size = [0.022, 0.001,", "size = [0.022, 0.007,").replace("block_max = [0.008, 0.001,", "block_max = [0.008, 0.003,"),
+        // tiles of 4 x 3 x 4 (48 nodes: a tile may span two workgroups of 64 invocations)
+        collapse(22, 18, 8, 12, "model = \"newtonian\"\nviscosity = 0.05").replace("size = [0.022, 0.001,", "size = [0.022, 0.003,").replace("block_max = [0.008, 0.001,", "block_max = [0.008, 0.003,"),
     ];
     for text in cases {
         let (p, lat) = scene(&config(&text));

@@ -216,22 +216,26 @@ fn receivers(n: u32, pos: vec3<i32>) -> u32 {
 // clears the marks for the next step, makes the new types current and builds the next
 // step's lists of tiles (tiles.wgsl).
 @compute @workgroup_size(64)
-fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let n = visited_node(gid);
-    if (n >= P.dims.w) {
+    let here = n < P.dims.w;
+    var h = 0u;
+    if (here) {
+        h = node_half(n);
+    }
+    let old = h & TYPE_MASK;
+    let next = (h >> NEW_TYPE_SHIFT) & TYPE_MASK;
+    // the next step's lists of tiles (tiles.wgsl; no node: gas)
+    if (P.tiles.w != 0u) {
+        next_lists_build(gid, lid, next);
+    }
+    if (!here) {
         return;
     }
     // the new type becomes the type of the next step and the marks are cleared (no other
     // invocation of this pass reads this node's type or marks; the neighbours read its new
     // type, which stays)
-    let h = node_half(n);
-    let old = h & TYPE_MASK;
-    let next = (h >> NEW_TYPE_SHIFT) & TYPE_MASK;
     node_flip(n, (h & (MARK_BITS << MARK_SHIFT)) | (old ^ next));
-    // the next step's lists of tiles (tiles.wgsl)
-    if (P.tiles.w != 0u) {
-        next_lists_visit(n, next);
-    }
     var c = cell[n];
     if (old == GAS && next == GAS) {
         if (c.z != 0.0 || c.y != 0.0) {
