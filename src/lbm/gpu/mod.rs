@@ -512,7 +512,8 @@ impl GpuLbm {
 
     /// Run the first `k` passes of one step without swapping the buffers, and return what
     /// they wrote (for the per-pass comparison with the CPU twins). With one population copy
-    /// the step has rewritten the populations in place: the solver is for reading only
+    /// the step has rewritten the populations in place, and with active tiles
+    /// `surface_finalize` has begun the next step's lists: the solver is for reading only
     /// afterwards.
     pub fn partial_step(&mut self, k: usize) -> Result<super::step::StepProbe> {
         let passes = self.step_passes();
