@@ -194,12 +194,6 @@ fn visited_node_in(gid: vec3<u32>, list: u32) -> u32 {
     return q.x + NX * (q.y + NY * q.z);
 }
 
-// The tile of node n.
-fn tile_of(n: u32) -> u32 {
-    let q = vec3<u32>(coords(n)) / vec3<u32>(TILE_X, TILE_Y, TILE_Z);
-    return q.x + TILES_X * (q.y + TILES_Y * q.z);
-}
-
 fn coords(n: u32) -> vec3<i32> {
     return vec3<i32>(i32(n % NX), i32((n / NX) % NY), i32(n / (NX * NY)));
 }
