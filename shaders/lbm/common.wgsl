@@ -80,6 +80,8 @@ const TYPE_MASK: u32 = 3u;
 const NEW_TYPE_SHIFT: u32 = 2u;
 const MARK_SHIFT: u32 = 4u;
 const MARK_BITS: u32 = 0x1fu;
+// the node holds excess mass (cell.z != 0; set by surface_finalize, src/lbm/gpu/node_bits.rs)
+const EXCESS_BIT: u32 = 0x200u;
 
 const MARK_FILL: u32 = 1u;
 const MARK_EMPTY: u32 = 2u;

@@ -38,12 +38,17 @@ fn pull(i: u32, o: u32, w: f32, c: vec3<i32>, s: i32) -> f32 {
     if (s >= 0) {
         let su = u32(s);
         var st = LIQUID;
+        var bits = 0u;
         if (FREE_SURFACE || OBSTACLES) {
-            st = node_type(su);
+            bits = node_half(su);
+            st = bits & TYPE_MASK;
         }
         if (FREE_SURFACE) {
-            // the words used, not the cell's four (each word read costs on lavapipe)
-            acc_ex += cell[su].z;
+            // the words used, not the cell's four (each word read costs on lavapipe), and
+            // the excess only where the neighbour holds one
+            if ((bits & EXCESS_BIT) != 0u) {
+                acc_ex += cell[su].z;
+            }
             if (st == LIQUID && su != self_n) {
                 saw_liquid = true;
             } else if (st == INTERFACE) {

@@ -232,15 +232,16 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(loca
     if (!here) {
         return;
     }
-    // the new type becomes the type of the next step and the marks are cleared (no other
-    // invocation of this pass reads this node's type or marks; the neighbours read its new
-    // type, which stays)
-    node_flip(n, (h & (MARK_BITS << MARK_SHIFT)) | (old ^ next));
+    // the new type becomes the type of the next step, the marks are cleared and the excess
+    // bit follows the excess (no other invocation of this pass reads this node's type, marks
+    // or excess; the neighbours read its new type, which stays)
+    let flip = (h & (MARK_BITS << MARK_SHIFT)) | (old ^ next);
     var c = cell[n];
     if (old == GAS && next == GAS) {
         if (c.z != 0.0 || c.y != 0.0) {
             cell[n] = vec4<f32>(c.x, 0.0, 0.0, c.w);
         }
+        node_flip(n, flip | (h & EXCESS_BIT));
         return;
     }
     let rho = 1.0 + rho_u[n].w;
@@ -289,4 +290,5 @@ fn surface_finalize(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(loca
         c.y = 0.0;
     }
     cell[n] = c;
+    node_flip(n, flip | ((h & EXCESS_BIT) ^ select(0u, EXCESS_BIT, c.z != 0.0)));
 }

@@ -287,7 +287,7 @@ impl GpuLbm {
         let unused = || [storage(d, "f1 lo (unused)", &[0u8; 16]), storage(d, "f1 hi (unused)", &[0u8; 16])];
         let f = if one_copy { [halves(0), unused()] } else { [halves(0), halves(1)] };
         // types and marks, 16 bits per node (node_bits.rs); bindings 4 and 7 are not read
-        let bits = storage(d, "node bits", bytemuck::cast_slice(&node_bits::pack(&lattice.flags)));
+        let bits = storage(d, "node bits", bytemuck::cast_slice(&node_bits::pack(&lattice.flags, lattice.surface.iter().map(|s| s.massex))));
         let unread = storage(d, "bindings 4, 7 (unused)", &[0u8; 16]);
         let (cell_v, rho_u_v) = cells_to_gpu(&lattice);
         let cell = storage(d, "cell", bytemuck::cast_slice(&cell_v));

@@ -8,9 +8,10 @@
 //! Bits of a node's half: 0-1 its type in this step ([`TYPE_MASK`]), 2-3 its type after the
 //! step (`surface_convert` writes it, `surface_finalize` makes it the type; where no pass
 //! visits a node the two are the same), 4-8 its marks (`MARK_FILL` ... `FRAGMENT_CORE` of
-//! `state.rs`, set by `surface_mark` and `stream_collide`, cleared by `surface_finalize`).
-//! The obstacle index of a solid node stays on the host: no pass reads it, and solid
-//! nodes never change.
+//! `state.rs`, set by `surface_mark` and `stream_collide`, cleared by `surface_finalize`),
+//! 9 whether the node holds excess mass to hand its neighbours ([`EXCESS_BIT`]; the CPU
+//! path reads `Surface::massex` itself). The obstacle index of a solid node stays on the
+//! host: no pass reads it, and solid nodes never change.
 
 use super::super::state::{FRAGMENT_CORE, MARK_MASK, NEAR_EMPTY, NEAR_FILL, SOLID, TYPE_MASK};
 
@@ -22,15 +23,22 @@ pub const MARK_SHIFT: u32 = 4;
 pub const MARK_BITS: u32 = 0x1f;
 const _: () = assert!(MARK_MASK | NEAR_FILL | NEAR_EMPTY | FRAGMENT_CORE == MARK_BITS);
 
+/// The bit of a node's half that says it holds excess mass (`cell.z` on the GPU, the
+/// `massex` of `state.rs`): `surface_finalize` sets it with the excess, and
+/// `stream_collide` reads a neighbour's excess only where it is set.
+pub const EXCESS_BIT: u32 = 1 << 9;
+
 /// Bytes per node on the GPU.
 pub const BYTES_PER_NODE: u64 = 2;
 
-/// The words for `flags` (a node's type twice, no marks).
-pub fn pack(flags: &[u32]) -> Vec<u32> {
+/// The words for `flags` (a node's type twice, no marks) and the excess mass of each node
+/// (`massex`, f32 as the GPU keeps it: [`EXCESS_BIT`] where it is not zero).
+pub fn pack(flags: &[u32], massex: impl Iterator<Item = f64>) -> Vec<u32> {
     let mut words = vec![0u32; flags.len().div_ceil(2)];
-    for (n, f) in flags.iter().enumerate() {
+    for ((n, f), ex) in flags.iter().enumerate().zip(massex) {
         let t = f & TYPE_MASK;
-        words[n / 2] |= (t | t << NEW_TYPE_SHIFT) << half_shift(n);
+        let excess = if ex as f32 != 0.0 { EXCESS_BIT } else { 0 };
+        words[n / 2] |= (t | t << NEW_TYPE_SHIFT | excess) << half_shift(n);
     }
     words
 }
@@ -75,8 +83,10 @@ mod tests {
     #[test]
     fn packed_types_come_back_with_their_obstacles_and_each_half_keeps_to_its_node() {
         let like = [GAS, INTERFACE, LIQUID, SOLID | 3 << 8, LIQUID];
-        let mut words = pack(&like);
+        let mut words = pack(&like, [0.0, 0.0, 1e-3, 0.0, 0.0].into_iter());
         assert_eq!(words.len(), 3);
+        // node 2 (low half of word 1) holds excess mass, which no decoding shows
+        assert_eq!(words[1] & 0xffff, LIQUID | LIQUID << NEW_TYPE_SHIFT | EXCESS_BIT);
         assert_eq!(flags(&words, &like), like.to_vec());
         assert_eq!(new_flags(&words, &like), like.to_vec());
         assert_eq!(marks(&words, like.len()), vec![0; 5]);
