@@ -200,12 +200,12 @@ fn team_steps_equal_serial_steps() {
 /// The lanes kernels (`contact_lanes`) give the scalar functions' results to the bit: every
 /// listed pair of a pile that has been stepping (springs carried, contacts sticking and
 /// sliding, rolling on) through `lanes_apply` against `pair_force`, and every wall contact
-/// through `wall_forces` against `contact_force` and `rolling_moment`; both in the lanes the
-/// processor gives (AVX2 registers where it has them) and in the portable ones.
+/// through `wall_forces` against `contact_force` and `rolling_moment`; in every lane width
+/// the processor has (the portable lanes, AVX2 and AVX-512 registers where it has them).
 #[test]
 fn contact_lanes_equal_the_scalar_functions() {
     use granflow::dem::contact_law::rolling_moment;
-    use granflow::dem::cpu::contact_lanes::{lanes_apply, lanes_apply_portable, lanes_cover, wall_forces, wall_forces_portable, WallTouch, LANES};
+    use granflow::dem::cpu::contact_lanes::{lanes_apply_in, lanes_cover, wall_forces_of_width, LaneWidth, WallTouch, LANES_512};
     use granflow::dem::cpu::contacts::{contact_force, fixed_contact, wall_overlap};
     use granflow::dem::cpu::pairs::pair_force;
     use granflow::dem::geometry::WALL_ID;
@@ -220,8 +220,8 @@ fn contact_lanes_equal_the_scalar_functions() {
     }
     let (g, l) = (&dem.grains, &dem.pairs);
     let n = l.pairs.len();
-    #[cfg(target_arch = "x86_64")]
-    println!("AVX2: {}", std::arch::is_x86_feature_detected!("avx2"));
+    let widths: Vec<LaneWidth> = LaneWidth::ALL.into_iter().filter(|w| w.available()).collect();
+    println!("lane widths of this processor: {widths:?}");
     // walls: every grain's touching walls, springs from the solver's table
     let table = &dem.tables[0];
     let mut touches = Vec::new();
@@ -233,44 +233,40 @@ fn contact_lanes_equal_the_scalar_functions() {
             }
         }
     }
-    assert!(touches.len() >= 2 * LANES, "the pile must touch its walls ({} contacts)", touches.len());
-    for portable in [false, true] {
+    assert!(touches.len() >= 2 * LANES_512, "the pile must touch its walls ({} contacts)", touches.len());
+    for &width in &widths {
         let (mut lanes, mut flags, mut lanes_eps) = (vec![PairForce::default(); n], vec![false; n], vec![DVec3::ZERO; n]);
-        let apply = if portable { lanes_apply_portable } else { lanes_apply };
-        apply(&p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut flags, &mut lanes_eps, &mut Vec::new());
+        lanes_apply_in(width, &p, g, &l.pairs, &l.constants, &l.springs[0], &mut lanes, &mut flags, &mut lanes_eps, &mut Vec::new());
         let (mut touching, mut slides) = (0, 0);
         for k in 0..n {
             let scalar = pair_force(&p, g, l.pairs[k], &l.constants[k], l.springs[0][k]);
             let bits = |r: &PairForce| [r.force.to_array(), r.moment_arm.to_array(), r.rolling.to_array(), [r.c_v, r.c_t, r.c_r]].map(|a| a.map(f64::to_bits));
-            assert_eq!(flags[k], scalar.is_some(), "pair {k}");
+            assert_eq!(flags[k], scalar.is_some(), "{width:?}: pair {k}");
             let eps = scalar.map_or(DVec3::ZERO, |(_, eps)| eps);
             if let Some((r, _)) = scalar {
-                assert_eq!(bits(&lanes[k]), bits(&r), "pair {k}: {:?}", l.pairs[k]);
+                assert_eq!(bits(&lanes[k]), bits(&r), "{width:?}: pair {k}: {:?}", l.pairs[k]);
                 touching += 1;
                 slides += (r.c_t < l.constants[k].coef.c_t) as usize;
             }
-            assert_eq!(lanes_eps[k].to_array().map(f64::to_bits), eps.to_array().map(f64::to_bits), "spring of pair {k}");
+            assert_eq!(lanes_eps[k].to_array().map(f64::to_bits), eps.to_array().map(f64::to_bits), "{width:?}: spring of pair {k}");
         }
-        assert!(touching >= 4 * LANES, "the pile must have many touching pairs ({touching})");
+        assert!(touching >= 4 * LANES_512, "the pile must have many touching pairs ({touching})");
         assert!(slides > 0, "some pairs must slide");
         let mut out = Vec::new();
-        if portable {
-            wall_forces_portable(&p, g, &touches, &mut out)
-        } else {
-            wall_forces(&p, g, &touches, &mut out)
-        };
+        wall_forces_of_width(width, &p, g, &touches, &mut out);
+        assert_eq!(out.len(), touches.len());
         for (t, (cf, (m, c_r))) in touches.iter().zip(&out) {
             let i = t.grain as usize;
             let c = fixed_contact(&p, g, i, t.partner, t.n, t.xi, g.radius[i], t.mu, None);
             let want = contact_force(&p, g, i, &c, t.eps_old);
             let (wm, wc) = rolling_moment(&p, g.omega(i) - c.w_partner, want.f_n, c.a_r, 1.0 / g.inertia[i], c.inv_j_partner);
             let bits = |a: [f64; 3]| a.map(f64::to_bits);
-            assert_eq!(bits(cf.force.to_array()), bits(want.force.to_array()), "wall contact of grain {i}");
-            assert_eq!(bits(cf.moment.to_array()), bits(want.moment.to_array()), "wall contact of grain {i}");
-            assert_eq!(bits(cf.spring.to_array()), bits(want.spring.to_array()), "wall contact of grain {i}");
-            assert_eq!(bits([cf.f_n, cf.c_n, cf.c_t]), bits([want.f_n, want.c_n, want.c_t]), "wall contact of grain {i}");
-            assert_eq!(bits(m.to_array()), bits(wm.to_array()), "rolling at the wall, grain {i}");
-            assert_eq!(c_r.to_bits(), wc.to_bits(), "rolling at the wall, grain {i}");
+            assert_eq!(bits(cf.force.to_array()), bits(want.force.to_array()), "{width:?}: wall contact of grain {i}");
+            assert_eq!(bits(cf.moment.to_array()), bits(want.moment.to_array()), "{width:?}: wall contact of grain {i}");
+            assert_eq!(bits(cf.spring.to_array()), bits(want.spring.to_array()), "{width:?}: wall contact of grain {i}");
+            assert_eq!(bits([cf.f_n, cf.c_n, cf.c_t]), bits([want.f_n, want.c_n, want.c_t]), "{width:?}: wall contact of grain {i}");
+            assert_eq!(bits(m.to_array()), bits(wm.to_array()), "{width:?}: rolling at the wall, grain {i}");
+            assert_eq!(c_r.to_bits(), wc.to_bits(), "{width:?}: rolling at the wall, grain {i}");
         }
     }
 }

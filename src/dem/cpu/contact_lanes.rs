@@ -12,9 +12,12 @@
 //! the linear law with static friction; other laws and the viscous friction take the
 //! scalar function for every pair.
 //!
-//! The lanes are any [`Lane`]: `wide`'s `f64x4` (two SSE2 halves in a portable build) or,
-//! where the processor has AVX2 (detected at run time), one 256-bit register ([`avx::F64x4`]);
-//! both run the same IEEE operations, so they give the same bits.
+//! The lanes are any [`Lane`]: `wide`'s `f64x4` (two SSE2 halves in a portable build),
+//! one 256-bit register where the processor has AVX2 ([`avx::F64x4`]), or eight pairs in
+//! one 512-bit register where it has AVX-512 ([`avx512::F64x8`]): the pairs in the widest it
+//! has, chosen at run time ([`LaneWidth::best`]), the wall contacts in at most AVX2
+//! ([`LaneWidth::for_walls`], measured faster here). All run the same IEEE operations lane
+//! by lane, so they give the same bits.
 
 use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -27,18 +30,67 @@ use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
 use crate::dem::params::DemParams;
 use crate::dem::state::Grains;
 
-/// Pairs evaluated side by side.
+/// Pairs evaluated side by side in `wide`'s portable lanes and in AVX2 registers.
 pub const LANES: usize = 4;
 
-/// Four f64 lanes and the operations the contact kernels take of them: IEEE arithmetic per
-/// lane, comparisons that give all-ones or all-zero lanes, and a choice by such a mask.
-pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+/// Pairs evaluated side by side in AVX-512 registers.
+pub const LANES_512: usize = 8;
+
+/// Which lanes the contact kernels run in: the widest the processor has
+/// ([`LaneWidth::best`], what the solver takes) or another it has (the tests compare them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LaneWidth {
+    /// `wide`'s `f64x4`, whatever the processor.
+    Portable,
+    /// Four f64 in a 256-bit register ([`avx::F64x4`]).
+    Avx2,
+    /// Eight f64 in a 512-bit register ([`avx512::F64x8`]).
+    Avx512,
+}
+
+impl LaneWidth {
+    /// Every width, narrowest first.
+    pub const ALL: [LaneWidth; 3] = [LaneWidth::Portable, LaneWidth::Avx2, LaneWidth::Avx512];
+
+    /// Whether this processor runs the width (detected once; the standard library caches
+    /// the answer).
+    pub fn available(self) -> bool {
+        match self {
+            LaneWidth::Portable => true,
+            LaneWidth::Avx2 => avx2(),
+            LaneWidth::Avx512 => avx512(),
+        }
+    }
+
+    /// The widest width this processor runs.
+    pub fn best() -> Self {
+        if avx512() {
+            LaneWidth::Avx512
+        } else if avx2() {
+            LaneWidth::Avx2
+        } else {
+            LaneWidth::Portable
+        }
+    }
+
+    /// The width the wall contacts run in: [`LaneWidth::best`], but AVX2 where the processor
+    /// has AVX-512. Eight wall contacts at a time ran 1.35 times slower than four on this
+    /// processor (`cargo run --release --example lane_widths`; docs/validation.md), where
+    /// eight pairs ran 1.13 times faster.
+    pub fn for_walls() -> Self {
+        match Self::best() {
+            LaneWidth::Avx512 => LaneWidth::Avx2,
+            w => w,
+        }
+    }
+}
+
+/// f64 lanes of any width and the operations the contact kernels take of them: IEEE
+/// arithmetic per lane, comparisons that give all-ones or all-zero lanes, and a choice by
+/// such a mask.
+pub trait LaneOps: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// `v` in every lane.
     fn splat(v: f64) -> Self;
-    /// The lanes `v[0..4]`.
-    fn from_array(v: [f64; LANES]) -> Self;
-    /// The lanes as an array.
-    fn to_array(self) -> [f64; LANES];
     /// Square root per lane.
     fn sqrt(self) -> Self;
     /// `self > o` per lane (false where either is NaN).
@@ -49,12 +101,20 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn select(self, a: Self, b: Self) -> Self;
     /// The smaller of `self` and `o` per lane; `self` where `o` is NaN (`wide`'s `min`).
     fn min(self, o: Self) -> Self;
-    /// Three consecutive f64 at each of `v[0..4]`, by lane: `[v[l][0]], [v[l][1]], [v[l][2]]`.
+}
+
+/// `N` f64 lanes ([`LaneOps`]) to and from arrays and memory.
+pub trait Lane<const N: usize>: LaneOps {
+    /// The lanes `v[0..N]`.
+    fn from_array(v: [f64; N]) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [f64; N];
+    /// Three consecutive f64 at each of `v[0..N]`, by lane: `[v[l][0]], [v[l][1]], [v[l][2]]`.
     ///
     /// # Safety
     /// Each `v[l]` must be valid for reads of three f64.
     #[inline(always)]
-    unsafe fn load3(v: [*const f64; LANES]) -> [Self; 3] {
+    unsafe fn load3(v: [*const f64; N]) -> [Self; 3] {
         [Self::from_array(v.map(|a| *a)), Self::from_array(v.map(|a| *a.add(1))), Self::from_array(v.map(|a| *a.add(2)))]
     }
     /// Write lane l of `c[0..3]` to the three consecutive f64 at `out[l]`.
@@ -62,9 +122,9 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     /// # Safety
     /// Each `out[l]` must be valid for writes of three f64.
     #[inline(always)]
-    unsafe fn store3(c: [Self; 3], out: [*mut f64; LANES]) {
+    unsafe fn store3(c: [Self; 3], out: [*mut f64; N]) {
         let [x, y, z] = c.map(Self::to_array);
-        for l in 0..LANES {
+        for l in 0..N {
             out[l].write(x[l]);
             out[l].add(1).write(y[l]);
             out[l].add(2).write(z[l]);
@@ -72,18 +132,10 @@ pub trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     }
 }
 
-impl Lane for f64x4 {
+impl LaneOps for f64x4 {
     #[inline(always)]
     fn splat(v: f64) -> Self {
         f64x4::splat(v)
-    }
-    #[inline(always)]
-    fn from_array(v: [f64; LANES]) -> Self {
-        f64x4::from(v)
-    }
-    #[inline(always)]
-    fn to_array(self) -> [f64; LANES] {
-        f64x4::to_array(self)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -107,6 +159,17 @@ impl Lane for f64x4 {
     }
 }
 
+impl Lane<LANES> for f64x4 {
+    #[inline(always)]
+    fn from_array(v: [f64; LANES]) -> Self {
+        f64x4::from(v)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        f64x4::to_array(self)
+    }
+}
+
 /// The lanes as one AVX register, for the kernels compiled with AVX2 ([`lanes_apply`],
 /// [`wall_forces`]): the intrinsics `wide` takes in a build for AVX, operation for operation.
 #[cfg(target_arch = "x86_64")]
@@ -114,7 +177,7 @@ pub mod avx {
     use std::arch::x86_64::*;
     use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
 
-    use super::{Lane, LANES};
+    use super::{Lane, LaneOps, LANES};
 
     /// Four f64 in a 256-bit register. Its operations are only called from functions
     /// compiled with AVX2 (`#[target_feature(enable = "avx2")]`, after run-time detection):
@@ -157,20 +220,10 @@ pub mod avx {
         }
     }
 
-    impl Lane for F64x4 {
+    impl LaneOps for F64x4 {
         #[inline(always)]
         fn splat(v: f64) -> Self {
             Self(unsafe { _mm256_set1_pd(v) })
-        }
-        #[inline(always)]
-        fn from_array(v: [f64; LANES]) -> Self {
-            Self(unsafe { _mm256_loadu_pd(v.as_ptr()) })
-        }
-        #[inline(always)]
-        fn to_array(self) -> [f64; LANES] {
-            let mut v = [0.0; LANES];
-            unsafe { _mm256_storeu_pd(v.as_mut_ptr(), self.0) };
-            v
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
@@ -196,6 +249,32 @@ pub mod avx {
                 let nan = _mm256_cmp_pd::<_CMP_UNORD_Q>(o.0, o.0);
                 Self(_mm256_blendv_pd(_mm256_min_pd(self.0, o.0), self.0, nan))
             }
+        }
+    }
+
+    impl F64x4 {
+        /// The register.
+        #[inline(always)]
+        pub(super) fn raw(self) -> __m256d {
+            self.0
+        }
+        /// A register as lanes.
+        #[inline(always)]
+        pub(super) fn of(v: __m256d) -> Self {
+            Self(v)
+        }
+    }
+
+    impl Lane<LANES> for F64x4 {
+        #[inline(always)]
+        fn from_array(v: [f64; LANES]) -> Self {
+            Self(unsafe { _mm256_loadu_pd(v.as_ptr()) })
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; LANES] {
+            let mut v = [0.0; LANES];
+            unsafe { _mm256_storeu_pd(v.as_mut_ptr(), self.0) };
+            v
         }
         /// Two pairs of (x, y) in 128-bit halves, interleaved, and the z gathered in halves:
         /// eleven instructions where the scalar loads take twenty, nothing read past the
@@ -229,6 +308,149 @@ pub mod avx {
 
 }
 
+/// The lanes as one AVX-512 register, eight pairs at a time, for the kernels compiled with
+/// AVX-512 ([`lanes_apply`], [`wall_forces`]): the operations of [`avx::F64x4`] on twice the
+/// lanes, the masks of the comparisons widened to all-ones lanes as there.
+#[cfg(target_arch = "x86_64")]
+pub mod avx512 {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
+
+    use super::avx::F64x4;
+    use super::{Lane, LaneOps, LANES, LANES_512};
+
+    /// Eight f64 in a 512-bit register. Its operations are only called from functions
+    /// compiled with AVX-512 (`#[target_feature(enable = "avx512f")]`, after run-time
+    /// detection): they are inlined there.
+    #[derive(Clone, Copy)]
+    pub struct F64x8(__m512d);
+
+    macro_rules! binary512 {
+        ($tr:ident, $f:ident, $op:ident) => {
+            impl $tr for F64x8 {
+                type Output = Self;
+                #[inline(always)]
+                fn $f(self, o: Self) -> Self {
+                    // SAFETY: only reached from code compiled with AVX-512 (see the type)
+                    Self(unsafe { $op(self.0, o.0) })
+                }
+            }
+        };
+    }
+    binary512!(Add, add, _mm512_add_pd);
+    binary512!(Sub, sub, _mm512_sub_pd);
+    binary512!(Mul, mul, _mm512_mul_pd);
+    binary512!(Div, div, _mm512_div_pd);
+
+    /// The bits of a register as integers, and back.
+    #[inline(always)]
+    fn int(v: __m512d) -> __m512i {
+        unsafe { _mm512_castpd_si512(v) }
+    }
+    #[inline(always)]
+    fn float(v: __m512i) -> __m512d {
+        unsafe { _mm512_castsi512_pd(v) }
+    }
+
+    impl BitOr for F64x8 {
+        type Output = Self;
+        #[inline(always)]
+        fn bitor(self, o: Self) -> Self {
+            Self(float(unsafe { _mm512_or_si512(int(self.0), int(o.0)) }))
+        }
+    }
+
+    impl Neg for F64x8 {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            // the sign bit flipped, as `F64x4`
+            Self(float(unsafe { _mm512_xor_si512(int(self.0), _mm512_set1_epi64(i64::MIN)) }))
+        }
+    }
+
+    impl Not for F64x8 {
+        type Output = Self;
+        #[inline(always)]
+        fn not(self) -> Self {
+            Self(float(unsafe { _mm512_xor_si512(int(self.0), _mm512_set1_epi64(-1)) }))
+        }
+    }
+
+    impl F64x8 {
+        /// All-ones lanes where `m` is set, zero lanes elsewhere.
+        #[inline(always)]
+        fn widen(m: __mmask8) -> Self {
+            Self(float(unsafe { _mm512_maskz_mov_epi64(m, _mm512_set1_epi64(-1)) }))
+        }
+    }
+
+    impl LaneOps for F64x8 {
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            Self(unsafe { _mm512_set1_pd(v) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            Self(unsafe { _mm512_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn simd_gt(self, o: Self) -> Self {
+            Self::widen(unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn simd_le(self, o: Self) -> Self {
+            Self::widen(unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn select(self, a: Self, b: Self) -> Self {
+            // bit by bit `mask ? a : b` (truth table 0xCA), so that a lane takes all of `a`
+            // or all of `b`, as `blendv` does for all-ones or all-zero lanes
+            Self(float(unsafe { _mm512_ternarylogic_epi64::<0xCA>(int(self.0), int(a.0), int(b.0)) }))
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            // `_mm512_min_pd(a, b)` is `a < b ? a : b`, as `_mm256_min_pd`; the lanes where
+            // `o` is NaN take `self`
+            unsafe {
+                let nan = _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(o.0, o.0);
+                Self(_mm512_mask_blend_pd(nan, _mm512_min_pd(self.0, o.0), self.0))
+            }
+        }
+    }
+
+    /// The four lanes `h` (0: 0-3, 1: 4-7) of `v`.
+    #[inline(always)]
+    fn half<T: Copy>(v: [T; LANES_512], h: usize) -> [T; LANES] {
+        std::array::from_fn(|l| v[LANES * h + l])
+    }
+
+    impl Lane<LANES_512> for F64x8 {
+        #[inline(always)]
+        fn from_array(v: [f64; LANES_512]) -> Self {
+            Self(unsafe { _mm512_loadu_pd(v.as_ptr()) })
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; LANES_512] {
+            let mut v = [0.0; LANES_512];
+            unsafe { _mm512_storeu_pd(v.as_mut_ptr(), self.0) };
+            v
+        }
+        /// [`F64x4`]'s `load3` of each four lanes, joined.
+        #[inline(always)]
+        unsafe fn load3(v: [*const f64; LANES_512]) -> [Self; 3] {
+            let (lo, hi) = (F64x4::load3(half(v, 0)), F64x4::load3(half(v, 1)));
+            std::array::from_fn(|c| Self(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo[c].raw()), hi[c].raw())))
+        }
+        /// [`F64x4`]'s `store3` of each four lanes.
+        #[inline(always)]
+        unsafe fn store3(c: [Self; 3], out: [*mut f64; LANES_512]) {
+            F64x4::store3(c.map(|c| F64x4::of(_mm512_castpd512_pd256(c.0))), half(out, 0));
+            F64x4::store3(c.map(|c| F64x4::of(_mm512_extractf64x4_pd::<1>(c.0))), half(out, 1));
+        }
+    }
+}
+
 // the lanes read and write a `DVec3` as three f64 in a row
 const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && std::mem::align_of::<DVec3>() == 8);
 
@@ -240,7 +462,7 @@ struct V3<L> {
     z: L,
 }
 
-impl<L: Lane> V3<L> {
+impl<L: LaneOps> V3<L> {
     #[inline(always)]
     fn zero() -> Self {
         Self { x: L::splat(0.0), y: L::splat(0.0), z: L::splat(0.0) }
@@ -248,7 +470,10 @@ impl<L: Lane> V3<L> {
 
     /// The vectors `v` by lane.
     #[inline(always)]
-    fn load(v: [&DVec3; LANES]) -> Self {
+    fn load<const N: usize>(v: [&DVec3; N]) -> Self
+    where
+        L: Lane<N>,
+    {
         // SAFETY: a `DVec3` is three f64 in a row (`repr(C)`; its size and alignment are
         // checked above `V3`)
         let [x, y, z] = unsafe { L::load3(v.map(|v| (v as *const DVec3).cast::<f64>())) };
@@ -259,14 +484,20 @@ impl<L: Lane> V3<L> {
     /// # Safety
     /// Each `out[l]` must be valid for a write of a `DVec3`.
     #[inline(always)]
-    unsafe fn store(self, out: [*mut DVec3; LANES]) {
+    unsafe fn store<const N: usize>(self, out: [*mut DVec3; N])
+    where
+        L: Lane<N>,
+    {
         L::store3([self.x, self.y, self.z], out.map(|o| o.cast::<f64>()))
     }
-    /// The lanes as four vectors.
+    /// The lanes as `N` vectors.
     #[inline(always)]
-    fn get(&self) -> [DVec3; LANES] {
-        let mut v = [DVec3::ZERO; LANES];
-        // SAFETY: four vectors of `v`
+    fn get<const N: usize>(&self) -> [DVec3; N]
+    where
+        L: Lane<N>,
+    {
+        let mut v = [DVec3::ZERO; N];
+        // SAFETY: the `N` vectors of `v`
         unsafe { self.store(std::array::from_fn(|l| &mut v[l] as *mut DVec3)) };
         v
     }
@@ -314,19 +545,12 @@ pub fn lanes_cover(p: &DemParams) -> bool {
 /// whether each touches (`flags`), the results of those that do, and the new springs (zero
 /// where a pair does not touch; its result is then left as it was). Where [`lanes_cover`]
 /// holds, the touching pairs are collected in `touching` (scratch, kept between calls so
-/// that a step allocates nothing) and evaluated `LANES` at a time, in AVX2 registers where
-/// the processor has them; otherwise every pair by the scalar [`pair_force`]. All slices
-/// are as long.
+/// that a step allocates nothing) and evaluated a register's width at a time, in the widest
+/// lanes the processor has ([`LaneWidth::best`]); otherwise every pair by the scalar
+/// [`pair_force`]. All slices are as long.
 #[allow(clippy::too_many_arguments)]
 pub fn lanes_apply(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    lanes_apply_of_width(avx2(), p, g, pairs, constants, old, results, flags, new, touching)
-}
-
-/// [`lanes_apply`] in `wide`'s portable lanes whatever the processor has (the tests compare
-/// both widths).
-#[allow(clippy::too_many_arguments)]
-pub fn lanes_apply_portable(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    lanes_apply_of_width(false, p, g, pairs, constants, old, results, flags, new, touching)
+    lanes_apply_in(LaneWidth::best(), p, g, pairs, constants, old, results, flags, new, touching)
 }
 
 /// Whether the processor has AVX2 (detected once; the result is cached by the standard
@@ -343,8 +567,28 @@ pub(crate) fn avx2() -> bool {
     }
 }
 
+/// Whether the processor has AVX-512 (its foundation instructions, which [`avx512::F64x8`]
+/// takes) and BMI2 (for the touching pairs' flags); detected once.
+#[inline]
+pub(crate) fn avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`lanes_apply`] in the lanes of `width` (the tests compare every width the processor
+/// has).
+///
+/// # Panics
+/// If the processor lacks `width` ([`LaneWidth::available`]).
 #[allow(clippy::too_many_arguments)]
-fn lanes_apply_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+pub fn lanes_apply_in(width: LaneWidth, p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    assert!(width.available(), "this processor lacks the {width:?} lanes");
     if !lanes_cover(p) {
         for k in 0..pairs.len() {
             let r = pair_force(p, g, pairs[k], &constants[k], old[k]);
@@ -356,13 +600,14 @@ fn lanes_apply_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u
         }
         return;
     }
-    #[cfg(target_arch = "x86_64")]
-    if avx2_lanes {
-        // SAFETY: the processor has AVX2 (`avx2`)
-        return unsafe { touching_pairs_avx2(p, g, pairs, constants, old, results, flags, new, touching) };
+    match width {
+        // SAFETY: the processor has AVX-512 or AVX2 (asserted above)
+        #[cfg(target_arch = "x86_64")]
+        LaneWidth::Avx512 => unsafe { touching_pairs_avx512(p, g, pairs, constants, old, results, flags, new, touching) },
+        #[cfg(target_arch = "x86_64")]
+        LaneWidth::Avx2 => unsafe { touching_pairs_avx2(p, g, pairs, constants, old, results, flags, new, touching) },
+        _ => touching_pairs::<LANES, f64x4>(p, g, pairs, constants, old, results, flags, new, touching),
     }
-    let _ = avx2_lanes;
-    touching_pairs::<f64x4>(p, g, pairs, constants, old, results, flags, new, touching)
 }
 
 /// [`touching_pairs`] compiled for AVX2, in [`avx::F64x4`] lanes.
@@ -373,7 +618,18 @@ fn lanes_apply_of_width(avx2_lanes: bool, p: &DemParams, g: &Grains, pairs: &[[u
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn touching_pairs_avx2(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
-    touching_pairs::<avx::F64x4>(p, g, pairs, constants, old, results, flags, new, touching)
+    touching_pairs::<LANES, avx::F64x4>(p, g, pairs, constants, old, results, flags, new, touching)
+}
+
+/// [`touching_pairs`] compiled for AVX-512, in [`avx512::F64x8`] lanes.
+///
+/// # Safety
+/// The processor must have AVX-512 (`avx512f`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn touching_pairs_avx512(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+    touching_pairs::<LANES_512, avx512::F64x8>(p, g, pairs, constants, old, results, flags, new, touching)
 }
 
 /// The grains' positions, angular velocities and radii, read without bounds checks by the
@@ -413,11 +669,11 @@ impl<'a> GrainView<'a> {
     }
 }
 
-/// The lanes part of [`lanes_apply`]: mark the touching pairs, evaluate them `LANES` at a
-/// time in lanes `L`, the last few by [`pair_force`].
+/// The lanes part of [`lanes_apply`]: mark the touching pairs, evaluate them `N` at a time
+/// in lanes `L`, the last few by [`pair_force`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
+fn touching_pairs<const N: usize, L: Lane<N>>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], results: &mut [PairForce], flags: &mut [bool], new: &mut [DVec3], touching: &mut Vec<u32>) {
     if touching.len() < pairs.len() {
         touching.resize(pairs.len(), 0);
     }
@@ -429,7 +685,8 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
     assert!(pairs.iter().fold(0u32, |m, q| m.max(q[0]).max(q[1])) < view.len as u32 || pairs.is_empty(), "a pair names a grain past the last");
     // every pair's index written, kept where it touches (no branch: about a third touch, in
     // no order a predictor could learn); the new spring zeroed, overwritten below where it
-    // touches
+    // touches. (Eight pairs at a time in AVX-512, the positions gathered and the indices
+    // compressed, this ran 1.7 times slower on this processor: docs/validation.md.)
     let mut m = 0;
     for k in 0..n {
         // SAFETY: k < n and the pair's grains below the count (both checked above)
@@ -450,17 +707,17 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
         }
     }
     let touching = &touching[..m];
-    let whole = touching.len() - touching.len() % LANES;
+    let whole = touching.len() - touching.len() % N;
     let rolling = p.rolling_on();
-    for ks in touching[..whole].chunks_exact(LANES) {
-        let ks: [usize; LANES] = std::array::from_fn(|l| ks[l] as usize);
-        // SAFETY: the four indices are distinct touching pairs of these slices (asserted as
+    for ks in touching[..whole].chunks_exact(N) {
+        let ks: [usize; N] = std::array::from_fn(|l| ks[l] as usize);
+        // SAFETY: the `N` indices are distinct touching pairs of these slices (asserted as
         // long as `pairs`), whose grains lie below the count (checked above)
         unsafe {
             if rolling {
-                block::<L, true>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+                block::<N, L, true>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
             } else {
-                block::<L, false>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
+                block::<N, L, false>(p, view, pairs, constants, old, ks, results.as_mut_ptr(), new.as_mut_ptr())
             }
         }
     }
@@ -474,11 +731,11 @@ fn touching_pairs<L: Lane>(p: &DemParams, g: &Grains, pairs: &[[u32; 2]], consta
 /// `results[ks[l]]` and the new springs to `new[ks[l]]`.
 ///
 /// # Safety
-/// `ks` are four distinct indices below the length of `pairs`, `constants`, `old` and the
+/// `ks` are `N` distinct indices below the length of `pairs`, `constants`, `old` and the
 /// slices at `results` and `new`; the grains of those pairs lie below the count of `g`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: GrainView, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; LANES], results: *mut PairForce, new: *mut DVec3) {
+unsafe fn block<const N: usize, L: Lane<N>, const ROLLING: bool>(p: &DemParams, g: GrainView, pairs: &[[u32; 2]], constants: &[PairConstants], old: &[DVec3], ks: [usize; N], results: *mut PairForce, new: *mut DVec3) {
     let i = ks.map(|k| pairs.get_unchecked(k)[0] as usize);
     let j = ks.map(|k| pairs.get_unchecked(k)[1] as usize);
     let k = ks.map(|k| constants.get_unchecked(k));
@@ -514,13 +771,13 @@ unsafe fn block<L: Lane, const ROLLING: bool>(p: &DemParams, g: GrainView, pairs
     rolling.store(r.map(|r| std::ptr::addr_of_mut!((*r).rolling)));
     c.spring.store(ks.map(|k| new.add(k)));
     let (c_n, c_t, c_r) = (c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
-    for l in 0..LANES {
+    for l in 0..N {
         let r = &mut *r[l];
         (r.c_v, r.c_t, r.c_r) = (c_n[l].max(c_t[l]), c_t[l], c_r[l]);
     }
 }
 
-/// The coefficients of four contacts, by lane.
+/// The coefficients of a lane's contacts, by lane.
 struct LaneCoefficients<L> {
     k_n: L,
     c_n: L,
@@ -544,7 +801,7 @@ struct LaneForce<L> {
 /// `normal_force_and_damping` and `cundall_strack`, as their scalar code does them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_lanes<L: Lane>(p: &DemParams, ri: L, xi1: V3<L>, wi: V3<L>, n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
+fn contact_lanes<L: LaneOps>(p: &DemParams, ri: L, xi1: V3<L>, wi: V3<L>, n: V3<L>, xi: L, k: &LaneCoefficients<L>, u_partner: V3<L>, mu: L, eps0: V3<L>) -> LaneForce<L> {
     let zero = L::splat(0.0);
     let u_i = xi1.scale(L::splat(p.inv_dt)).add(wi.cross(n.scale(ri)));
     let u_rel = u_partner.sub(u_i);
@@ -584,7 +841,7 @@ fn contact_lanes<L: Lane>(p: &DemParams, ri: L, xi1: V3<L>, wi: V3<L>, n: V3<L>,
 /// `rolling_moment` by lane: relative angular velocities `w_rel`, normal forces, levers
 /// `a_r` and `1/J_1 + 1/J_2`.
 #[inline(always)]
-fn rolling_lanes<L: Lane>(p: &DemParams, w_rel: V3<L>, f_n: L, a_r: L, inv_j: L) -> (V3<L>, L) {
+fn rolling_lanes<L: LaneOps>(p: &DemParams, w_rel: V3<L>, f_n: L, a_r: L, inv_j: L) -> (V3<L>, L) {
     let zero = L::splat(0.0);
     let s = w_rel.dot(w_rel).sqrt();
     let rolls = !(s.simd_le(zero) | f_n.simd_le(zero));
@@ -631,18 +888,21 @@ impl WallTouch {
 
 /// The force of each wall contact of `touches` on its grain, and its rolling moment and
 /// coefficient with rolling on, as `contact_force` and `rolling_moment` give them for
-/// `fixed_contact`: `LANES` contacts at a time with static friction on, the rest by the
-/// scalar functions. `out` is cleared first.
+/// `fixed_contact`: a register's width of contacts at a time with static friction on, in
+/// the lanes of [`LaneWidth::for_walls`], the rest by the scalar functions. `out` is cleared
+/// first.
 pub fn wall_forces(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
-    out.clear();
-    wall_forces_each(p, g, touches, |_, cf, r| out.push((*cf, r)));
+    wall_forces_of_width(LaneWidth::for_walls(), p, g, touches, out)
 }
 
-/// [`wall_forces`] in `wide`'s portable lanes whatever the processor has (the tests compare
-/// both widths).
-pub fn wall_forces_portable(p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
+/// [`wall_forces`] in the lanes of `width` (the tests compare every width the processor
+/// has).
+///
+/// # Panics
+/// If the processor lacks `width` ([`LaneWidth::available`]).
+pub fn wall_forces_of_width(width: LaneWidth, p: &DemParams, g: &Grains, touches: &[WallTouch], out: &mut Vec<(ContactForce, (DVec3, f64))>) {
     out.clear();
-    wall_forces_in::<f64x4>(p, g, touches, |_, cf, r| out.push((*cf, r)));
+    wall_forces_each_in(width, p, g, touches, |_, cf, r| out.push((*cf, r)));
 }
 
 /// [`wall_forces`] handed to `each` contact by contact, in the order of `touches`:
@@ -650,12 +910,21 @@ pub fn wall_forces_portable(p: &DemParams, g: &Grains, touches: &[WallTouch], ou
 /// to the grains' sums as they come (`pairs::gather_range`).
 #[inline]
 pub fn wall_forces_each(p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: the processor has AVX2 (`avx2`)
-        return unsafe { wall_forces_avx2(p, g, touches, each) };
+    wall_forces_each_in(LaneWidth::for_walls(), p, g, touches, each)
+}
+
+/// [`wall_forces_each`] in the lanes of `width`, which the processor must have.
+#[inline]
+fn wall_forces_each_in(width: LaneWidth, p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
+    assert!(width.available(), "this processor lacks the {width:?} lanes");
+    match width {
+        // SAFETY: the processor has AVX-512 or AVX2 (asserted above)
+        #[cfg(target_arch = "x86_64")]
+        LaneWidth::Avx512 => unsafe { wall_forces_avx512(p, g, touches, each) },
+        #[cfg(target_arch = "x86_64")]
+        LaneWidth::Avx2 => unsafe { wall_forces_avx2(p, g, touches, each) },
+        _ => wall_forces_in::<LANES, f64x4>(p, g, touches, each),
     }
-    wall_forces_in::<f64x4>(p, g, touches, each)
 }
 
 /// [`wall_forces_in`] compiled for AVX2, in [`avx::F64x4`] lanes.
@@ -665,16 +934,26 @@ pub fn wall_forces_each(p: &DemParams, g: &Grains, touches: &[WallTouch], each: 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn wall_forces_avx2(p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
-    wall_forces_in::<avx::F64x4>(p, g, touches, each)
+    wall_forces_in::<LANES, avx::F64x4>(p, g, touches, each)
 }
 
-/// [`wall_forces`] in lanes `L`.
+/// [`wall_forces_in`] compiled for AVX-512, in [`avx512::F64x8`] lanes.
+///
+/// # Safety
+/// The processor must have AVX-512 (`avx512f`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn wall_forces_avx512(p: &DemParams, g: &Grains, touches: &[WallTouch], each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
+    wall_forces_in::<LANES_512, avx512::F64x8>(p, g, touches, each)
+}
+
+/// [`wall_forces`] in lanes `L`, `N` contacts at a time.
 #[inline(always)]
-fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
+fn wall_forces_in<const N: usize, L: Lane<N>>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut each: impl FnMut(usize, &ContactForce, (DVec3, f64))) {
     let rolling = p.rolling_on();
-    let whole = if p.static_friction { touches.len() - touches.len() % LANES } else { 0 };
-    for (b, t) in touches[..whole].chunks_exact(LANES).enumerate() {
-        let t: &[WallTouch; LANES] = t.try_into().expect("a chunk of LANES");
+    let whole = if p.static_friction { touches.len() - touches.len() % N } else { 0 };
+    for (b, t) in touches[..whole].chunks_exact(N).enumerate() {
+        let t: &[WallTouch; N] = t.try_into().expect("a chunk of N");
         let i = t.map(|t| t.grain as usize);
         // (`Coefficients` is `repr(C)`: k_n, then [c_n, k_t, c_t])
         // SAFETY: three f64 in a row of each touch
@@ -692,8 +971,8 @@ fn wall_forces_in<L: Lane>(p: &DemParams, g: &Grains, touches: &[WallTouch], mut
         };
         let (force, moment, spring, m) = (c.force.get(), c.moment.get(), c.spring.get(), m.get());
         let (f_n, c_n, c_t, c_r) = (c.f_n.to_array(), c.c_n.to_array(), c.c_t.to_array(), c_r.to_array());
-        for l in 0..LANES {
-            each(b * LANES + l, &ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l]));
+        for l in 0..N {
+            each(b * N + l, &ContactForce { force: force[l], moment: moment[l], f_n: f_n[l], spring: spring[l], c_n: c_n[l], c_t: c_t[l] }, (m[l], c_r[l]));
         }
     }
     for (k, t) in touches.iter().enumerate().skip(whole) {

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::contact_lanes::Lane;
+use super::contact_lanes::{Lane, LANES};
 use super::gear_lanes;
 use crate::dem::gear;
 use crate::dem::params::DemParams;
@@ -66,7 +66,7 @@ unsafe fn correct_avx2(p: &DemParams, g: GrainConstants, f: &GrainForces, first:
 /// [`gear_correct_range`] in lanes `L`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn correct_in<L: Lane>(p: &DemParams, g: GrainConstants, f: &GrainForces, first: usize, x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]], predict_next: bool) {
+fn correct_in<L: Lane<LANES>>(p: &DemParams, g: GrainConstants, f: &GrainForces, first: usize, x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]], predict_next: bool) {
     let cx = gear::second_coefficients(p.gear_c0);
     for (o, (x, w)) in x.iter_mut().zip(w.iter_mut()).enumerate() {
         let i = first + o;

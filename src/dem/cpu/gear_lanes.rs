@@ -63,7 +63,7 @@ fn flat(x: &mut [DVec3; 6]) -> &mut [f64; 18] {
 
 /// Four values from `v[at..at + 4]`, +0 for those past the end.
 #[inline(always)]
-fn load<L: Lane>(v: &[f64; 18], at: usize) -> L {
+fn load<L: Lane<LANES>>(v: &[f64; 18], at: usize) -> L {
     if at + LANES <= v.len() {
         L::from_array(v[at..at + LANES].try_into().expect("four values"))
     } else {
@@ -75,7 +75,7 @@ fn load<L: Lane>(v: &[f64; 18], at: usize) -> L {
 /// chunks, row 5 as it is. All four chunks are summed before any is stored (each reads the
 /// values as predicted from).
 #[inline(always)]
-pub fn predict<L: Lane>(x: &mut [DVec3; 6]) {
+pub fn predict<L: Lane<LANES>>(x: &mut [DVec3; 6]) {
     let v = flat(x);
     let mut out = [L::splat(0.0); 4];
     for (b, out) in out.iter_mut().enumerate() {
@@ -98,7 +98,7 @@ pub fn predict<L: Lane>(x: &mut [DVec3; 6]) {
 /// `gear::correct_second_damped` with `c = [c0, GEAR2_C]` and `gear::correct_first_damped`
 /// with `GEAR1_C`, `d` their Delta): four chunks of four and the last two values.
 #[inline(always)]
-pub fn update<L: Lane>(x: &mut [DVec3; 6], d: DVec3, c: &[f64; 6]) {
+pub fn update<L: Lane<LANES>>(x: &mut [DVec3; 6], d: DVec3, c: &[f64; 6]) {
     let v = flat(x);
     let d = [d.x, d.y, d.z];
     for b in 0..4 {

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::contact_lanes::Lane;
+use super::contact_lanes::{Lane, LANES};
 use super::gear_lanes;
 use crate::dem::state::Grains;
 
@@ -36,7 +36,7 @@ unsafe fn predict_avx2(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
 /// [`gear_predict_range`] in lanes `L` (also the prediction that follows the corrections of
 /// `gear_correct_predict`).
 #[inline(always)]
-pub(crate) fn predict_in<L: Lane>(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
+pub(crate) fn predict_in<L: Lane<LANES>>(x: &mut [[DVec3; 6]], w: &mut [[DVec3; 6]]) {
     for (x, w) in x.iter_mut().zip(w.iter_mut()) {
         gear_lanes::predict::<L>(x);
         gear_lanes::predict::<L>(w);
