@@ -30,7 +30,8 @@ use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
 use crate::dem::params::DemParams;
 use crate::dem::state::Grains;
 
-/// Pairs evaluated side by side in `wide`'s portable lanes and in AVX2 registers.
+/// Pairs (and wall contacts) evaluated side by side in `wide`'s portable lanes and in AVX2
+/// registers.
 pub const LANES: usize = 4;
 
 /// Pairs evaluated side by side in AVX-512 registers.
