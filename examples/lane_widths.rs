@@ -1,6 +1,6 @@
 //! Time the contact lanes at each width this processor has, interleaved in one process, on
-//! the settled column of `granflow-gpu bench` (stored by a first `bench` or `run`): `cargo run --release --example lane_widths
-//! [repeats]`. Prints per width the minimum and the median of a call over the repeats
+//! the settled column of `granflow-gpu bench` (stored by a first `bench` or `run`):
+//! `cargo run --release --example lane_widths [repeats]`. Prints per width the minimum and the median of a call over the repeats
 //! (the minimum is what the kernel costs; the median shows how busy the machine is).
 //! Every width computes the same results to the bit (tests/neighbours.rs).
 
@@ -8,9 +8,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 use granflow::dem::cpu::contact_lanes::{lanes_apply_in, wall_forces_of_width, LaneWidth, WallTouch};
-use granflow::dem::cpu::contacts::wall_overlap;
 use granflow::dem::cpu::pairs::PairForce;
-use granflow::dem::geometry::WALL_ID;
 use granflow::dem::step::CpuDem;
 
 fn main() {
@@ -28,16 +26,7 @@ fn main() {
     }
     let (g, list) = (&dem.grains, &dem.pairs);
     let n = list.pairs.len();
-    let table = &dem.tables[0];
-    let mut touches = Vec::new();
-    for i in 0..g.len() {
-        for (k, w) in geom.walls.iter().enumerate() {
-            if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
-                let partner = WALL_ID + k as u32;
-                touches.push(WallTouch::new(&p, g, i, partner, -w.normal, xi, w.friction, table.spring(i, partner)));
-            }
-        }
-    }
+    let touches = WallTouch::all(&p, g, &geom.walls, &dem.tables[0]);
     let widths: Vec<LaneWidth> = LaneWidth::ALL.into_iter().filter(|w| w.available()).collect();
     println!("{} grains, {n} listed pairs, {} wall contacts; widths {widths:?}, {reps} repeats", g.len(), touches.len());
     let (mut results, mut flags, mut new, mut scratch) = (vec![PairForce::default(); n], vec![false; n], vec![DVec3::ZERO; n], Vec::new());

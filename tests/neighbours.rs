@@ -206,9 +206,8 @@ fn team_steps_equal_serial_steps() {
 fn contact_lanes_equal_the_scalar_functions() {
     use granflow::dem::contact_law::rolling_moment;
     use granflow::dem::cpu::contact_lanes::{lanes_apply_in, lanes_cover, wall_forces_of_width, LaneWidth, WallTouch, LANES_512};
-    use granflow::dem::cpu::contacts::{contact_force, fixed_contact, wall_overlap};
+    use granflow::dem::cpu::contacts::{contact_force, fixed_contact};
     use granflow::dem::cpu::pairs::pair_force;
-    use granflow::dem::geometry::WALL_ID;
     use granflow::dem::step::CpuDem;
     let p = params([0.0, 0.0, -9.81], 0.95e-3, |c| c.critical_ratio = 0.02);
     assert!(lanes_cover(&p) && p.rolling_on());
@@ -223,16 +222,7 @@ fn contact_lanes_equal_the_scalar_functions() {
     let widths: Vec<LaneWidth> = LaneWidth::ALL.into_iter().filter(|w| w.available()).collect();
     println!("lane widths of this processor: {widths:?}");
     // walls: every grain's touching walls, springs from the solver's table
-    let table = &dem.tables[0];
-    let mut touches = Vec::new();
-    for i in 0..g.len() {
-        for (k, w) in geom.walls.iter().enumerate() {
-            if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
-                let partner = WALL_ID + k as u32;
-                touches.push(WallTouch::new(&p, g, i, partner, -w.normal, xi, w.friction, table.spring(i, partner)));
-            }
-        }
-    }
+    let touches = WallTouch::all(&p, g, &geom.walls, &dem.tables[0]);
     assert!(touches.len() >= 2 * LANES_512, "the pile must touch its walls ({} contacts)", touches.len());
     for &width in &widths {
         let (mut lanes, mut flags, mut lanes_eps) = (vec![PairForce::default(); n], vec![false; n], vec![DVec3::ZERO; n]);

@@ -24,11 +24,12 @@ use std::ops::{Add, BitOr, Div, Mul, Neg, Not, Sub};
 use glam::DVec3;
 use wide::f64x4;
 
-use super::contacts::{contact_force, fixed_contact, ContactForce, PairConstants};
+use super::contacts::{contact_force, fixed_contact, wall_overlap, ContactForce, PairConstants};
 use super::pairs::{pair_force, PairForce};
 use crate::dem::contact_law::{rolling_moment, Coefficients, ROLLING_CAP};
+use crate::dem::geometry::{Wall, WALL_ID};
 use crate::dem::params::DemParams;
-use crate::dem::state::Grains;
+use crate::dem::state::{ContactTable, Grains};
 
 /// Pairs (and wall contacts) evaluated side by side in `wide`'s portable lanes and in AVX2
 /// registers.
@@ -884,6 +885,22 @@ impl WallTouch {
     pub fn new(p: &DemParams, g: &Grains, grain: usize, partner: u32, n: DVec3, xi: f64, mu: f64, eps_old: DVec3) -> Self {
         let coef = Coefficients::at(p, xi, g.mass[grain], g.radius[grain]);
         Self { grain: grain as u32, partner, n, xi, mu, eps_old, coef, inv_j: 1.0 / g.inertia[grain] }
+    }
+
+    /// Every grain's contacts with the walls `walls` it overlaps, grain by grain and each
+    /// grain's in the order of the walls, springs from `table` (the contacts a gather of all
+    /// walls finds; the tests and `examples/lane_widths.rs` take them).
+    pub fn all(p: &DemParams, g: &Grains, walls: &[Wall], table: &ContactTable) -> Vec<Self> {
+        let mut touches = Vec::new();
+        for i in 0..g.len() {
+            for (k, w) in walls.iter().enumerate() {
+                if let Some(xi) = wall_overlap(w, g.pos(i), g.radius[i]) {
+                    let partner = WALL_ID + k as u32;
+                    touches.push(Self::new(p, g, i, partner, -w.normal, xi, w.friction, table.spring(i, partner)));
+                }
+            }
+        }
+        touches
     }
 }
 
