@@ -392,3 +392,51 @@ fn obstacle_force_equals_the_weight_of_resting_grains() {
         assert!(f.x.abs() < 1e-3 * weight);
     }
 }
+
+/// A grain resting on the floor with speeds of 1e-300 m/s and rad/s, as a long rest leaves
+/// the grains of a settled pile (the settled column's state holds speeds of 1e-165 m/s and
+/// spins of 1e-317 rad/s), under Gear's reference setting (two corrector iterations,
+/// critical_ratio 0.01, implicit damping): the dashpots scale its velocity and its higher
+/// derivatives down step after step, and without `subnormals::FlushToZero` they go on
+/// below 2.2e-308 as subnormals, at tens of times the cost of each operation (on the
+/// column after 5000 steps: `x_3` of about 700 of 1275 grains, `w_2` and `w_3` of 780).
+/// `advance` flushes them on the thread that steps: none is left, the grain still rests at
+/// its static overlap, and the calling thread's mode is its own again.
+#[test]
+fn a_resting_grain_keeps_no_subnormal_values() {
+    use granflow::subnormals::FlushToZero;
+    let p = params([0.0, 0.0, -9.81], R, |c| {
+        c.integrator = granflow::config::Integrator::Gear;
+        c.critical_ratio = 0.01;
+        c.corrector_iterations = 2;
+        c.implicit_damping = true;
+    });
+    let size = [0.01, 0.01, 0.01];
+    let geom = Geometry::domain_box(size, [true; 6], 0.35);
+    let m = RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let overlap = m * 9.81 / granflow::config::DemConfig::default().linear_stiffness;
+    let tiny = 1e-300;
+    let g = grains(&[(DVec3::new(0.005, 0.005, R - overlap), R, DVec3::new(tiny, tiny, 0.0), DVec3::splat(tiny))]);
+    let mut s = cpu(p, geom, size, g);
+    let subnormal = |s: &granflow::dem::step::CpuDem| {
+        let g = &s.grains;
+        g.x.iter().chain(&g.w).flat_map(|v| v.iter().flat_map(|d| d.to_array())).filter(|v| *v != 0.0 && !v.is_normal()).count()
+    };
+    let mut most = 0;
+    for _ in 0..20 {
+        s.advance(500).unwrap();
+        most = most.max(subnormal(&s));
+    }
+    eprintln!("subnormal values of the grain's 36 at the end of each 500 steps: at most {most}; speed {:e} m/s", s.grains.vel(0).length());
+    assert_eq!(most, 0, "no subnormal value in the grain's Gear values");
+    assert!((s.grains.pos(0).z - (R - overlap)).abs() < 0.1 * overlap, "the grain rests at its static overlap: z = {:e} m", s.grains.pos(0).z);
+    // the guard holds the mode only while it lives, and only on its thread
+    let min = std::hint::black_box(f64::MIN_POSITIVE);
+    assert!(!FlushToZero::active() && min / 4.0 > 0.0, "the caller's thread keeps gradual underflow");
+    if cfg!(target_arch = "x86_64") {
+        let flush = FlushToZero::new();
+        assert!(FlushToZero::active() && std::hint::black_box(min) / 4.0 == 0.0, "flushed while the guard lives");
+        drop(flush);
+        assert!(!FlushToZero::active() && std::hint::black_box(min) / 4.0 > 0.0, "restored on drop");
+    }
+}

@@ -266,6 +266,8 @@ impl DemBackend for CpuDem {
         // on a worker of the thread pool, so that the parallel stages of each step fork and
         // join there instead of waking the pool from outside twice per stage
         rayon::scope(|_| {
+            // on the thread that steps: the grains at rest keep no subnormal values
+            let _flush = crate::subnormals::FlushToZero::new();
             for _ in 0..steps {
                 self.step();
             }
