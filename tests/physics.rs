@@ -400,7 +400,7 @@ fn obstacle_force_equals_the_weight_of_resting_grains() {
 /// derivatives down step after step, and without `subnormals::FlushToZero` they go on
 /// below 2.2e-308 as subnormals, at tens of times the cost of each operation (on the
 /// column after 5000 steps: `x_3` of about 700 of 1275 grains, `w_2` and `w_3` of 780).
-/// `advance` flushes them on the thread that steps: none is left, the grain still rests at
+/// Each step flushes them on the thread that steps: none is left, the grain still rests at
 /// its static overlap, and the calling thread's mode is its own again.
 #[test]
 fn a_resting_grain_keeps_no_subnormal_values() {

@@ -134,8 +134,12 @@ impl CpuDem {
     }
 
     /// One step: the stages of [`STAGES`] in order, the evaluate-correct part
-    /// `corrector_iterations` times; with Verlet those of [`VERLET_STAGES`], once.
+    /// `corrector_iterations` times; with Verlet those of [`VERLET_STAGES`], once; with
+    /// subnormal values flushed to zero (`subnormals::FlushToZero`).
     pub fn step(&mut self) {
+        // on the thread that steps, as on each thread of the team (`team::advance`): the
+        // grains at rest keep no subnormal values (`crate::subnormals`)
+        let _flush = crate::subnormals::FlushToZero::new();
         let mut t = Instant::now();
         let mut lap = |k: usize, times: &mut [f64; 4]| {
             let now = Instant::now();
@@ -266,8 +270,6 @@ impl DemBackend for CpuDem {
         // on a worker of the thread pool, so that the parallel stages of each step fork and
         // join there instead of waking the pool from outside twice per stage
         rayon::scope(|_| {
-            // on the thread that steps: the grains at rest keep no subnormal values
-            let _flush = crate::subnormals::FlushToZero::new();
             for _ in 0..steps {
                 self.step();
             }

@@ -274,7 +274,7 @@ fn own_rows(sh: &Shared, t: usize) -> Range<usize> {
 /// Thread t's steps (thread 0 with the team's `balance`); returns which buffers hold the
 /// next step's start (springs, tables).
 fn worker(sh: &Shared, t: usize, steps: u64, barrier: &SpinBarrier, stale: &AtomicU64, mut balance: Option<&mut Balance>) -> [usize; 2] {
-    // every thread of the team as the serial step (`CpuDem::advance`): subnormals flushed
+    // every thread of the team as the serial step (`CpuDem::step`): subnormals flushed
     let _flush = crate::subnormals::FlushToZero::new();
     let d = sh.dem;
     // SAFETY (every block below): the phase discipline of `Shared`.
