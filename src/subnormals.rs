@@ -6,9 +6,11 @@
 //! processor handles in microcode at tens of times the cost of a normal operation. On the
 //! settled column about 700 of 1275 grains carry subnormal `x_3` and `w_2`, `w_3` after
 //! 5000 steps. Such a value is below 1e-300 of every length, speed or rotation the model
-//! resolves: added to a normal value it leaves every bit as it is, and in the runs compared
-//! flushing changed only values already below 1e-150 (docs/validation.md, "Subnormal values
-//! flushed to zero"). The GPU's f32 passes may flush their own (WGSL allows it).
+//! resolves: added to a normal value it leaves every bit as it is, and over 0.1-0.3 s of the
+//! column flushing changed only values already below 1e-150. Over a whole collapse the flow's
+//! chaos can amplify even those: some runs end otherwise than with gradual underflow, within
+//! the seed scatter (docs/validation.md, "Subnormal values flushed to zero"). The GPU's f32
+//! passes may flush their own (WGSL allows it).
 //!
 //! [`FlushToZero`] sets the x86-64 flags FTZ (results) and DAZ (inputs) of the thread's
 //! MXCSR for its life and puts back the caller's on drop; elsewhere it changes nothing.
