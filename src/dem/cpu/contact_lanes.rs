@@ -172,6 +172,23 @@ impl Lane<LANES> for f64x4 {
     }
 }
 
+/// `impl $tr for $lanes` by the intrinsic `$op` on the wrapped registers, for the register
+/// lanes of [`avx`] and [`avx512`]. Their operations are only reached from functions
+/// compiled with the register's instructions (see each type).
+#[cfg(target_arch = "x86_64")]
+macro_rules! binary {
+    ($lanes:ident, $tr:ident, $f:ident, $op:ident) => {
+        impl $tr for $lanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                // SAFETY: only reached from code compiled with the register's instructions
+                Self(unsafe { $op(self.0, o.0) })
+            }
+        }
+    };
+}
+
 /// The lanes as one AVX register, for the kernels compiled with AVX2 ([`lanes_apply`],
 /// [`wall_forces`]): the intrinsics `wide` takes in a build for AVX, operation for operation.
 #[cfg(target_arch = "x86_64")]
@@ -187,23 +204,11 @@ pub mod avx {
     #[derive(Clone, Copy)]
     pub struct F64x4(__m256d);
 
-    macro_rules! binary {
-        ($tr:ident, $f:ident, $op:ident) => {
-            impl $tr for F64x4 {
-                type Output = Self;
-                #[inline(always)]
-                fn $f(self, o: Self) -> Self {
-                    // SAFETY: only reached from code compiled with AVX2 (see the type)
-                    Self(unsafe { $op(self.0, o.0) })
-                }
-            }
-        };
-    }
-    binary!(Add, add, _mm256_add_pd);
-    binary!(Sub, sub, _mm256_sub_pd);
-    binary!(Mul, mul, _mm256_mul_pd);
-    binary!(Div, div, _mm256_div_pd);
-    binary!(BitOr, bitor, _mm256_or_pd);
+    binary!(F64x4, Add, add, _mm256_add_pd);
+    binary!(F64x4, Sub, sub, _mm256_sub_pd);
+    binary!(F64x4, Mul, mul, _mm256_mul_pd);
+    binary!(F64x4, Div, div, _mm256_div_pd);
+    binary!(F64x4, BitOr, bitor, _mm256_or_pd);
 
     impl Neg for F64x4 {
         type Output = Self;
@@ -327,22 +332,10 @@ pub mod avx512 {
     #[derive(Clone, Copy)]
     pub struct F64x8(__m512d);
 
-    macro_rules! binary512 {
-        ($tr:ident, $f:ident, $op:ident) => {
-            impl $tr for F64x8 {
-                type Output = Self;
-                #[inline(always)]
-                fn $f(self, o: Self) -> Self {
-                    // SAFETY: only reached from code compiled with AVX-512 (see the type)
-                    Self(unsafe { $op(self.0, o.0) })
-                }
-            }
-        };
-    }
-    binary512!(Add, add, _mm512_add_pd);
-    binary512!(Sub, sub, _mm512_sub_pd);
-    binary512!(Mul, mul, _mm512_mul_pd);
-    binary512!(Div, div, _mm512_div_pd);
+    binary!(F64x8, Add, add, _mm512_add_pd);
+    binary!(F64x8, Sub, sub, _mm512_sub_pd);
+    binary!(F64x8, Mul, mul, _mm512_mul_pd);
+    binary!(F64x8, Div, div, _mm512_div_pd);
 
     /// The bits of a register as integers, and back.
     #[inline(always)]
@@ -569,8 +562,8 @@ pub(crate) fn avx2() -> bool {
     }
 }
 
-/// Whether the processor has AVX-512 (its foundation instructions, which [`avx512::F64x8`]
-/// takes) and BMI2 (for the touching pairs' flags); detected once.
+/// Whether the processor has AVX-512's foundation instructions, which [`avx512::F64x8`]
+/// takes; detected once.
 #[inline]
 pub(crate) fn avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
