@@ -31,6 +31,8 @@ say() { if [ -n "$log" ]; then tee -a "$log"; else cat; fi; }
 run() { echo "== $*"; "$bin" bench "$@" 2>&1 | grep -v '^  settling'; }
 {
     run configs/column.toml --backend gpu cpu --steps 20000
+    # the settled packing at rest (every contact), where the collapse's first steps loosen it
+    run configs/column.toml --backend gpu cpu --steps 20000 --gate-closed
     run configs/column.toml --backend gpu --steps 5000 --set 'dem.integrator="gear"' --set dem.critical_ratio=0.01 \
         --set scene.settle_critical_ratio=0.01 --set dem.corrector_iterations=2
     side=0.092001

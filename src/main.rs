@@ -163,6 +163,11 @@ enum Cmd {
         /// Override a config key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// DEM column: time the settled column at rest behind its closed gate (every
+        /// contact of the settled packing, as in the deposit) instead of the collapse's
+        /// first steps, in which most contacts open for a while.
+        #[arg(long)]
+        gate_closed: bool,
     },
 }
 
@@ -331,7 +336,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         })(),
-        Cmd::Bench { config, steps, backend, set } => (|| {
+        Cmd::Bench { config, steps, backend, set, gate_closed } => (|| {
             let l = load(&config, &set)?;
             if l.config.solvers.lbm {
                 for b in backend {
@@ -359,12 +364,16 @@ fn main() -> ExitCode {
                 return Ok(());
             }
             for b in backend {
-                let r = dem_run::bench(&l, b, steps)?;
+                let r = dem_run::bench(&l, b, steps, !gate_closed)?;
                 println!(
                     "{:>3}: {} grains{}, {} steps in {:.2} s: {:.1} us/step, {:.3e} particle-steps/s ({})",
                     r.backend,
                     r.grains,
-                    if r.settled { " (settled column, gate open)" } else { "" },
+                    match (r.settled, r.gate_open) {
+                        (false, _) => "",
+                        (true, true) => " (settled column, gate open)",
+                        (true, false) => " (settled column at rest, gate closed)",
+                    },
                     r.steps,
                     r.wall_s,
                     1e6 * r.wall_s / r.steps as f64,
@@ -374,6 +383,8 @@ fn main() -> ExitCode {
                 let stages: Vec<String> = r.stage_seconds.iter().map(|(n, s)| format!("{n} {:.1}", 1e6 * s / r.steps as f64)).collect();
                 println!("     us/step per stage: {}", stages.join(", "));
                 println!("     contact candidates rebuilt {} times in {} steps (when a grain has moved half the skin)", r.list_rebuilds, r.steps);
+                let [c0, c1] = r.contacts_per_grain;
+                println!("     contacts per grain: {c0:.2} at the first timed step, {c1:.2} at the last{}", if r.settled && r.gate_open { " (the gate open, the column loosens as it starts to collapse; --gate-closed times the settled packing)" } else { "" });
             }
             Ok(())
         })(),

@@ -14,7 +14,7 @@ use crate::dem::geometry::{Geometry, MAX_OBSTACLES};
 use crate::dem::gpu::GpuDem;
 use crate::dem::grid::Grid;
 use crate::dem::params::DemParams;
-use crate::dem::state::Grains;
+use crate::dem::state::{GrainForces, Grains};
 use crate::dem::step::{CpuDem, DemBackend, Snapshot};
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
@@ -576,12 +576,25 @@ pub struct BenchResult {
     pub list_rebuilds: u64,
     /// Whether the timed state is the settled column (else the scene's initial state).
     pub settled: bool,
+    /// Whether the gate was open (the collapse's first steps) or closed (the settled
+    /// column at rest).
+    pub gate_open: bool,
+    /// Contacts per grain (pairs counted at both grains, walls and obstacles once) at the
+    /// first and the last of the timed steps: what the contact stages had to evaluate.
+    pub contacts_per_grain: [f64; 2],
 }
 
-/// Time `steps` DEM steps of the settled column with the gate open (the scene's state
-/// at t = 0 of a run: a column scene is settled and stored first when no prepared state
-/// exists), after 10 warm-up steps.
-pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResult> {
+/// Time `steps` DEM steps of the settled column (the scene's state at t = 0 of a run: a
+/// column scene is settled and stored first when no prepared state exists), after 10
+/// warm-up steps, with the gate open (`gate_open`: the first steps of the collapse) or
+/// closed (the settled packing at rest, as the deposit holds it).
+///
+/// The two differ in what a step costs: when the gate opens, the column's elastic
+/// compression comes free and most contacts open for a while (on `configs/column.toml`
+/// about 4 contacts per grain at rest, under 1 after 2 ms, about 3 again from 0.5 s on;
+/// docs/validation.md, "What the bench times"), so the contact stages of the collapse's
+/// first steps cost less than those of most of a run.
+pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64, gate_open: bool) -> Result<BenchResult> {
     let (sc, d) = derive(l)?;
     let opts = RunOptions { quiet: false, ..RunOptions::new(backend, PathBuf::new()) };
     let ctx = match backend {
@@ -590,15 +603,17 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
     };
     let grains = if sc.needs_settling { settle(l, &opts, &ctx, &sc, sc.prepared_path.as_ref().expect("column path"))?.0 } else { sc.grains.clone() };
     let mut geom = sc.geom.clone();
-    geom.open_gate();
+    if gate_open {
+        geom.open_gate();
+    }
     let mut b = make_backend(&opts, &ctx, d.params.clone(), geom, d.grid, grains, l.config.run.steps_per_submit)?;
     b.advance(10)?;
-    b.snapshot()?;
+    let first = contacts_per_grain(&b.snapshot()?.forces);
     let before = b.stage_seconds();
     let rebuilds_before = b.list_rebuilds()?;
     let t = Instant::now();
     b.advance(steps)?;
-    b.snapshot()?;
+    let last = contacts_per_grain(&b.snapshot()?.forces);
     let wall_s = t.elapsed().as_secs_f64();
     let list_rebuilds = b.list_rebuilds()? - rebuilds_before;
     let stage_seconds = b.stage_seconds().into_iter().zip(before).map(|((name, s), (_, s0))| (name, s - s0)).collect();
@@ -612,5 +627,12 @@ pub fn bench(l: &LoadedConfig, backend: Backend, steps: u64) -> Result<BenchResu
         stage_seconds,
         list_rebuilds,
         settled: l.config.scene.kind == crate::config::SceneKind::Column,
+        gate_open,
+        contacts_per_grain: [first, last],
     })
+}
+
+/// The mean of the grains' contact counts of one force evaluation.
+fn contacts_per_grain(f: &GrainForces) -> f64 {
+    f.contacts.iter().map(|&c| c as f64).sum::<f64>() / f.contacts.len().max(1) as f64
 }
