@@ -3,9 +3,12 @@
 # (Debian package `liggghts`, inputs in ../shared/peers/liggghts/), same grains, contact
 # parameters, critical ratio and core count, LIGGGHTS with the tangential dashpot on and off.
 #
-# Throughput (default): `granflow-gpu bench` on the settled column (gate open) and the first
-# TRUN seconds of LIGGGHTS's collapse after it has settled (its last "Loop time" line),
-# particle-steps per second. FULL=1 adds the time to solution of both (settle + 2 s, whole
+# Throughput (default), particle-steps per second, in two states of the column: the first
+# steps of the collapse (`granflow-gpu bench`, the gate open; the first TRUN seconds of
+# LIGGGHTS's collapse, its last "Loop time" line), in which most contacts open for a while,
+# and the settled column at rest behind its gate, every contact of the packing (`bench
+# --gate-closed`; the last 0.02 s chunk of LIGGGHTS's settling, the "Loop time" line before
+# the collapse's). FULL=1 adds the time to solution of both (settle + 2 s, whole
 # process, wall clock) and the throughput over the whole 2 s collapse of each.
 #
 #   scripts/dem-peer-bench.sh                     # CR=0.03 THREADS=1 STEPS=5000 TRUN=0.05
@@ -31,20 +34,21 @@ sets=(--set "dem.integrator=\"$integrator\"" --set "dem.critical_ratio=$cr" --se
 
 echo "== granflow-gpu, CPU path, $threads thread(s), $integrator, cr $cr, $iters force evaluation(s) per step"
 RAYON_NUM_THREADS=$threads "$bin" bench configs/column.toml --backend cpu --steps "$steps" "${sets[@]}" 2>&1 | grep -v '^settl'
+RAYON_NUM_THREADS=$threads "$bin" bench configs/column.toml --backend cpu --steps "$steps" --gate-closed "${sets[@]}" 2>&1 | grep -v '^settl'
 
 python3 "$peer/gen_data.py" "$work/column.data" 12345 0.05 >/dev/null
 lig() { # tdamp trun nset tmin log
     (cd "$work" && mpirun -np "$threads" liggghts -in "$peer/in.column" -var cr "$cr" -var data column.data -var out . \
         -var tdamp "$1" -var trun "$2" -var nset "$3" -var tmin "$4" -log "$5" >/dev/null 2>&1)
 }
-rate() { # log: particle-steps/s of the last run (the collapse)
-    grep 'Loop time of' "$work/$1" | tail -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $9 * $12 / $4, $9, $4}'
+rate() { # log [k]: particle-steps/s of the k-th run from the end (1: the collapse; 2: the last settling chunk)
+    grep 'Loop time of' "$work/$1" | tail -"${2:-1}" | head -1 | awk '{printf "%.3e particle-steps/s (%d steps in %.2f s)", $9 * $12 / $4, $9, $4}'
 }
 peer_runs=${PEER_RUNS:-1}
 for tdamp in on off; do
     [ "$peer_runs" = 1 ] || break
     lig "$tdamp" "$trun" 100 0.3 "log.$tdamp"
-    echo "LIGGGHTS, $threads rank(s), cr $cr, tangential dashpot $tdamp: $(rate "log.$tdamp")"
+    echo "LIGGGHTS, $threads rank(s), cr $cr, tangential dashpot $tdamp: collapse $(rate "log.$tdamp"); settled column at rest $(rate "log.$tdamp" 2)"
 done
 
 if [ "${FULL:-0}" = 1 ]; then
