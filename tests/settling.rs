@@ -76,3 +76,29 @@ fn the_stiffness_ramp_ends_at_the_full_stiffness_in_bounded_steps() {
     }
     assert_eq!(stiffness_ramp(0.2).len(), 3);
 }
+
+/// `bench` times the settled column as it stands: behind the closed gate the packing keeps
+/// its contacts through the timed steps; with the gate open the column loosens as it
+/// starts to collapse, and the contact stages have fewer contacts to evaluate
+/// (docs/validation.md, "What the bench times").
+#[test]
+fn bench_times_the_settled_column_at_rest_or_as_it_starts_to_collapse() {
+    use granflow::dem::run::bench;
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column.toml")).unwrap();
+    let sets: Vec<String> = ["scene.columns=6", "scene.rows=14", "scene.gate_x=0.0135", "scene.settle_max_time=0.3"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([format!("scene.prepared_dir=\"{}\"", dir.path().join("prepared").display())])
+        .collect();
+    let l = load_str(&text, &dir.path().join("column.toml"), &sets).unwrap();
+    let closed = bench(&l, Backend::Cpu, 2000, false).unwrap();
+    let open = bench(&l, Backend::Cpu, 5000, true).unwrap();
+    assert!(closed.settled && !closed.gate_open && open.gate_open);
+    let ([c0, c1], [o0, o1]) = (closed.contacts_per_grain, open.contacts_per_grain);
+    eprintln!("contacts per grain: gate closed {c0:.3} -> {c1:.3}, open {o0:.3} -> {o1:.3}");
+    assert!(c0 > 2.5, "a settled packing holds its grains on contacts ({c0} per grain)");
+    assert!((c1 - c0).abs() < 0.05 * c0, "at rest behind the gate the packing keeps them: {c0} -> {c1}");
+    assert!((o0 - c0).abs() < 0.1 * c0, "both start from the settled column: {o0} against {c0}");
+    assert!(o1 < 0.8 * o0, "the open gate loosens the column: {o0} -> {o1}");
+}
