@@ -11,11 +11,15 @@ use granflow::dem::run::run;
 use granflow::run::{Backend, RunOptions};
 use granflow::scene::particle_file;
 
+/// The keys that make `configs/column.toml` a 6 x 14 column behind its gate.
+const SMALL_COLUMN: [&str; 4] = ["scene.columns=6", "scene.rows=14", "scene.gate_x=0.0135", "scene.settle_max_time=0.3"];
+
 /// Settle a 6 x 14 column behind its gate with `sets`; returns (H_i [m], contacts per grain).
 fn settle(dir: &Path, seed: u64, sets: &[&str]) -> (f64, f64) {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column.toml")).unwrap();
-    let mut o: Vec<String> = ["scene.columns=6", "scene.rows=14", "scene.gate_x=0.0135", "scene.settle_max_time=0.3", "run.max_time=1e-5"]
+    let mut o: Vec<String> = SMALL_COLUMN
         .iter()
+        .chain(&["run.max_time=1e-5"])
         .map(|s| s.to_string())
         .chain(sets.iter().map(|s| s.to_string()))
         .collect();
@@ -86,7 +90,7 @@ fn bench_times_the_settled_column_at_rest_or_as_it_starts_to_collapse() {
     use granflow::dem::run::bench;
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/column.toml")).unwrap();
-    let sets: Vec<String> = ["scene.columns=6", "scene.rows=14", "scene.gate_x=0.0135", "scene.settle_max_time=0.3"]
+    let sets: Vec<String> = SMALL_COLUMN
         .iter()
         .map(|s| s.to_string())
         .chain([format!("scene.prepared_dir=\"{}\"", dir.path().join("prepared").display())])
